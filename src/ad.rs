@@ -1,0 +1,32 @@
+//! The scalar type of the automatic-differentiation kernels.
+//!
+//! Only the kernels that are differentiated (kinematics, energies, shape functions) are generic;
+//! assembly, solvers and I/O work on `f64`. num-dual's dual numbers of every order implement
+//! [`Real`], so one kinematic routine yields positions (`f64`), Jacobians (`DualSVec64`),
+//! velocity-product accelerations (`Dual2_64`) and second derivatives (`HyperDual64`).
+
+use num_dual::{Derivative, DualNum, DualSVec64};
+
+/// A real scalar or a num-dual number over `f64`. Branch on `.re()` only.
+pub trait Real: DualNum<Primitive = f64> + Copy {}
+impl<T: DualNum<Primitive = f64> + Copy> Real for T {}
+
+/// `x` seeded as the `i`-th independent variable of a `K`-dimensional first-order dual vector.
+#[inline]
+pub fn seed<const K: usize>(x: f64, i: usize) -> DualSVec64<K> {
+    let mut v = nalgebra::SVector::<f64, K>::zeros();
+    v[i] = 1.0;
+    DualSVec64::new(x, Derivative::some(v))
+}
+
+/// `x` as a constant of a `K`-dimensional first-order dual vector.
+#[inline]
+pub fn constant<const K: usize>(x: f64) -> DualSVec64<K> {
+    DualSVec64::new(x, Derivative::none())
+}
+
+/// The `i`-th partial derivative carried by a first-order dual vector (0 where none is stored).
+#[inline]
+pub fn partial<const K: usize>(x: &DualSVec64<K>, i: usize) -> f64 {
+    x.eps.0.as_ref().map_or(0.0, |v| v[i])
+}

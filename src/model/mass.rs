@@ -1,0 +1,170 @@
+//! M(Q) and C(Q,Q̇)·Q̇ by automatic differentiation, element by element.
+//!
+//! The kinetic energy is T = ½ Σ_points μ·|ṙ|², with ṙ = J(Q)·Q̇ and J = ∂r/∂Q (μ: the mass a
+//! quadrature point carries). T is exactly quadratic in Q̇, so
+//!
+//! - M = ∂²T/∂Q̇² = Σ μ·JᵀJ (paper eq. 9), with J from num-dual first-order dual vectors seeded
+//!   on the element's coordinates Q_jg = (q1, q2, u_{2j−1}, …, u_{2j+2});
+//! - C·Q̇ = Ṁ·Q̇ − ½ ∂(Q̇ᵀMQ̇)/∂Q (eq. 3) = Σ μ·Jᵀ·a_c, with a_c = Σ_kl ∂²r/∂Q_k∂Q_l Q̇_k Q̇_l
+//!   the velocity-product acceleration, the num-dual second derivative of r along Q̇
+//!   (d/dt ∂T/∂Q̇ − ∂T/∂Q = M·Q̈ + Σ μ·Jᵀ·a_c, since ∂ṙ/∂Q = J̇);
+//! - G = Σ μ·Jᵀ·g, the generalized gravity force, only when gravity is set.
+//!
+//! Each element touches only its own six coordinates, so the cost is linear in n. The literal
+//! num-dual Hessian of T and the literal eq. 3 are in [`super::reference`]; tests hold the two
+//! equal to rounding.
+//!
+//! # References
+//! My & Bien (2020), eqs. 3, 8–10, 16–17.
+
+use super::Model;
+use crate::ad::{constant, partial, seed};
+use crate::beam::shape::deflection;
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use num_dual::{Dual2_64, DualSVec64};
+
+/// M(Q), C(Q,Q̇)·Q̇ and G(Q) at one state; sizes `dim model.dofs()`.
+#[derive(Clone, Debug)]
+pub struct Evaluation {
+    /// M(Q) [kg, kg·m, kg·m²].
+    pub mass: DMatrix<f64>,
+    /// C(Q,Q̇)·Q̇ [N, N·m].
+    pub coriolis: DVector<f64>,
+    /// G(Q) = −∂P_g/∂Q [N, N·m]; zero without gravity.
+    pub gravity: DVector<f64>,
+}
+
+impl Evaluation {
+    /// Zeroed storage for a model with `dofs` coordinates.
+    pub fn zeros(dofs: usize) -> Evaluation {
+        Evaluation {
+            mass: DMatrix::zeros(dofs, dofs),
+            coriolis: DVector::zeros(dofs),
+            gravity: DVector::zeros(dofs),
+        }
+    }
+}
+
+type D6 = DualSVec64<6>;
+
+/// One quadrature point's contribution μ·(JᵀJ, Jᵀa, Jᵀg) to an element's local blocks.
+#[inline]
+fn add_point(
+    r: &[D6; 2],
+    a: [f64; 2],
+    mu: f64,
+    g: [f64; 2],
+    m6: &mut SMatrix<f64, 6, 6>,
+    c6: &mut SVector<f64, 6>,
+    g6: &mut SVector<f64, 6>,
+) {
+    let mut jx = [0.0; 6];
+    let mut jy = [0.0; 6];
+    for k in 0..6 {
+        jx[k] = partial(&r[0], k);
+        jy[k] = partial(&r[1], k);
+    }
+    for c in 0..6 {
+        let (xc, yc) = (mu * jx[c], mu * jy[c]);
+        for b in c..6 {
+            m6[(b, c)] += xc * jx[b] + yc * jy[b];
+        }
+        c6[c] += xc * a[0] + yc * a[1];
+        g6[c] += xc * g[0] + yc * g[1];
+    }
+}
+
+impl Model {
+    /// M(Q), C·Q̇ and G at state (`q`, `qd`) of length [`Model::dofs`], into `out`.
+    ///
+    /// The caller checks the lengths ([`Model::check_state`]); clamped coordinates keep their
+    /// rows and columns (the boundary conditions remove them later).
+    pub fn evaluate_into(&self, q: &[f64], qd: &[f64], out: &mut Evaluation) {
+        out.mass.fill(0.0);
+        out.coriolis.fill(0.0);
+        out.gravity.fill(0.0);
+        let geo = &self.geometry;
+        let elastic = self.elements > 0;
+        let gv = self.gravity.unwrap_or([0.0, 0.0]);
+        let le = self.element_length();
+
+        // Frame of link 2: depends on (q1, q2) only, shared by every element.
+        let (q1j, q2j) = (seed::<6>(q[0], 0), seed::<6>(q[1], 1));
+        let frame_j = geo.link2_frame(q1j, q2j);
+        let (q1a, q2a) = (
+            Dual2_64::new(q[0], qd[0], 0.0),
+            Dual2_64::new(q[1], qd[1], 0.0),
+        );
+        let frame_a = geo.link2_frame(q1a, q2a);
+
+        let segments = self.elements.max(1);
+        for j in 1..=segments {
+            let (uj, ua): ([D6; 4], [Dual2_64; 4]) = if elastic {
+                let o = 2 * j;
+                (
+                    std::array::from_fn(|k| seed::<6>(q[o + k], 2 + k)),
+                    std::array::from_fn(|k| Dual2_64::new(q[o + k], qd[o + k], 0.0)),
+                )
+            } else {
+                ([constant::<6>(0.0); 4], [Dual2_64::from(0.0); 4])
+            };
+            let mut m6 = SMatrix::<f64, 6, 6>::zeros();
+            let mut c6 = SVector::<f64, 6>::zeros();
+            let mut g6 = SVector::<f64, 6>::zeros();
+            let mut point = |s: f64, nn: &[f64; 4], mu: f64| {
+                let rj = geo.link2_point(&frame_j, q2j, s, deflection(nn, &uj));
+                let ra = geo.link2_point(&frame_a, q2a, s, deflection(nn, &ua));
+                add_point(&rj, [ra[0].v2, ra[1].v2], mu, gv, &mut m6, &mut c6, &mut g6);
+            };
+            for (x, w, nn) in &self.quad2 {
+                point((j - 1) as f64 * le + x, nn, self.m2 * w);
+            }
+            if let (Some(mt), true) = (self.payload, j == segments) {
+                point(geo.l2, &[0.0, 0.0, 1.0, 0.0], mt);
+            }
+            let idx = [0, 1, 2 * j, 2 * j + 1, 2 * j + 2, 2 * j + 3];
+            let k = if elastic { 6 } else { 2 };
+            for c in 0..k {
+                for b in c..k {
+                    out.mass[(idx[b], idx[c])] += m6[(b, c)];
+                }
+                out.coriolis[idx[c]] += c6[c];
+                out.gravity[idx[c]] += g6[c];
+            }
+        }
+
+        // Link 1, a rigid uniform rod of mass m1 from the joint-1 axis to O1.
+        if self.m1 > 0.0 {
+            let q1s = seed::<1>(q[0], 0);
+            for &(sigma, w) in &self.quad1 {
+                let mu = self.m1 / geo.l1 * w;
+                let r = geo.link1_point(q1s, sigma);
+                let ra = geo.link1_point(q1a, sigma);
+                let (jx, jy) = (partial(&r[0], 0), partial(&r[1], 0));
+                out.mass[(0, 0)] += mu * (jx * jx + jy * jy);
+                out.coriolis[0] += mu * (jx * ra[0].v2 + jy * ra[1].v2);
+                out.gravity[0] += mu * (jx * gv[0] + jy * gv[1]);
+            }
+        }
+
+        // Symmetrize: only the lower triangle was accumulated.
+        let n = out.mass.nrows();
+        for c in 0..n {
+            for b in c + 1..n {
+                out.mass[(c, b)] = out.mass[(b, c)];
+            }
+        }
+    }
+
+    /// M(Q), C·Q̇ and G at (`q`, `qd`).
+    pub fn evaluate(&self, q: &[f64], qd: &[f64]) -> Evaluation {
+        let mut out = Evaluation::zeros(self.dofs());
+        self.evaluate_into(q, qd, &mut out);
+        out
+    }
+
+    /// M(Q) alone.
+    pub fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
+        self.evaluate(q, &vec![0.0; q.len()]).mass
+    }
+}

@@ -1,0 +1,351 @@
+//! The flexible robot's equations of motion (paper eqs. 2–4, 8–20; SPEC §1).
+//!
+//! M(Q)·Q̈ + C(Q,Q̇)·Q̇ + D·Q̇ + K·Q = F + G(Q), Q = [q1, q2, u1, …, u_{2n+2}] (size 2n+4; size 2
+//! for `elements = 0`, the rigid robot).
+//!
+//! - [`mass`]: M(Q) = ∂²T/∂Q̇² and C·Q̇ (eq. 3) from num-dual differentiation of the kinematics
+//!   inside the kinetic energy, element by element (linear cost in n);
+//! - [`reference`]: the same quantities as the literal num-dual Hessian of T and the literal eq. 3,
+//!   slow, used to cross-check the fast path;
+//! - K from the AD Hessian of the strain energy ([`crate::beam::stiffness`]);
+//! - D = α·M(Q) + β·K (eq. 4), or α·M restricted to the elastic block (`damping.joints = false`);
+//! - G(Q) = −∂P_g/∂Q, the generalized gravity force, only when the scene sets `gravity`.
+//!
+//! The model holds only what the scene needs: no payload, damping or gravity terms when the
+//! scene has none, no elastic coordinates when `elements = 0` ([`Model::terms`] lists them).
+
+pub mod mass;
+pub mod reference;
+
+use crate::beam::quadrature::gauss_legendre_on;
+use crate::beam::shape::hermite;
+use crate::beam::stiffness::element_stiffness;
+use crate::boundary::{Clamp, clamp};
+use crate::kinematics::Geometry;
+use crate::scene::{Configuration, JointKind, Scene};
+use nalgebra::{DMatrix, DVector};
+
+/// Gauss–Legendre points per element for link 2: the kinetic-energy integrand |ṙ|² (and JᵀJ,
+/// Jᵀa) is a polynomial of degree 6 in x (ṙ is cubic), so 4 points (exact to degree 7) suffice.
+pub const LINK2_POINTS: usize = 4;
+/// Gauss–Legendre points for link 1, a rigid rod: |ṙ|² is quadratic in σ, 2 points are exact.
+pub const LINK1_POINTS: usize = 2;
+
+/// Errors in building or evaluating the model.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ModelError {
+    /// A state vector has the wrong length.
+    #[error("state `{name}` has {got} values, expected {expected} (2n+4 with n = {elements})")]
+    StateLength {
+        /// Which vector (`q` or `qd`).
+        name: &'static str,
+        /// Its length.
+        got: usize,
+        /// The expected length.
+        expected: usize,
+        /// n.
+        elements: usize,
+    },
+    /// A state value is NaN or infinite.
+    #[error("state `{name}[{index}]` is not finite ({value})")]
+    NonFinite {
+        /// Which vector.
+        name: &'static str,
+        /// 0-based index.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// d2 > L2 on a P joint 2: the link would leave the hub.
+    #[error("d2 = {d2} m exceeds L2 = {l2} m: link 2 would leave the hub")]
+    OutOfLink {
+        /// d2 [m].
+        d2: f64,
+        /// L2 [m].
+        l2: f64,
+    },
+    /// A scene option that this version does not implement.
+    #[error("{file}: key `{key}`: {what} is not implemented in this version")]
+    Unsupported {
+        /// The scene file.
+        file: String,
+        /// The key.
+        key: &'static str,
+        /// What is missing.
+        what: &'static str,
+    },
+}
+
+/// Rayleigh damping (eq. 4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rayleigh {
+    /// α [1/s].
+    pub alpha: f64,
+    /// β [s].
+    pub beta: f64,
+    /// Whether α·M also acts on the joint coordinates (the paper's form, default true).
+    pub joints: bool,
+}
+
+/// The resolved model of one scene.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// Fixed geometry (configuration, L1, L2, α0, β0).
+    pub geometry: Geometry,
+    /// n: number of beam elements of link 2 (0: the rigid robot).
+    pub elements: usize,
+    /// m1: mass of link 1 [kg].
+    pub m1: f64,
+    /// m2: mass per length of link 2 [kg/m].
+    pub m2: f64,
+    /// E·I: bending stiffness of link 2 [N·m²].
+    pub ei: f64,
+    /// mt: payload mass [kg], `None` when the scene has none.
+    pub payload: Option<f64>,
+    /// Rayleigh damping, `None` when the scene has none.
+    pub damping: Option<Rayleigh>,
+    /// Gravity (gx, gy) [m/s²], `None` when the scene sets none.
+    pub gravity: Option<[f64; 2]>,
+    /// K: global stiffness matrix [(2n+4)×(2n+4)], zero in the joint rows and columns.
+    pub stiffness: DMatrix<f64>,
+    /// Link-2 quadrature on one element: points x [m], weights [m], shape values N(x).
+    pub(crate) quad2: Vec<(f64, f64, [f64; 4])>,
+    /// Link-1 quadrature: points σ [m] and weights [m].
+    pub(crate) quad1: Vec<(f64, f64)>,
+}
+
+impl Model {
+    /// Builds the model that `scene` needs.
+    pub fn from_scene(scene: &Scene) -> Result<Model, ModelError> {
+        if scene.link2.geometric_stiffening {
+            return Err(ModelError::Unsupported {
+                file: scene.source.clone(),
+                key: "link2.geometric_stiffening",
+                what: "geometric stiffening",
+            });
+        }
+        let geometry = Geometry {
+            configuration: scene.configuration,
+            l1: scene.link1.length,
+            l2: scene.link2.length,
+            alpha0: scene.joints.alpha0,
+            beta0: scene.joints.beta0,
+        };
+        let payload = scene.payload.as_ref().map(|p| p.mass).filter(|&m| m > 0.0);
+        let damping = scene
+            .damping
+            .as_ref()
+            .map(|d| Rayleigh {
+                alpha: d.alpha,
+                beta: d.beta,
+                joints: d.joints,
+            })
+            .filter(|d| d.alpha != 0.0 || d.beta != 0.0);
+        let gravity = scene.gravity.filter(|g| g[0] != 0.0 || g[1] != 0.0);
+        Ok(Model::new(
+            geometry,
+            scene.link2.elements,
+            scene.link1.mass,
+            scene.link2.mass_per_length,
+            scene.link2.youngs_modulus * scene.link2.second_moment,
+            payload,
+            damping,
+            gravity,
+        ))
+    }
+
+    /// Builds a model from its parameters (units as on the fields).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        geometry: Geometry,
+        elements: usize,
+        m1: f64,
+        m2: f64,
+        ei: f64,
+        payload: Option<f64>,
+        damping: Option<Rayleigh>,
+        gravity: Option<[f64; 2]>,
+    ) -> Model {
+        let n = elements;
+        let le = geometry.l2 / n.max(1) as f64;
+        let (xs, ws) = gauss_legendre_on(LINK2_POINTS, le);
+        let quad2 = xs
+            .iter()
+            .zip(&ws)
+            .map(|(&x, &w)| (x, w, hermite(x, le)))
+            .collect();
+        let (ss, vs) = gauss_legendre_on(LINK1_POINTS, geometry.l1);
+        let quad1 = ss.into_iter().zip(vs).collect();
+        let dofs = if n == 0 { 2 } else { 2 * n + 4 };
+        let mut stiffness = DMatrix::zeros(dofs, dofs);
+        if n > 0 {
+            let ke = element_stiffness(ei, le);
+            for j in 1..=n {
+                let o = 2 * j;
+                for a in 0..4 {
+                    for b in 0..4 {
+                        stiffness[(o + a, o + b)] += ke[(a, b)];
+                    }
+                }
+            }
+        }
+        Model {
+            geometry,
+            elements: n,
+            m1,
+            m2,
+            ei,
+            payload,
+            damping,
+            gravity,
+            stiffness,
+            quad2,
+            quad1,
+        }
+    }
+
+    /// The configuration.
+    pub fn configuration(&self) -> Configuration {
+        self.geometry.configuration
+    }
+
+    /// le = L2/n: element length [m] (L2 for n = 0).
+    pub fn element_length(&self) -> f64 {
+        self.geometry.l2 / self.elements.max(1) as f64
+    }
+
+    /// Size of Q: 2n+4, or 2 for the rigid robot (n = 0).
+    pub fn dofs(&self) -> usize {
+        if self.elements == 0 {
+            2
+        } else {
+            2 * self.elements + 4
+        }
+    }
+
+    /// Names of the coordinates of Q: `d1`/`theta1`, `theta2`/`d2`, `u1` … `u{2n+2}`.
+    pub fn dof_names(&self) -> Vec<String> {
+        let c = self.configuration();
+        let mut names = vec![
+            match c.joint1() {
+                JointKind::Prismatic => "d1".to_string(),
+                JointKind::Revolute => "theta1".to_string(),
+            },
+            match c.joint2() {
+                JointKind::Prismatic => "d2".to_string(),
+                JointKind::Revolute => "theta2".to_string(),
+            },
+        ];
+        names.extend((1..self.dofs() - 1).map(|k| format!("u{k}")));
+        names
+    }
+
+    /// The clamp of link 2 at joint coordinate `q2`.
+    pub fn clamp(&self, q2: f64) -> Clamp {
+        clamp(&self.geometry, self.elements, q2)
+    }
+
+    /// Active (unclamped) 0-based indices into Q at joint coordinate `q2`.
+    pub fn active(&self, q2: f64) -> Result<Vec<usize>, ModelError> {
+        if self.elements == 0 {
+            return Ok(vec![0, 1]);
+        }
+        match self.clamp(q2) {
+            Clamp::OutOfLink => Err(ModelError::OutOfLink {
+                d2: q2,
+                l2: self.geometry.l2,
+            }),
+            c => Ok(c.active(self.elements)),
+        }
+    }
+
+    /// Checks that `v` is a finite state vector of the model's size.
+    pub fn check_state(&self, name: &'static str, v: &[f64]) -> Result<(), ModelError> {
+        if v.len() != self.dofs() {
+            return Err(ModelError::StateLength {
+                name,
+                got: v.len(),
+                expected: self.dofs(),
+                elements: self.elements,
+            });
+        }
+        if let Some((index, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(ModelError::NonFinite { name, index, value });
+        }
+        Ok(())
+    }
+
+    /// D = α·M + β·K (eq. 4) for the given M(Q); α·M only on the elastic block when
+    /// `damping.joints = false`. Zero when the scene has no damping.
+    pub fn damping_matrix(&self, mass: &DMatrix<f64>) -> DMatrix<f64> {
+        let n = self.dofs();
+        let Some(d) = self.damping else {
+            return DMatrix::zeros(n, n);
+        };
+        let mut out = &self.stiffness * d.beta;
+        if d.joints {
+            out += mass * d.alpha;
+        } else {
+            let sub = mass.view((2, 2), (n - 2, n - 2)) * d.alpha;
+            let mut v = out.view_mut((2, 2), (n - 2, n - 2));
+            v += sub;
+        }
+        out
+    }
+
+    /// The tip χ [m] (paper eq. 7 at j = n, x = le), deflection included.
+    pub fn tip(&self, q: &[f64]) -> [f64; 2] {
+        let g = &self.geometry;
+        let f = g.link2_frame(q[0], q[1]);
+        let w = if self.elements == 0 {
+            0.0
+        } else {
+            q[2 * self.elements + 2]
+        };
+        g.link2_point(&f, q[1], g.l2, w)
+    }
+
+    /// Elastic potential energy ½ uᵀK u [J] plus the gravity potential where the scene sets it.
+    pub fn potential_energy(&self, q: &[f64]) -> f64 {
+        let qv = DVector::from_column_slice(q);
+        let elastic = 0.5 * qv.dot(&(&self.stiffness * &qv));
+        elastic + self.gravity_potential(q)
+    }
+
+    /// P_g = −Σ m·g·r over link 1, link 2 and the payload [J]; 0 without gravity.
+    pub fn gravity_potential(&self, q: &[f64]) -> f64 {
+        let Some(gv) = self.gravity else {
+            return 0.0;
+        };
+        let g = &self.geometry;
+        let dot = |r: [f64; 2]| r[0] * gv[0] + r[1] * gv[1];
+        let mut p = 0.0;
+        for &(sigma, w) in &self.quad1 {
+            p -= self.m1 / g.l1 * w * dot(g.link1_point(q[0], sigma));
+        }
+        let frame = g.link2_frame(q[0], q[1]);
+        let le = self.element_length();
+        for j in 1..=self.elements.max(1) {
+            let u = self.element_u(q, j);
+            for &(x, w, ref nn) in &self.quad2 {
+                let s = (j - 1) as f64 * le + x;
+                let wdef = crate::beam::shape::deflection(nn, &u);
+                p -= self.m2 * w * dot(g.link2_point(&frame, q[1], s, wdef));
+            }
+        }
+        if let Some(mt) = self.payload {
+            p -= mt * dot(self.tip(q));
+        }
+        p
+    }
+
+    /// The four nodal values of element j (1-based); zeros for the rigid robot.
+    pub(crate) fn element_u<T: Copy + From<f64>>(&self, q: &[T], j: usize) -> [T; 4] {
+        if self.elements == 0 {
+            [T::from(0.0); 4]
+        } else {
+            [q[2 * j], q[2 * j + 1], q[2 * j + 2], q[2 * j + 3]]
+        }
+    }
+}
