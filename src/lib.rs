@@ -5,8 +5,11 @@ pub mod ad;
 pub mod beam;
 pub mod boundary;
 pub mod energy;
+pub mod expr;
 pub mod kinematics;
 pub mod model;
 pub mod modes;
-#[path = "scene_stub.rs"]
+pub mod output;
+pub mod rigid;
 pub mod scene;
+pub mod trajectory;

@@ -1,1 +1,162 @@
-fn main() {}
+//! `flexlink`: the command line over the library (SPEC §4). Parses, calls, serializes.
+
+use anyhow::{Context, Result, anyhow};
+use clap::{Parser, Subcommand};
+use flexlink::model::Model;
+use flexlink::modes::natural_frequencies;
+use flexlink::output::{check, matrices};
+use flexlink::rigid::{inverse_kinematics, rigid_trajectory};
+use flexlink::scene::Scene;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(
+    name = "flexlink",
+    version,
+    about = "Dynamics of two-link planar flexible robots (My & Bien 2020)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the resolved model: coordinates, included and left-out terms.
+    Check {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print M, K, D, C·Q̇, the tip and the active set at a state, as JSON.
+    Matrices {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// STATE.json: {"q": [2n+4 values], "qd": [2n+4 values]}.
+        #[arg(long)]
+        state: PathBuf,
+    },
+    /// Natural frequencies of link 2 with the joints locked, as JSON.
+    Modes {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Locked q1 [m or rad] (default: the trajectory's start).
+        #[arg(long, allow_negative_numbers = true)]
+        q1: Option<f64>,
+        /// Locked q2 [m or rad] (default: the trajectory's start).
+        #[arg(long, allow_negative_numbers = true)]
+        q2: Option<f64>,
+    },
+    /// Rigid inverse kinematics and inverse dynamics on the solver grid, as CSV.
+    Rigid {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Output CSV (default: stdout).
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+    },
+}
+
+fn load(path: &Path) -> Result<(Scene, Model)> {
+    let scene = Scene::from_file(path)?;
+    let model = Model::from_scene(&scene)?;
+    Ok((scene, model))
+}
+
+fn write_out(output: Option<&Path>, text: &str) -> Result<()> {
+    match output {
+        Some(p) => std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display())),
+        None => match std::io::stdout().write_all(text.as_bytes()) {
+            // A closed pipe (`| head`) is the reader's choice, not an error.
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+            r => Ok(r?),
+        },
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Check { scene, json } => {
+            let (s, m) = load(&scene)?;
+            let r = check::report(&s, &m);
+            if json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                print!("{}", r.to_text());
+            }
+        }
+        Command::Matrices { scene, state } => {
+            let (_, m) = load(&scene)?;
+            let text = std::fs::read_to_string(&state)
+                .with_context(|| format!("cannot read state file {}", state.display()))?;
+            let st: matrices::State =
+                serde_json::from_str(&text).map_err(|e| anyhow!("{}: {e}", state.display()))?;
+            let out =
+                matrices::matrices(&m, &st).map_err(|e| anyhow!("{}: {e}", state.display()))?;
+            println!("{}", serde_json::to_string(&out)?);
+        }
+        Command::Modes { scene, q1, q2 } => {
+            let (s, m) = load(&scene)?;
+            let start = match (&s.trajectory, &s.initial) {
+                (Some(t), _) => {
+                    let (p, _, _) = t.derivatives(0.0);
+                    inverse_kinematics(&m.geometry, s.joints.branch, 0.0, p)
+                        .map_err(|e| anyhow!("{}: trajectory start: {e}", s.source))?
+                }
+                (None, Some(i)) => i.q,
+                (None, None) => [0.0, 0.0],
+            };
+            let (q1, q2) = (q1.unwrap_or(start[0]), q2.unwrap_or(start[1]));
+            let w = natural_frequencies(&m, q1, q2).map_err(|e| anyhow!("{}: {e}", s.source))?;
+            let hz: Vec<f64> = w.iter().map(|w| w / std::f64::consts::TAU).collect();
+            println!("{}", serde_json::json!({"omega": w, "hz": hz}));
+        }
+        Command::Rigid { scene, output } => {
+            let (s, m) = load(&scene)?;
+            let traj = s.trajectory.as_ref().ok_or_else(|| {
+                anyhow!(
+                    "{}: `flexlink rigid` needs a [trajectory] section",
+                    s.source
+                )
+            })?;
+            let solver = s.solver.as_ref().ok_or_else(|| {
+                anyhow!("{}: `flexlink rigid` needs a [solver] section", s.source)
+            })?;
+            let rows = rigid_trajectory(
+                &m.rigid(),
+                traj,
+                s.joints.branch,
+                solver.duration,
+                solver.steps,
+            )
+            .map_err(|e| anyhow!("{}: {e}", s.source))?;
+            let mut csv = String::from("t,q1,q2,q1d,q2d,q1dd,q2dd,f1,f2\n");
+            for r in rows {
+                let st = r.state;
+                csv.push_str(&format!(
+                    "{},{},{},{},{},{},{},{},{}\n",
+                    r.t, st.q[0], st.q[1], st.qd[0], st.qd[1], st.qdd[0], st.qdd[1], r.f[0], r.f[1]
+                ));
+            }
+            write_out(output.as_deref(), &csv)?;
+        }
+    }
+    Ok(())
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = run(cli) {
+        // One line: the chain of causes joined.
+        let msg = e
+            .chain()
+            .map(|c| c.to_string())
+            .collect::<Vec<_>>()
+            .join(": ");
+        eprintln!("flexlink: error: {}", msg.replace('\n', " "));
+        std::process::exit(1);
+    }
+}

@@ -2,8 +2,8 @@
 //!
 //! With q1, q2 held fixed and u = 0, small elastic vibrations obey M_uu·ü + K_uu·u = 0 on the
 //! active (unclamped) elastic coordinates; the frequencies are the roots ω of
-//! det(K_uu − ω²M_uu) = 0, found from the symmetric eigenproblem of L⁻¹K_uuL⁻ᵀ with M_uu = LLᵀ
-//! (Cholesky). The consistent mass matrix makes these Rayleigh–Ritz upper bounds that converge
+//! det(K_uu − ω²M_uu) = 0, from the symmetric eigenproblem of L⁻¹M_uuL⁻ᵀ with K_uu = LLᵀ
+//! (Cholesky), eigenvalues 1/ω². The consistent mass matrix makes these Rayleigh–Ritz upper bounds that converge
 //! from above as n grows.
 
 use crate::model::{Model, ModelError};
@@ -25,21 +25,27 @@ pub fn natural_frequencies(model: &Model, q1: f64, q2: f64) -> Result<Vec<f64>, 
         DMatrix::from_fn(active.len(), active.len(), |r, c| a[(active[r], active[c])])
     };
     let (muu, kuu) = (pick(&m), pick(&model.stiffness));
-    let chol = muu
-        .cholesky()
-        .expect("internal invariant: the elastic mass block is positive definite");
-    let l = chol.l();
-    let linv = l
-        .clone()
-        .try_inverse()
-        .expect("internal invariant: a Cholesky factor with positive diagonal is invertible");
-    let a = &linv * kuu * linv.transpose();
+    // Eigenvalues μ = 1/ω² of L_K⁻¹·M_uu·L_K⁻ᵀ (K_uu = L_K·L_Kᵀ, positive definite since at
+    // least node 0 is clamped): the low modes, which matter, are the large μ and so come out
+    // with relative accuracy of order machine ε, not ε·(ω_max/ω)² as from M⁻¹K.
+    let breakdown = ModelError::Breakdown {
+        what: "Cholesky factor of the clamped stiffness block (too ill-conditioned)",
+    };
+    let chol = kuu.cholesky().ok_or(breakdown.clone())?;
+    let linv = chol.l().try_inverse().ok_or(breakdown)?;
+    let a = &linv * muu * linv.transpose();
     let a = (&a + a.transpose()) * 0.5;
     let eig = a.symmetric_eigen();
     let mut w: Vec<f64> = eig
         .eigenvalues
         .iter()
-        .map(|&l2| l2.max(0.0).sqrt())
+        .map(|&mu| {
+            if mu > 0.0 {
+                mu.recip().sqrt()
+            } else {
+                f64::INFINITY
+            }
+        })
         .collect();
     w.sort_by(f64::total_cmp);
     Ok(w)

@@ -74,13 +74,36 @@ fn add_point(
     }
 }
 
+/// Calls `f(i, k)` for every entry of M's sparsity pattern (size `n`): rows and columns 0 and 1,
+/// and |i − k| ≤ 3 among the elastic coordinates. O(n) entries.
+fn for_each_in_pattern(n: usize, mut f: impl FnMut(usize, usize)) {
+    for i in 0..n {
+        for k in 0..n.min(2) {
+            f(i, k);
+            if i >= 2 {
+                f(k, i);
+            }
+        }
+        if i >= 2 {
+            for k in i.saturating_sub(3).max(2)..(i + 4).min(n) {
+                f(i, k);
+            }
+        }
+    }
+}
+
 impl Model {
     /// M(Q), C·Q̇ and G at state (`q`, `qd`) of length [`Model::dofs`], into `out`.
     ///
     /// The caller checks the lengths ([`Model::check_state`]); clamped coordinates keep their
-    /// rows and columns (the boundary conditions remove them later).
+    /// rows and columns (the boundary conditions remove them later). `out` must come from
+    /// [`Evaluation::zeros`] and only ever be filled here: entries outside M's sparsity pattern
+    /// are left untouched (zero).
     pub fn evaluate_into(&self, q: &[f64], qd: &[f64], out: &mut Evaluation) {
-        out.mass.fill(0.0);
+        // M's pattern is the joint rows and columns plus the band |i − k| ≤ 3 of the elastic
+        // block; only it is zeroed and written (entries outside stay zero), so the cost stays
+        // linear in n.
+        for_each_in_pattern(out.mass.nrows(), |i, k| out.mass[(i, k)] = 0.0);
         out.coriolis.fill(0.0);
         out.gravity.fill(0.0);
         let geo = &self.geometry;
@@ -148,12 +171,11 @@ impl Model {
         }
 
         // Symmetrize: only the lower triangle was accumulated.
-        let n = out.mass.nrows();
-        for c in 0..n {
-            for b in c + 1..n {
-                out.mass[(c, b)] = out.mass[(b, c)];
+        for_each_in_pattern(out.mass.nrows(), |i, k| {
+            if k > i {
+                out.mass[(i, k)] = out.mass[(k, i)];
             }
-        }
+        });
     }
 
     /// M(Q), C·Q̇ and G at (`q`, `qd`).

@@ -65,6 +65,13 @@ pub enum ModelError {
         /// L2 [m].
         l2: f64,
     },
+    /// A factorization failed in floating point (mathematically impossible, numerically possible
+    /// for extreme parameters).
+    #[error("numerical breakdown: {what}")]
+    Breakdown {
+        /// What failed.
+        what: &'static str,
+    },
     /// A scene option that this version does not implement.
     #[error("{file}: key `{key}`: {what} is not implemented in this version")]
     Unsupported {
@@ -208,6 +215,27 @@ impl Model {
     /// The configuration.
     pub fn configuration(&self) -> Configuration {
         self.geometry.configuration
+    }
+
+    /// Whether joint `k` (0 or 1) is revolute.
+    pub fn is_revolute(&self, k: usize) -> bool {
+        let c = self.configuration();
+        let kind = if k == 0 { c.joint1() } else { c.joint2() };
+        kind == JointKind::Revolute
+    }
+
+    /// The rigid robot of the same scene: this model with no elastic coordinates.
+    pub fn rigid(&self) -> Model {
+        Model::new(
+            self.geometry.clone(),
+            0,
+            self.m1,
+            self.m2,
+            self.ei,
+            self.payload,
+            self.damping,
+            self.gravity,
+        )
     }
 
     /// le = L2/n: element length [m] (L2 for n = 0).

@@ -1,0 +1,196 @@
+//! `flexlink check`: the resolved model — its coordinates, which terms it includes and which it
+//! leaves out because the scene does not need them.
+
+use crate::model::{LINK1_POINTS, LINK2_POINTS, Model};
+use crate::scene::{JointKind, Scene};
+use serde::Serialize;
+use std::fmt::Write;
+
+/// A term the model leaves out, and why.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct LeftOut {
+    /// The term.
+    pub term: String,
+    /// Why the scene does not need it.
+    pub reason: String,
+}
+
+/// The resolved model of a scene.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Report {
+    /// The scene file.
+    pub scene: String,
+    /// RR, RP, PR or PP.
+    pub configuration: String,
+    /// n.
+    pub elements: usize,
+    /// Size of Q.
+    pub dofs: usize,
+    /// Names of the coordinates of Q, in order.
+    pub coordinates: Vec<String>,
+    /// le = L2/n [m] (null for n = 0).
+    pub element_length: Option<f64>,
+    /// The boundary condition of link 2.
+    pub boundary: String,
+    /// Terms the model includes.
+    pub included: Vec<String>,
+    /// Terms the model leaves out.
+    pub left_out: Vec<LeftOut>,
+    /// What the scene asks of the solvers (grid, trajectory, drive), if anything.
+    pub tasks: Vec<String>,
+}
+
+/// Builds the report for `scene` and its `model`.
+pub fn report(scene: &Scene, model: &Model) -> Report {
+    let n = model.elements;
+    let mut included = vec![];
+    let mut left_out = vec![];
+    let mut out = |term: &str, reason: &str| {
+        left_out.push(LeftOut {
+            term: term.into(),
+            reason: reason.into(),
+        })
+    };
+    let c = model.configuration();
+    included.push(match c.joint1() {
+        JointKind::Prismatic => format!(
+            "link 1: rigid rod, T1 = ½·m1·ḋ1² (m1 = {} kg, translating at α0 = {} rad)",
+            model.m1, model.geometry.alpha0
+        ),
+        JointKind::Revolute => format!(
+            "link 1: rigid rod, T1 = ½·(m1·L1²/3)·θ̇1² (m1 = {} kg, {LINK1_POINTS}-point Gauss, exact)",
+            model.m1
+        ),
+    });
+    if n > 0 {
+        included.push(format!(
+            "link 2: {n} Euler–Bernoulli elements, T2 = ½∫m2|ṙ|²ds by {LINK2_POINTS}-point Gauss–Legendre per element (exact for the degree-6 integrand)"
+        ));
+        included.push(format!(
+            "elastic coordinates u1…u{} (cubic Hermite), K by AD of the strain energy (E·I = {} N·m²)",
+            2 * n + 2,
+            model.ei
+        ));
+        included
+            .push("M(Q) = ∂²T/∂Q̇² and C·Q̇ (eq. 3) by num-dual automatic differentiation".into());
+    } else {
+        included.push("link 2: rigid rod (T2 = ½∫m2|ṙ|²ds with u ≡ 0)".into());
+        included
+            .push("M(q) and C·q̇ of the rigid robot by num-dual automatic differentiation".into());
+        out("elastic coordinates", "elements = 0: the rigid robot");
+        out("stiffness K", "elements = 0: no elastic coordinates");
+    }
+    match model.payload {
+        Some(mt) => included.push(format!("payload: point mass mt = {mt} kg at the tip")),
+        None => out("payload", "no [payload] (or mass 0)"),
+    }
+    match model.damping {
+        Some(d) => included.push(format!(
+            "Rayleigh damping D = α·M + β·K, α = {} 1/s, β = {} s, α·M {}",
+            d.alpha,
+            d.beta,
+            if d.joints {
+                "on all coordinates (the paper's eq. 4)"
+            } else {
+                "on the elastic block only (damping.joints = false)"
+            }
+        )),
+        None => out("damping", "no [damping] (or α = β = 0)"),
+    }
+    match model.gravity {
+        Some(g) => included.push(format!("gravity ({}, {}) m/s²", g[0], g[1])),
+        None => out("gravity", "no gravity key: motion in the horizontal plane"),
+    }
+    let boundary = match c.joint2() {
+        JointKind::Revolute => {
+            out(
+                "moving boundary (hub capture and release)",
+                "R joint 2: link 2 is clamped at O2",
+            );
+            if n > 0 {
+                "clamped root: u1 = u2 = 0".to_string()
+            } else {
+                "rigid link 2".to_string()
+            }
+        }
+        JointKind::Prismatic => {
+            if n > 0 {
+                included.push("moving hub: nodes with s_k ≤ L2 − d2 clamped, the set changing with d2 (time-dependent boundary condition)".into());
+                "rigid hub at s_h = L2 − d2: nodes inside it clamped".to_string()
+            } else {
+                out(
+                    "moving boundary (hub capture and release)",
+                    "elements = 0: no elastic coordinates to clamp",
+                );
+                "rigid link 2 sliding through the hub".to_string()
+            }
+        }
+    };
+    out(
+        "geometric stiffening",
+        "link2.geometric_stiffening = false: the paper's linear beam",
+    );
+    let mut tasks = vec![];
+    if let Some(t) = &scene.trajectory {
+        tasks.push(format!("trajectory: {t}"));
+    }
+    if let Some(d) = &scene.drive {
+        tasks.push(format!("drive: {d}"));
+    }
+    if let Some(s) = &scene.solver {
+        tasks.push(format!(
+            "grid: T = {} s, m = {} steps (Δt = {} s); ε = {} m, κ = {}, cap {} iterations",
+            s.duration,
+            s.steps,
+            s.dt(),
+            s.epsilon,
+            s.kappa,
+            s.max_iterations
+        ));
+    }
+    Report {
+        scene: scene.source.clone(),
+        configuration: c.name().to_string(),
+        elements: n,
+        dofs: model.dofs(),
+        coordinates: model.dof_names(),
+        element_length: (n > 0).then(|| model.element_length()),
+        boundary,
+        included,
+        left_out,
+        tasks,
+    }
+}
+
+impl Report {
+    /// The report as text, one item a line.
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(s, "scene: {}", self.scene);
+        let _ = writeln!(s, "configuration: {}", self.configuration);
+        let _ = writeln!(
+            s,
+            "coordinates ({}): [{}]",
+            self.dofs,
+            self.coordinates.join(", ")
+        );
+        if let Some(le) = self.element_length {
+            let _ = writeln!(s, "elements: {} of length {le} m", self.elements);
+        } else {
+            let _ = writeln!(s, "elements: 0 (rigid robot)");
+        }
+        let _ = writeln!(s, "boundary: {}", self.boundary);
+        let _ = writeln!(s, "includes:");
+        for t in &self.included {
+            let _ = writeln!(s, "  + {t}");
+        }
+        let _ = writeln!(s, "leaves out:");
+        for t in &self.left_out {
+            let _ = writeln!(s, "  - {}: {}", t.term, t.reason);
+        }
+        for t in &self.tasks {
+            let _ = writeln!(s, "{t}");
+        }
+        s
+    }
+}

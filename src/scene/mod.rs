@@ -1,0 +1,379 @@
+//! Scene files (SPEC §3): the robot, its trajectory or drive, and the solver settings, in TOML.
+//!
+//! A scene states only what it uses. Reading one checks every key: an unknown key, a key the
+//! configuration does not use (β0 in a PR scene), a missing required key, a value of the wrong
+//! type or a non-physical value is a [`SceneError`] whose one-line message names the file and
+//! the full dotted key. TOML integers are accepted wherever a real number is expected.
+//!
+//! Units are SI throughout: m, kg, s, rad, N, N·m.
+//!
+//! # Defaults
+//!
+//! | key | default when absent |
+//! |---|---|
+//! | `link2.geometric_stiffening` | `false` (the paper's linear beam) |
+//! | `joints` (section), `joints.alpha0`, `joints.beta0` | 0 rad |
+//! | `joints.branch` | `"positive"` |
+//! | `damping.alpha`, `damping.beta` | 0 (when `[damping]` is present; absent section: no damping) |
+//! | `damping.joints` | `true` (α·M over all coordinates, the paper's eq. 4) |
+//! | `trajectory.phase` | 0 rad |
+//! | `solver.epsilon` | 1e-6 m |
+//! | `solver.kappa` | 3 |
+//! | `solver.max_iterations` | 60 |
+//! | `solver.integrator` | none (the toolkit's choice) |
+//! | `solver.substeps` | 1 |
+//! | `solver.rho_inf` | 0.9 |
+//! | `solver.step4` | `"rigid-delta"` |
+//! | `initial.qd` | [0, 0] |
+//!
+//! `solver.duration` and `solver.steps` are required whenever `[solver]` is present.
+
+mod error;
+mod reader;
+mod sections;
+
+use std::fmt;
+use std::path::Path;
+
+pub use error::SceneError;
+
+use crate::trajectory::{Drive, Trajectory};
+
+/// The robot's joint types, joint 1 first (SPEC §1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum Configuration {
+    /// revolute–revolute: q = (θ1, θ2)
+    RR,
+    /// revolute–prismatic: q = (θ1, d2), fixed angle β0
+    RP,
+    /// prismatic–revolute: q = (d1, θ2), fixed angle α0
+    PR,
+    /// prismatic–prismatic: q = (d1, d2), fixed angles α0, β0
+    PP,
+}
+
+/// The type of one joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointKind {
+    /// turns about its axis; coordinate θ [rad], generalized force τ [N·m]
+    Revolute,
+    /// slides along its axis; coordinate d [m], generalized force F [N]
+    Prismatic,
+}
+
+impl Configuration {
+    /// All four configurations, in the order the SPEC lists them.
+    pub const ALL: [Configuration; 4] = [
+        Configuration::RR,
+        Configuration::RP,
+        Configuration::PR,
+        Configuration::PP,
+    ];
+
+    /// The type of joint 1.
+    pub fn joint1(self) -> JointKind {
+        match self {
+            Configuration::RR | Configuration::RP => JointKind::Revolute,
+            Configuration::PR | Configuration::PP => JointKind::Prismatic,
+        }
+    }
+
+    /// The type of joint 2.
+    pub fn joint2(self) -> JointKind {
+        match self {
+            Configuration::RR | Configuration::PR => JointKind::Revolute,
+            Configuration::RP | Configuration::PP => JointKind::Prismatic,
+        }
+    }
+
+    /// The name as written in scene files: `"RR"`, `"RP"`, `"PR"` or `"PP"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Configuration::RR => "RR",
+            Configuration::RP => "RP",
+            Configuration::PR => "PR",
+            Configuration::PP => "PP",
+        }
+    }
+
+    /// The configuration of a name as written in scene files (exact, upper case).
+    pub fn from_name(name: &str) -> Option<Configuration> {
+        Configuration::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// Whether the fixed angle α0 (direction of link 1 on a sliding joint 1) is used: PR, PP.
+    pub fn uses_alpha0(self) -> bool {
+        self.joint1() == JointKind::Prismatic
+    }
+
+    /// Whether the fixed angle β0 (slide axis X2 against X1) is used: RP, PP.
+    pub fn uses_beta0(self) -> bool {
+        self.joint2() == JointKind::Prismatic
+    }
+
+    /// Whether the rigid inverse kinematics has two solutions, so that `joints.branch` picks
+    /// one: RR (sign of θ2) and PR (sign of sin(α0 + θ2)). RP and PP have one solution and do
+    /// not take `branch`.
+    pub fn uses_branch(self) -> bool {
+        self.joint2() == JointKind::Revolute
+    }
+}
+
+impl fmt::Display for Configuration {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Which of the two rigid inverse-kinematics solutions to take (SPEC §1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Branch {
+    /// RR: θ2 ≥ 0; PR: sin(α0 + θ2) ≥ 0
+    Positive,
+    /// RR: θ2 < 0; PR: sin(α0 + θ2) < 0
+    Negative,
+}
+
+impl Branch {
+    /// The name as written in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Branch::Positive => "positive",
+            Branch::Negative => "negative",
+        }
+    }
+}
+
+/// `[link1]`: the rigid uniform rod from the joint-1 axis to O1.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Link1 {
+    /// L1: length of link 1 [m], > 0
+    pub length: f64,
+    /// m1: mass of link 1 [kg], ≥ 0
+    pub mass: f64,
+}
+
+/// `[link2]`: the flexible Euler–Bernoulli link.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Link2 {
+    /// L2: length of link 2 [m], > 0
+    pub length: f64,
+    /// m2: mass per length of link 2 [kg/m], > 0
+    pub mass_per_length: f64,
+    /// E: Young's modulus [N/m²], > 0
+    pub youngs_modulus: f64,
+    /// I: second moment of area of the section [m⁴], > 0
+    pub second_moment: f64,
+    /// n: number of finite elements, 0 ≤ n ≤ 400; 0 gives the rigid robot
+    pub elements: usize,
+    /// whether to add the geometric (centrifugal) stiffening of the beam; default `false`,
+    /// the paper's linear beam
+    pub geometric_stiffening: bool,
+}
+
+/// `[payload]`: a point mass at the tip.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Payload {
+    /// mt: payload mass [kg], ≥ 0
+    pub mass: f64,
+}
+
+/// `[joints]`: fixed angles and the inverse-kinematics branch. An angle the configuration does
+/// not use is 0.0; so is one that the scene omits.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Joints {
+    /// α0: angle of link 1 for a prismatic joint 1 (PR, PP) [rad]; default 0
+    pub alpha0: f64,
+    /// β0: angle of the slide axis X2 against X1 for a prismatic joint 2 (RP, PP) [rad];
+    /// default 0
+    pub beta0: f64,
+    /// inverse-kinematics branch (RR, PR); default [`Branch::Positive`]
+    pub branch: Branch,
+}
+
+impl Default for Joints {
+    fn default() -> Self {
+        Joints {
+            alpha0: 0.0,
+            beta0: 0.0,
+            branch: Branch::Positive,
+        }
+    }
+}
+
+/// `[damping]`: Rayleigh damping D = α·M(Q) + β·K (paper eq. 4). A key left out of a present
+/// section is 0 (`alpha`, `beta`) or `true` (`joints`); a scene without the section has no
+/// damping.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Damping {
+    /// α: mass-proportional coefficient [1/s], ≥ 0; default 0
+    pub alpha: f64,
+    /// β: stiffness-proportional coefficient [s], ≥ 0; default 0
+    pub beta: f64,
+    /// whether α·M acts on the joint coordinates too (the paper's reading, default `true`)
+    /// or only on the elastic block (`false`)
+    pub joints: bool,
+}
+
+/// `[solver]`: the time grid and the settings of the inverse solve (SPEC §2).
+///
+/// `duration` and `steps` are required; every other key has the default its field states.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Solver {
+    /// T: duration of the run [s], > 0
+    pub duration: f64,
+    /// m: number of time steps, Δt = T/m; 1 ≤ m ≤ 10⁷
+    pub steps: usize,
+    /// ε: tolerance on the tip error δ [m], > 0; default 1e-6
+    pub epsilon: f64,
+    /// κ: gain of the force update F^U = F^r + κ·ΔF [1], > 0; default 3
+    pub kappa: f64,
+    /// cap on the bisection iterations per step, 1 ≤ cap ≤ 10⁵; default 60
+    pub max_iterations: usize,
+    /// the forward integrator, one of [`Solver::INTEGRATORS`]; default none (the toolkit's
+    /// choice)
+    pub integrator: Option<String>,
+    /// integrator substeps per time step, 1 ≤ substeps ≤ 10⁵; default 1
+    pub substeps: usize,
+    /// ρ∞: spectral radius at infinite frequency of the generalized-α integrator, in [0, 1];
+    /// default 0.9
+    pub rho_inf: f64,
+    /// the reading of the paper's step 4, one of [`Solver::STEP4_READINGS`]; default
+    /// `"rigid-delta"`
+    pub step4: String,
+    /// λ: regularization weight of a horizon (look-ahead) inverse solver [1], ≥ 0; default none
+    pub horizon_lambda: Option<f64>,
+    /// iteration cap of a horizon inverse solver, 1 ≤ cap ≤ 10⁵; default none
+    pub horizon_max_iterations: Option<usize>,
+    /// time before t = 0 over which the joints are pre-actuated [s], ≥ 0; default none
+    pub pre_actuation: Option<f64>,
+}
+
+impl Solver {
+    /// The forward integrators a scene may name in `solver.integrator`.
+    pub const INTEGRATORS: &'static [&'static str] = &["generalized-alpha", "dopri5"];
+    /// The readings of the paper's step 4 a scene may name in `solver.step4`.
+    pub const STEP4_READINGS: &'static [&'static str] = &["rigid-delta"];
+    /// Default ε [m].
+    pub const DEFAULT_EPSILON: f64 = 1e-6;
+    /// Default κ.
+    pub const DEFAULT_KAPPA: f64 = 3.0;
+    /// Default iteration cap.
+    pub const DEFAULT_MAX_ITERATIONS: usize = 60;
+    /// Default ρ∞.
+    pub const DEFAULT_RHO_INF: f64 = 0.9;
+    /// Default step-4 reading.
+    pub const DEFAULT_STEP4: &'static str = "rigid-delta";
+
+    /// A solver over `duration` [s] in `steps` steps with every other setting at its default.
+    pub fn new(duration: f64, steps: usize) -> Solver {
+        Solver {
+            duration,
+            steps,
+            epsilon: Solver::DEFAULT_EPSILON,
+            kappa: Solver::DEFAULT_KAPPA,
+            max_iterations: Solver::DEFAULT_MAX_ITERATIONS,
+            integrator: None,
+            substeps: 1,
+            rho_inf: Solver::DEFAULT_RHO_INF,
+            step4: Solver::DEFAULT_STEP4.to_string(),
+            horizon_lambda: None,
+            horizon_max_iterations: None,
+            pre_actuation: None,
+        }
+    }
+
+    /// Δt = T/m: the time step [s].
+    pub fn dt(&self) -> f64 {
+        self.duration / self.steps as f64
+    }
+
+    /// t_i = i·Δt [s] for i = 0..=m (m + 1 values, the last exactly T).
+    pub fn times(&self) -> impl Iterator<Item = f64> + '_ {
+        (0..=self.steps).map(move |i| {
+            if i == self.steps {
+                self.duration
+            } else {
+                i as f64 * self.dt()
+            }
+        })
+    }
+}
+
+/// `[initial]`: the joint state a forward simulation starts from (elastic coordinates start at
+/// rest at zero).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Initial {
+    /// (q1, q2): joint coordinates [m or rad by joint type]
+    pub q: [f64; 2],
+    /// (q̇1, q̇2): joint rates [m/s or rad/s]; default [0, 0]
+    pub qd: [f64; 2],
+}
+
+/// A scene file, checked and resolved.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Scene {
+    /// the file path (or the name given to [`Scene::from_str`]) that every error names
+    pub source: String,
+    /// the joint types
+    pub configuration: Configuration,
+    /// the rigid link 1
+    pub link1: Link1,
+    /// the flexible link 2
+    pub link2: Link2,
+    /// the tip payload, if any
+    pub payload: Option<Payload>,
+    /// fixed angles and IK branch (defaults when the section is absent)
+    pub joints: Joints,
+    /// Rayleigh damping, if any
+    pub damping: Option<Damping>,
+    /// (gx, gy): gravity in the base frame [m/s²], if any (the default plane is horizontal)
+    pub gravity: Option<[f64; 2]>,
+    /// the desired tip path χ(t), if any
+    pub trajectory: Option<Trajectory>,
+    /// the time grid and inverse-solver settings, if any
+    pub solver: Option<Solver>,
+    /// what drives a forward simulation, if anything
+    pub drive: Option<Drive>,
+    /// the joint state a forward simulation starts from, if given
+    pub initial: Option<Initial>,
+}
+
+impl Scene {
+    /// Reads and checks the scene file at `path`; errors name the path as given.
+    ///
+    /// # Errors
+    /// [`SceneError::Io`] if the file cannot be read, else as [`Scene::from_str`].
+    pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
+        let source = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+            file: reader::printable(&source),
+            message: e.to_string(),
+        })?;
+        Scene::from_str(&text, &source)
+    }
+
+    /// Reads and checks a scene from its TOML `text`; `source` names it in every error
+    /// (a path, or a name such as `"<stdin>"`).
+    ///
+    /// # Errors
+    /// A [`SceneError`] naming `source` and the dotted key for the first problem found: TOML
+    /// syntax, unknown keys (checked first, level by level), missing required keys, wrong
+    /// types, keys the configuration does not use, non-physical values, bad expressions.
+    #[allow(clippy::should_implement_trait)] // takes the source name too, so not `FromStr`
+    pub fn from_str(text: &str, source: &str) -> Result<Scene, SceneError> {
+        sections::scene(text, source)
+    }
+
+    /// The number of elastic coordinates' elements, n (0 for the rigid robot).
+    pub fn elements(&self) -> usize {
+        self.link2.elements
+    }
+
+    /// The payload mass mt [kg] (0 without a payload).
+    pub fn payload_mass(&self) -> f64 {
+        self.payload.as_ref().map_or(0.0, |p| p.mass)
+    }
+}
