@@ -10,7 +10,7 @@ use common::*;
 use flexlink::energy::kinetic_energy;
 use flexlink::kinematics::Geometry;
 use flexlink::model::Model;
-use flexlink::scene::{Configuration, JointKind};
+use flexlink::scene::Configuration;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 

@@ -1,0 +1,205 @@
+//! The command line as a user scripts it (SPEC §4): names, keys, sizes, exit codes, one-line
+//! errors. Numbers are checked against the library's independent reference path.
+
+use flexlink::model::Model;
+use flexlink::scene::Scene;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_flexlink"))
+}
+
+fn paper_scene(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/scenes")
+        .join(name)
+}
+
+fn tmp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexlink-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn run_ok(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn run_err(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    assert!(!out.status.success(), "should fail");
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "one-line error: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+/// The state the tests evaluate: d2 chosen so the hub clamps `clamped` nodes of 5.
+fn state_json(dofs: usize, q2: f64) -> String {
+    let q: Vec<f64> = (0..dofs)
+        .map(|i| match i {
+            0 => 0.4,
+            1 => q2,
+            _ => 0.01 * (i as f64).sin(),
+        })
+        .collect();
+    let qd: Vec<f64> = (0..dofs).map(|i| 0.3 * (i as f64 + 1.0).cos()).collect();
+    serde_json::json!({"q": q, "qd": qd}).to_string()
+}
+
+#[test]
+fn matrices_json_has_spec_keys_and_matches_reference() {
+    for (scene, q2s) in [
+        ("cpr.toml", vec![0.7]),
+        ("crp.toml", vec![0.05, 0.33, 0.48, 0.8]),
+    ] {
+        let path = paper_scene(scene);
+        let model = Model::from_scene(&Scene::from_file(&path).unwrap()).unwrap();
+        for q2 in q2s {
+            let st = tmp(&format!("state-{scene}-{q2}.json"), &state_json(14, q2));
+            let out = run_ok(bin().args(["matrices"]).arg(&path).arg("--state").arg(&st));
+            let v: Value = serde_json::from_str(&out).unwrap();
+            for key in ["dofs", "active", "M", "K", "D", "coriolis", "tip"] {
+                assert!(v.get(key).is_some(), "key {key}");
+            }
+            assert_eq!(v["dofs"].as_array().unwrap().len(), 14);
+            assert_eq!(v["M"].as_array().unwrap().len(), 14);
+            let st_v: Value = serde_json::from_str(&state_json(14, q2)).unwrap();
+            let q: Vec<f64> = serde_json::from_value(st_v["q"].clone()).unwrap();
+            let qd: Vec<f64> = serde_json::from_value(st_v["qd"].clone()).unwrap();
+            let m_ref = model.mass_matrix_reference(&q);
+            let c_ref = model.coriolis_reference(&q, &qd);
+            let m: Vec<Vec<f64>> = serde_json::from_value(v["M"].clone()).unwrap();
+            let c: Vec<f64> = serde_json::from_value(v["coriolis"].clone()).unwrap();
+            let scale = m_ref.abs().max();
+            for i in 0..14 {
+                for k in 0..14 {
+                    assert!((m[i][k] - m_ref[(i, k)]).abs() <= 1e-12 * scale);
+                }
+                assert!((c[i] - c_ref[i]).abs() <= 1e-12 * scale);
+            }
+            // Active set: joints plus the nodes outside the hub (le = 0.16 m).
+            let active: Vec<usize> = serde_json::from_value(v["active"].clone()).unwrap();
+            let clamped_nodes = if scene == "cpr.toml" {
+                1
+            } else {
+                (0..=5)
+                    .filter(|&k| k as f64 * 0.16 <= 0.8 - q2 + 1e-12)
+                    .count()
+            };
+            let mut want = vec![0, 1];
+            want.extend(2 + 2 * clamped_nodes..14);
+            assert_eq!(active, want, "{scene} q2 = {q2}");
+        }
+    }
+}
+
+#[test]
+fn check_lists_included_and_left_out_terms() {
+    let text = run_ok(bin().arg("check").arg(paper_scene("cpr.toml")));
+    for needle in [
+        "PR",
+        "u12",
+        "payload",
+        "Rayleigh",
+        "gravity",
+        "moving boundary",
+    ] {
+        assert!(text.contains(needle), "{needle} in {text}");
+    }
+    let json: Value = serde_json::from_str(&run_ok(
+        bin()
+            .arg("check")
+            .arg(paper_scene("crp.toml"))
+            .arg("--json"),
+    ))
+    .unwrap();
+    assert_eq!(json["configuration"], "RP");
+    assert_eq!(json["dofs"], 14);
+    let rigid = tmp(
+        "rigid.toml",
+        "configuration = \"RR\"\n[link1]\nlength = 0.5\nmass = 1.0\n[link2]\nlength = 0.5\nmass_per_length = 1.0\nyoungs_modulus = 1e9\nsecond_moment = 1e-10\nelements = 0\n",
+    );
+    let json: Value =
+        serde_json::from_str(&run_ok(bin().arg("check").arg(&rigid).arg("--json"))).unwrap();
+    assert_eq!(json["dofs"], 2);
+    let left: Vec<String> = json["left_out"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["term"].as_str().unwrap().to_string())
+        .collect();
+    for term in ["elastic coordinates", "payload", "damping", "gravity"] {
+        assert!(
+            left.iter().any(|t| t.contains(term)),
+            "{term} left out: {left:?}"
+        );
+    }
+}
+
+#[test]
+fn modes_json_ascending_and_hz() {
+    let v: Value =
+        serde_json::from_str(&run_ok(bin().arg("modes").arg(paper_scene("cpr.toml")))).unwrap();
+    let w: Vec<f64> = serde_json::from_value(v["omega"].clone()).unwrap();
+    let hz: Vec<f64> = serde_json::from_value(v["hz"].clone()).unwrap();
+    assert_eq!(w.len(), 10);
+    assert!(w.windows(2).all(|p| p[0] < p[1]));
+    for (a, b) in w.iter().zip(&hz) {
+        assert!((a / std::f64::consts::TAU - b).abs() <= 1e-15 * a);
+    }
+    // RP locked with d2 = 0.8 (all of link 2 out of the hub): 10 modes; at d2 = 0: none.
+    let v: Value = serde_json::from_str(&run_ok(
+        bin()
+            .arg("modes")
+            .arg(paper_scene("crp.toml"))
+            .args(["--q1", "-0.3", "--q2", "0.8"]),
+    ))
+    .unwrap();
+    assert_eq!(v["omega"].as_array().unwrap().len(), 10);
+}
+
+#[test]
+fn bad_input_gives_one_line_errors() {
+    let cpr = paper_scene("cpr.toml");
+    let short = tmp("short.json", "{\"q\":[0,0],\"qd\":[0,0]}");
+    let e = run_err(bin().arg("matrices").arg(&cpr).arg("--state").arg(&short));
+    assert!(e.contains("short.json") && e.contains("expected 14"), "{e}");
+    let nan = tmp("nan.json", &state_json(14, 0.5).replace("0.4", "1e999"));
+    let e = run_err(bin().arg("matrices").arg(&cpr).arg("--state").arg(&nan));
+    assert!(e.contains("nan.json"), "{e}");
+    let out = tmp("out.json", &state_json(14, 0.9));
+    let e = run_err(
+        bin()
+            .arg("matrices")
+            .arg(paper_scene("crp.toml"))
+            .arg("--state")
+            .arg(&out),
+    );
+    assert!(e.contains("leave the hub"), "{e}");
+    let e = run_err(bin().arg("check").arg("/nonexistent/scene.toml"));
+    assert!(e.contains("/nonexistent/scene.toml"), "{e}");
+    let bad = tmp(
+        "bad.toml",
+        &std::fs::read_to_string(&cpr)
+            .unwrap()
+            .replace("length = 0.8", "length = -0.8"),
+    );
+    let e = run_err(bin().arg("check").arg(&bad));
+    assert!(e.contains("bad.toml") && e.contains("link2.length"), "{e}");
+    let e = run_err(bin().arg("rigid").arg(tmp(
+        "notraj.toml",
+        "configuration = \"RR\"\n[link1]\nlength = 0.5\nmass = 1.0\n[link2]\nlength = 0.5\nmass_per_length = 1.0\nyoungs_modulus = 1e9\nsecond_moment = 1e-10\nelements = 0\n",
+    )));
+    assert!(e.contains("[trajectory]"), "{e}");
+}
