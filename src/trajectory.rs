@@ -16,21 +16,21 @@ use crate::expr::Expr;
 pub enum Trajectory {
     /// χ(t) = (cx + r·cos(ω·t + φ), cy + r·sin(ω·t + φ)).
     Circle {
-        /// (cx, cy): centre of the circle [m]
+        /// (cx, cy): centre of the circle \[m\]
         center: [f64; 2],
-        /// r: radius [m], > 0
+        /// r: radius \[m\], > 0
         radius: f64,
-        /// ω: angular rate [rad/s]; negative runs clockwise
+        /// ω: angular rate \[rad/s\]; negative runs clockwise
         omega: f64,
-        /// φ: phase at t = 0 [rad]
+        /// φ: phase at t = 0 \[rad\]
         phase: f64,
     },
-    /// χ(t) = (x(t), y(t)) given as expressions in t [s], giving metres.
+    /// χ(t) = (x(t), y(t)) given as expressions in t \[s\], giving metres.
     Expr {
-        /// x(t) [m]
+        /// x(t) \[m\]
         #[serde(skip)]
         x: Expr,
-        /// y(t) [m]
+        /// y(t) \[m\]
         #[serde(skip)]
         y: Expr,
         /// the source of x(t), as written in the scene
@@ -62,7 +62,7 @@ impl Trajectory {
         })
     }
 
-    /// The tip position χ(t) [m] at time `t` [s], in any num-dual scalar:
+    /// The tip position χ(t) \[m\] at time `t` \[s\], in any num-dual scalar:
     /// χ(t) = (cx + r·cos(ω·t + φ), cy + r·sin(ω·t + φ)) for a circle, (x(t), y(t)) for
     /// expressions.
     pub fn position<D: DualNum<Primitive = f64> + Copy>(&self, t: D) -> [D; 2] {
@@ -83,7 +83,7 @@ impl Trajectory {
         }
     }
 
-    /// (χ [m], χ̇ [m/s], χ̈ [m/s²]) at time `t` [s], by num-dual `Dual2` (no finite differences).
+    /// (χ \[m\], χ̇ \[m/s\], χ̈ \[m/s²\]) at time `t` \[s\], by num-dual `Dual2` (no finite differences).
     pub fn derivatives(&self, t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
         second_derivatives(t, |d| self.position(d))
     }
@@ -110,7 +110,7 @@ impl fmt::Display for Trajectory {
 }
 
 /// What drives the joints of a forward simulation (`[drive]`): either the generalized joint
-/// forces or the joint motions, each as an expression in t [s]. The expressions keep their
+/// forces or the joint motions, each as an expression in t \[s\]. The expressions keep their
 /// source text ([`Expr::source`]).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]
@@ -145,13 +145,13 @@ impl Drive {
         matches!(self, Drive::Forces { .. })
     }
 
-    /// The two values at time `t` [s], in any num-dual scalar.
+    /// The two values at time `t` \[s\], in any num-dual scalar.
     pub fn values<D: DualNum<Primitive = f64> + Copy>(&self, t: D) -> [D; 2] {
         let [a, b] = self.exprs();
         [a.eval(t), b.eval(t)]
     }
 
-    /// (value, first, second time derivative) of both members at time `t` [s], by num-dual.
+    /// (value, first, second time derivative) of both members at time `t` \[s\], by num-dual.
     pub fn derivatives(&self, t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
         second_derivatives(t, |d| self.values(d))
     }

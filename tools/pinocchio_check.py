@@ -152,7 +152,8 @@ def all_scenes(patterns=SCENE_GLOBS) -> list[Scene]:
     stems = [s.stem for s in scenes]
     dup = {s for s in stems if stems.count(s) > 1}
     if dup:
-        raise SystemExit(f"scene stems must be unique (golden/pinocchio/<stem>.json): {sorted(dup)}")
+        raise SystemExit("scene stems must be unique (golden/pinocchio/<stem>.json): "
+                         f"{sorted(dup)}")
     return scenes
 
 
@@ -446,10 +447,6 @@ class Failures:
         self.items.append((scene, column, where, err))
 
 
-def _rel(err, scale):
-    return err / max(scale, TINY)
-
-
 def read_rigid_csv(path: Path):
     with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
@@ -513,11 +510,12 @@ def check_rigid(sc: Scene, robot: PinRobot, flexlink: str, work: Path, fails: Fa
         errs[name] = float(rel.max())
         if errs[name] > REL_TOL:
             i = int(np.argmax(rel))
-            fails.add(sc.stem, name, f"t={t[i]:.6g}", f"rel {rel[i]:.3e} (got {got[i]!r}, "
-                      f"pinocchio {want[i]!r}, scale {scale:.3e})")
+            fails.add(sc.stem, name, f"t={t[i]:.6g}", f"rel {rel[i]:.3e} (flexlink "
+                      f"{float(got[i])!r}, pinocchio {float(want[i])!r}, scale {scale:.3e})")
     if errs["t"] > REL_TOL:
         i = int(np.argmax(np.abs(t - grid)))
-        fails.add(sc.stem, "t", f"row {i}", f"t = {t[i]!r}, expected i*T/m = {grid[i]!r}")
+        fails.add(sc.stem, "t", f"row {i}",
+                  f"t = {float(t[i])!r}, expected i*T/m = {float(grid[i])!r}")
     # Branch and bounds (SPEC §1): RR positive = θ2 ∈ (0, π) (sin θ2 > 0); PR positive =
     # sin(α0 + θ2) > 0; P joint 2: d2 ∈ [0, L2] to within rounding.
     if sc.config in ("RR", "PR"):
@@ -527,14 +525,14 @@ def check_rigid(sc: Scene, robot: PinRobot, flexlink: str, work: Path, fails: Fa
         errs["branch"] = float(len(bad))
         if len(bad):
             fails.add(sc.stem, "branch", f"t={t[bad[0]]:.6g}",
-                      f"q2 = {data[bad[0], 2]!r} is not on the {sc.branch} branch")
+                      f"q2 = {float(data[bad[0], 2])!r} is not on the {sc.branch} branch")
     else:
         tol = 1e-12 * sc.L2
         bad = np.where((data[:, 2] < -tol) | (data[:, 2] > sc.L2 + tol))[0]
         errs["d2_bounds"] = float(len(bad))
         if len(bad):
             fails.add(sc.stem, "d2_bounds", f"t={t[bad[0]]:.6g}",
-                      f"d2 = {data[bad[0], 2]!r} outside [0, {sc.L2}]")
+                      f"d2 = {float(data[bad[0], 2])!r} outside [0, {sc.L2}]")
     return errs
 
 
@@ -714,6 +712,8 @@ def golden_document(sc: Scene) -> dict:
             "tip_acceleration": "J·qdd + Jdot·qd [m/s^2] (Pinocchio classical acceleration)",
         },
         "states_method": GOLDEN_METHOD,
+        "suggested_tolerance": "1e-12 relative to the largest |value| of the same field over "
+                               "this file's states (both sides are exact up to rounding)",
         "states": states,
     }
 

@@ -21,9 +21,12 @@ use num_dual::Dual2_64;
 /// a few ulps of the lengths involved; 1e-10 accepts that and nothing physical.
 pub const BOUND_SLACK: f64 = 1e-10;
 
-/// |det J| below this fraction of the product of its column norms is a singular pose: the rates
-/// would be amplified by more than 1e8, which is no longer a meaningful joint motion.
-pub const SINGULAR_TOL: f64 = 1e-8;
+/// |det J| below this fraction of the product of its column norms is a singular pose (RR
+/// stretched or folded, PR with link 2 along X, RP with d2 = −L1·cos β0, PP with cos(α0+β0) = 0):
+/// the rates would be amplified by more than 10⁶. The closed forms resolve such poses no better
+/// than √(2ε) ≈ 1.5e-8 (acos near ±1), so a smaller threshold could not tell a singular pose
+/// from a regular one.
+pub const SINGULAR_TOL: f64 = 1e-6;
 
 /// Errors of the rigid inverse kinematics, each naming the time and the point.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]

@@ -56,9 +56,9 @@ pub enum Configuration {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum JointKind {
-    /// turns about its axis; coordinate θ [rad], generalized force τ [N·m]
+    /// turns about its axis; coordinate θ \[rad\], generalized force τ \[N·m\]
     Revolute,
-    /// slides along its axis; coordinate d [m], generalized force F [N]
+    /// slides along its axis; coordinate d \[m\], generalized force F \[N\]
     Prismatic,
 }
 
@@ -149,22 +149,22 @@ impl Branch {
 /// `[link1]`: the rigid uniform rod from the joint-1 axis to O1.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Link1 {
-    /// L1: length of link 1 [m], > 0
+    /// L1: length of link 1 \[m\], > 0
     pub length: f64,
-    /// m1: mass of link 1 [kg], ≥ 0
+    /// m1: mass of link 1 \[kg\], ≥ 0
     pub mass: f64,
 }
 
 /// `[link2]`: the flexible Euler–Bernoulli link.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Link2 {
-    /// L2: length of link 2 [m], > 0
+    /// L2: length of link 2 \[m\], > 0
     pub length: f64,
-    /// m2: mass per length of link 2 [kg/m], > 0
+    /// m2: mass per length of link 2 \[kg/m\], > 0
     pub mass_per_length: f64,
-    /// E: Young's modulus [N/m²], > 0
+    /// E: Young's modulus \[N/m²\], > 0
     pub youngs_modulus: f64,
-    /// I: second moment of area of the section [m⁴], > 0
+    /// I: second moment of area of the section \[m⁴\], > 0
     pub second_moment: f64,
     /// n: number of finite elements, 0 ≤ n ≤ 400; 0 gives the rigid robot
     pub elements: usize,
@@ -176,7 +176,7 @@ pub struct Link2 {
 /// `[payload]`: a point mass at the tip.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Payload {
-    /// mt: payload mass [kg], ≥ 0
+    /// mt: payload mass \[kg\], ≥ 0
     pub mass: f64,
 }
 
@@ -184,9 +184,9 @@ pub struct Payload {
 /// not use is 0.0; so is one that the scene omits.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Joints {
-    /// α0: angle of link 1 for a prismatic joint 1 (PR, PP) [rad]; default 0
+    /// α0: angle of link 1 for a prismatic joint 1 (PR, PP) \[rad\]; default 0
     pub alpha0: f64,
-    /// β0: angle of the slide axis X2 against X1 for a prismatic joint 2 (RP, PP) [rad];
+    /// β0: angle of the slide axis X2 against X1 for a prismatic joint 2 (RP, PP) \[rad\];
     /// default 0
     pub beta0: f64,
     /// inverse-kinematics branch (RR, PR); default [`Branch::Positive`]
@@ -208,9 +208,9 @@ impl Default for Joints {
 /// damping.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Damping {
-    /// α: mass-proportional coefficient [1/s], ≥ 0; default 0
+    /// α: mass-proportional coefficient \[1/s\], ≥ 0; default 0
     pub alpha: f64,
-    /// β: stiffness-proportional coefficient [s], ≥ 0; default 0
+    /// β: stiffness-proportional coefficient \[s\], ≥ 0; default 0
     pub beta: f64,
     /// whether α·M acts on the joint coordinates too (the paper's reading, default `true`)
     /// or only on the elastic block (`false`)
@@ -222,13 +222,13 @@ pub struct Damping {
 /// `duration` and `steps` are required; every other key has the default its field states.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Solver {
-    /// T: duration of the run [s], > 0
+    /// T: duration of the run \[s\], > 0
     pub duration: f64,
     /// m: number of time steps, Δt = T/m; 1 ≤ m ≤ 10⁷
     pub steps: usize,
-    /// ε: tolerance on the tip error δ [m], > 0; default 1e-6
+    /// ε: tolerance on the tip error δ \[m\], > 0; default 1e-6
     pub epsilon: f64,
-    /// κ: gain of the force update F^U = F^r + κ·ΔF [1], > 0; default 3
+    /// κ: gain of the force update F^U = F^r + κ·ΔF \[1\], > 0; default 3
     pub kappa: f64,
     /// cap on the bisection iterations per step, 1 ≤ cap ≤ 10⁵; default 60
     pub max_iterations: usize,
@@ -243,11 +243,11 @@ pub struct Solver {
     /// the reading of the paper's step 4, one of [`Solver::STEP4_READINGS`]; default
     /// `"rigid-delta"`
     pub step4: String,
-    /// λ: regularization weight of a horizon (look-ahead) inverse solver [1], ≥ 0; default none
+    /// λ: regularization weight of a horizon (look-ahead) inverse solver \[1\], ≥ 0; default none
     pub horizon_lambda: Option<f64>,
     /// iteration cap of a horizon inverse solver, 1 ≤ cap ≤ 10⁵; default none
     pub horizon_max_iterations: Option<usize>,
-    /// time before t = 0 over which the joints are pre-actuated [s], ≥ 0; default none
+    /// time before t = 0 over which the joints are pre-actuated \[s\], ≥ 0; default none
     pub pre_actuation: Option<f64>,
 }
 
@@ -256,7 +256,7 @@ impl Solver {
     pub const INTEGRATORS: &'static [&'static str] = &["generalized-alpha", "dopri5"];
     /// The readings of the paper's step 4 a scene may name in `solver.step4`.
     pub const STEP4_READINGS: &'static [&'static str] = &["rigid-delta"];
-    /// Default ε [m].
+    /// Default ε \[m\].
     pub const DEFAULT_EPSILON: f64 = 1e-6;
     /// Default κ.
     pub const DEFAULT_KAPPA: f64 = 3.0;
@@ -267,7 +267,7 @@ impl Solver {
     /// Default step-4 reading.
     pub const DEFAULT_STEP4: &'static str = "rigid-delta";
 
-    /// A solver over `duration` [s] in `steps` steps with every other setting at its default.
+    /// A solver over `duration` \[s\] in `steps` steps with every other setting at its default.
     pub fn new(duration: f64, steps: usize) -> Solver {
         Solver {
             duration,
@@ -285,12 +285,12 @@ impl Solver {
         }
     }
 
-    /// Δt = T/m: the time step [s].
+    /// Δt = T/m: the time step \[s\].
     pub fn dt(&self) -> f64 {
         self.duration / self.steps as f64
     }
 
-    /// t_i = i·Δt [s] for i = 0..=m (m + 1 values, the last exactly T).
+    /// t_i = i·Δt \[s\] for i = 0..=m (m + 1 values, the last exactly T).
     pub fn times(&self) -> impl Iterator<Item = f64> + '_ {
         (0..=self.steps).map(move |i| {
             if i == self.steps {
@@ -329,7 +329,7 @@ pub struct Scene {
     pub joints: Joints,
     /// Rayleigh damping, if any
     pub damping: Option<Damping>,
-    /// (gx, gy): gravity in the base frame [m/s²], if any (the default plane is horizontal)
+    /// (gx, gy): gravity in the base frame \[m/s²\], if any (the default plane is horizontal)
     pub gravity: Option<[f64; 2]>,
     /// the desired tip path χ(t), if any
     pub trajectory: Option<Trajectory>,
@@ -372,7 +372,7 @@ impl Scene {
         self.link2.elements
     }
 
-    /// The payload mass mt [kg] (0 without a payload).
+    /// The payload mass mt \[kg\] (0 without a payload).
     pub fn payload_mass(&self) -> f64 {
         self.payload.as_ref().map_or(0.0, |p| p.mass)
     }

@@ -4,6 +4,7 @@
 use flexlink::kinematics::Geometry;
 use flexlink::model::{Model, Rayleigh};
 use flexlink::scene::{Configuration, JointKind};
+use nalgebra::DMatrix;
 use proptest::prelude::*;
 
 /// Relative tolerance for two computations of the same exact quantity in f64 that differ only
@@ -120,5 +121,68 @@ pub fn proptest_config() -> proptest::test_runner::Config {
             .unwrap_or(64),
         failure_persistence: None,
         ..proptest::test_runner::Config::default()
+    }
+}
+
+/// Rigid 2-DOF M and C·q̇ of each configuration, derived by hand (link 2 a uniform rod of mass
+/// mb = m2·L2, a point mass mt at its tip, link 1 a uniform rod).
+pub fn rigid_by_hand(model: &Model, q: [f64; 2], qd: [f64; 2]) -> (DMatrix<f64>, Vec<f64>) {
+    let g = &model.geometry;
+    let (l1, l2, m1, m2) = (g.l1, g.l2, model.m1, model.m2);
+    let mb = m2 * l2;
+    let mt = model.payload.unwrap_or(0.0);
+    match g.configuration {
+        Configuration::RR => {
+            let (c2, s2) = (q[1].cos(), q[1].sin());
+            let m11 = m1 * l1 * l1 / 3.0
+                + mb * (l1 * l1 + l2 * l2 / 3.0 + l1 * l2 * c2)
+                + mt * (l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * c2);
+            let m12 = mb * (l2 * l2 / 3.0 + l1 * l2 * c2 / 2.0) + mt * (l2 * l2 + l1 * l2 * c2);
+            let m22 = mb * l2 * l2 / 3.0 + mt * l2 * l2;
+            let h = l1 * l2 * s2 * (mb / 2.0 + mt);
+            (
+                DMatrix::from_row_slice(2, 2, &[m11, m12, m12, m22]),
+                vec![
+                    -h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]),
+                    h * qd[0] * qd[0],
+                ],
+            )
+        }
+        Configuration::PR => {
+            let phi = g.alpha0 + q[1];
+            let s = mb * l2 / 2.0 + mt * l2;
+            let m11 = m1 + mb + mt;
+            let m12 = s * phi.cos();
+            let m22 = mb * l2 * l2 / 3.0 + mt * l2 * l2;
+            (
+                DMatrix::from_row_slice(2, 2, &[m11, m12, m12, m22]),
+                vec![-s * phi.sin() * qd[1] * qd[1], 0.0],
+            )
+        }
+        Configuration::RP => {
+            let (d2, cb, sb) = (q[1], g.beta0.cos(), g.beta0.sin());
+            let a1 = l2 * (d2 - l2 / 2.0);
+            let a2 = (d2.powi(3) - (d2 - l2).powi(3)) / 3.0;
+            let m11 = m1 * l1 * l1 / 3.0
+                + m2 * (l1 * l1 * l2 + a2 + 2.0 * l1 * cb * a1)
+                + mt * (l1 * l1 + d2 * d2 + 2.0 * l1 * cb * d2);
+            let m12 = (mb + mt) * l1 * sb;
+            let m22 = mb + mt;
+            let p = m2 * (d2 * d2 - (d2 - l2).powi(2) + 2.0 * l1 * cb * l2)
+                + mt * (2.0 * d2 + 2.0 * l1 * cb);
+            (
+                DMatrix::from_row_slice(2, 2, &[m11, m12, m12, m22]),
+                vec![p * qd[0] * qd[1], -0.5 * p * qd[0] * qd[0]],
+            )
+        }
+        Configuration::PP => {
+            let phi = g.alpha0 + g.beta0;
+            let m11 = m1 + mb + mt;
+            let m12 = (mb + mt) * phi.sin();
+            (
+                DMatrix::from_row_slice(2, 2, &[m11, m12, m12, mb + mt]),
+                vec![0.0, 0.0],
+            )
+        }
     }
 }
