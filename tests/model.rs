@@ -4,6 +4,8 @@
 //! the literal num-dual Hessian and eq. 3, central finite differences, the textbook consistent
 //! beam matrices, or rigid 2-DOF models derived by hand below.
 
+#![allow(clippy::needless_range_loop)] // index loops read as the formulas do
+
 mod common;
 
 use common::*;

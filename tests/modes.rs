@@ -5,6 +5,8 @@
 //! ω = β²·√(EI/m2). Roots by bisection on sign changes of a fine scan in βL, here, independently
 //! of the finite-element code.
 
+#![allow(clippy::needless_range_loop)] // index loops read as the formulas do
+
 use flexlink::kinematics::Geometry;
 use flexlink::model::Model;
 use flexlink::modes::natural_frequencies;

@@ -3,6 +3,8 @@
 //! Expected values: forward kinematics, central finite differences of joint motions, the
 //! hand-derived rigid models of `common::rigid_by_hand`, and the gravity potential.
 
+#![allow(clippy::needless_range_loop)] // index loops read as the formulas do
+
 mod common;
 
 use common::*;
