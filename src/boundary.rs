@@ -27,7 +27,7 @@ pub enum Clamp {
     OutOfLink,
 }
 
-/// The clamp for `n` elements of length L2/n at joint coordinate `q2` [rad or m].
+/// The clamp for `n` elements of length L2/n at joint coordinate `q2` \[rad or m\].
 pub fn clamp(geometry: &Geometry, n: usize, q2: f64) -> Clamp {
     match geometry.configuration.joint2() {
         JointKind::Revolute => Clamp::Nodes(1),
@@ -58,7 +58,7 @@ impl Clamp {
         }
     }
 
-    /// Active (unclamped) 0-based indices into Q = [q1, q2, u1, …, u_{2n+2}], ascending.
+    /// Active (unclamped) 0-based indices into Q = \[q1, q2, u1, …, u_{2n+2}\], ascending.
     pub fn active(self, n: usize) -> Vec<usize> {
         let first_free = 2 + 2 * self.clamped_nodes(n);
         let mut a = vec![0, 1];

@@ -16,7 +16,7 @@ use num_dual::Dual;
 /// path's [`crate::model::LINK2_POINTS`], so that agreement also shows that rule to be exact.
 pub const REFERENCE_POINTS: usize = 6;
 
-/// T(Q, Q̇) [J] with `points` Gauss–Legendre points per element of link 2 (and per link 1).
+/// T(Q, Q̇) \[J\] with `points` Gauss–Legendre points per element of link 2 (and per link 1).
 /// `q`, `qd`: length [`Model::dofs`].
 pub fn kinetic_energy<D: Real>(model: &Model, q: &[D], qd: &[D], points: usize) -> D {
     let geo = &model.geometry;

@@ -35,7 +35,7 @@ enum Command {
     Matrices {
         /// The scene file (TOML).
         scene: PathBuf,
-        /// STATE.json: {"q": [2n+4 values], "qd": [2n+4 values]}.
+        /// STATE.json: {"q": \[2n+4 values\], "qd": \[2n+4 values\]}.
         #[arg(long)]
         state: PathBuf,
     },
@@ -43,10 +43,10 @@ enum Command {
     Modes {
         /// The scene file (TOML).
         scene: PathBuf,
-        /// Locked q1 [m or rad] (default: the trajectory's start).
+        /// Locked q1 \[m or rad\] (default: the trajectory's start).
         #[arg(long, allow_negative_numbers = true)]
         q1: Option<f64>,
-        /// Locked q2 [m or rad] (default: the trajectory's start).
+        /// Locked q2 \[m or rad\] (default: the trajectory's start).
         #[arg(long, allow_negative_numbers = true)]
         q2: Option<f64>,
     },

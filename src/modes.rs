@@ -9,7 +9,7 @@
 use crate::model::{Model, ModelError};
 use nalgebra::DMatrix;
 
-/// Natural frequencies ω [rad/s], ascending, with the joints locked at (`q1`, `q2`).
+/// Natural frequencies ω \[rad/s\], ascending, with the joints locked at (`q1`, `q2`).
 /// Empty for the rigid robot or when every node is clamped.
 pub fn natural_frequencies(model: &Model, q1: f64, q2: f64) -> Result<Vec<f64>, ModelError> {
     let n = model.dofs();

@@ -483,7 +483,7 @@ def check_rigid(sc: Scene, robot: PinRobot, flexlink: str, work: Path, fails: Fa
     errs["t"] = np.max(np.abs(t - grid)) / T
     chi, chid, chidd, pos, vel, acc, force = [], [], [], [], [], [], []
     for row in data:
-        ti, q, qd, qdd, f = row[0], row[1:3], row[3:5], row[5:7], row[7:9]
+        ti, q, qd, qdd = row[0], row[1:3], row[3:5], row[5:7]
         c, cd, cdd = sc.trajectory.eval(ti)
         p, v, a = robot.tip_motion(q, qd, qdd)
         fpin = robot.rnea(q, qd, qdd) + sc.joint_alpha * (robot.mass_matrix(q) @ qd)
@@ -705,7 +705,8 @@ def golden_document(sc: Scene) -> dict:
             "nle": "C(q, qd)·qd without gravity = rnea(q, qd, 0) - rnea(q, 0, 0)",
             "gravity": "generalized gravity force rnea(q, 0, 0) (0 without a scene gravity)",
             "rnea": "M·qdd + C·qd + gravity = rnea(q, qd, qdd)",
-            "joint_damping": "alpha·M·qd if the scene damps the joints (damping.joints true), else 0",
+            "joint_damping": "alpha·M·qd if the scene damps the joints (damping.joints true), "
+                             "else 0",
             "tip": "tip position chi(q) [m]",
             "tip_jacobian": "d chi / d q, rows x, y (LOCAL_WORLD_ALIGNED linear part)",
             "tip_velocity": "J·qd [m/s]",

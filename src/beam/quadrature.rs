@@ -4,7 +4,7 @@
 //! degree of each integrand (see [`crate::model`]), so the element integrals are exact, not
 //! approximate.
 
-/// Nodes and weights of the p-point Gauss–Legendre rule on [−1, 1], by Newton's method on the
+/// Nodes and weights of the p-point Gauss–Legendre rule on \[−1, 1\], by Newton's method on the
 /// Legendre polynomial P_p (three-term recurrence), converged to machine precision.
 ///
 /// Returns `(nodes, weights)`, each of length `p`, nodes ascending.
@@ -50,7 +50,7 @@ fn legendre(p: usize, x: f64) -> (f64, f64) {
     (p1, dp)
 }
 
-/// The p-point rule mapped to [0, h]: `(nodes, weights)` with Σ weights = h.
+/// The p-point rule mapped to \[0, h\]: `(nodes, weights)` with Σ weights = h.
 pub fn gauss_legendre_on(p: usize, h: f64) -> (Vec<f64>, Vec<f64>) {
     let (x, w) = gauss_legendre(p);
     (

@@ -1,6 +1,6 @@
 //! Cubic Hermite shape functions of an Euler–Bernoulli beam element.
 //!
-//! On an element of length `le` [m] with local coordinate 0 ≤ x ≤ le and ξ = x/le, the flexural
+//! On an element of length `le` \[m\] with local coordinate 0 ≤ x ≤ le and ξ = x/le, the flexural
 //! displacement is w(x) = N(x)·Q_j, Q_j = (w(0), w'(0), w(le), w'(le)) (paper eq. 6):
 //!
 //! N1 = 1 − 3ξ² + 2ξ³, N2 = le(ξ − 2ξ² + ξ³), N3 = 3ξ² − 2ξ³, N4 = le(ξ³ − ξ²).
@@ -10,7 +10,7 @@
 
 use crate::ad::Real;
 
-/// The four shape functions at local coordinate `x` [m] on an element of length `le` [m].
+/// The four shape functions at local coordinate `x` \[m\] on an element of length `le` \[m\].
 /// Generic in the scalar so that num-dual can differentiate them in `x`.
 #[inline]
 pub fn hermite<D: Real>(x: D, le: f64) -> [D; 4] {
@@ -25,7 +25,7 @@ pub fn hermite<D: Real>(x: D, le: f64) -> [D; 4] {
     ]
 }
 
-/// w(x) = Σ N_k(x) u_k for the element's nodal values `u` = (w, w′, w, w′) [m, rad, m, rad].
+/// w(x) = Σ N_k(x) u_k for the element's nodal values `u` = (w, w′, w, w′) \[m, rad, m, rad\].
 #[inline]
 pub fn deflection<D: Real>(n: &[f64; 4], u: &[D; 4]) -> D {
     u[0] * n[0] + u[1] * n[1] + u[2] * n[2] + u[3] * n[3]

@@ -10,14 +10,14 @@ use super::shape::hermite;
 use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual2_64, hessian};
 
-/// Curvatures N_k″(x) [1/m for k = 1, 3; dimensionless for k = 2, 4] at `x` [m].
+/// Curvatures N_k″(x) \[1/m for k = 1, 3; dimensionless for k = 2, 4\] at `x` \[m\].
 pub fn curvatures(x: f64, le: f64) -> [f64; 4] {
     let n = hermite(Dual2_64::from_re(x).derivative(), le);
     [n[0].v2, n[1].v2, n[2].v2, n[3].v2]
 }
 
-/// Element stiffness K_j [N/m, N, N·m] (4×4) of a beam element of bending stiffness `ei` [N·m²]
-/// and length `le` [m], as ∂²P_j/∂Q_j².
+/// Element stiffness K_j \[N/m, N, N·m\] (4×4) of a beam element of bending stiffness `ei` \[N·m²\]
+/// and length `le` \[m\], as ∂²P_j/∂Q_j².
 pub fn element_stiffness(ei: f64, le: f64) -> SMatrix<f64, 4, 4> {
     let (xs, ws) = gauss_legendre_on(2, le);
     let kappa: Vec<[f64; 4]> = xs.iter().map(|&x| curvatures(x, le)).collect();

@@ -26,11 +26,11 @@ use num_dual::{Dual2_64, DualSVec64};
 /// M(Q), C(Q,Q̇)·Q̇ and G(Q) at one state; sizes `dim model.dofs()`.
 #[derive(Clone, Debug)]
 pub struct Evaluation {
-    /// M(Q) [kg, kg·m, kg·m²].
+    /// M(Q) \[kg, kg·m, kg·m²\].
     pub mass: DMatrix<f64>,
-    /// C(Q,Q̇)·Q̇ [N, N·m].
+    /// C(Q,Q̇)·Q̇ \[N, N·m\].
     pub coriolis: DVector<f64>,
-    /// G(Q) = −∂P_g/∂Q [N, N·m]; zero without gravity.
+    /// G(Q) = −∂P_g/∂Q \[N, N·m\]; zero without gravity.
     pub gravity: DVector<f64>,
 }
 

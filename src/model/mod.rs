@@ -1,18 +1,18 @@
 //! The flexible robot's equations of motion (paper eqs. 2–4, 8–20; SPEC §1).
 //!
-//! M(Q)·Q̈ + C(Q,Q̇)·Q̇ + D·Q̇ + K·Q = F + G(Q), Q = [q1, q2, u1, …, u_{2n+2}] (size 2n+4; size 2
+//! M(Q)·Q̈ + C(Q,Q̇)·Q̇ + D·Q̇ + K·Q = F + G(Q), Q = \[q1, q2, u1, …, u_{2n+2}\] (size 2n+4; size 2
 //! for `elements = 0`, the rigid robot).
 //!
 //! - [`mass`]: M(Q) = ∂²T/∂Q̇² and C·Q̇ (eq. 3) from num-dual differentiation of the kinematics
 //!   inside the kinetic energy, element by element (linear cost in n);
-//! - [`reference`]: the same quantities as the literal num-dual Hessian of T and the literal eq. 3,
+//! - [`reference`](mod@reference): the same quantities as the literal num-dual Hessian of T and the literal eq. 3,
 //!   slow, used to cross-check the fast path;
 //! - K from the AD Hessian of the strain energy ([`crate::beam::stiffness`]);
 //! - D = α·M(Q) + β·K (eq. 4), or α·M restricted to the elastic block (`damping.joints = false`);
 //! - G(Q) = −∂P_g/∂Q, the generalized gravity force, only when the scene sets `gravity`.
 //!
 //! The model holds only what the scene needs: no payload, damping or gravity terms when the
-//! scene has none, no elastic coordinates when `elements = 0` ([`Model::terms`] lists them).
+//! scene has none, no elastic coordinates when `elements = 0` ([`crate::output::check::report`] lists them).
 
 pub mod mass;
 pub mod reference;
@@ -60,9 +60,9 @@ pub enum ModelError {
     /// d2 > L2 on a P joint 2: the link would leave the hub.
     #[error("d2 = {d2} m exceeds L2 = {l2} m: link 2 would leave the hub")]
     OutOfLink {
-        /// d2 [m].
+        /// d2 \[m\].
         d2: f64,
-        /// L2 [m].
+        /// L2 \[m\].
         l2: f64,
     },
     /// A factorization failed in floating point (mathematically impossible, numerically possible
@@ -87,9 +87,9 @@ pub enum ModelError {
 /// Rayleigh damping (eq. 4).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rayleigh {
-    /// α [1/s].
+    /// α \[1/s\].
     pub alpha: f64,
-    /// β [s].
+    /// β \[s\].
     pub beta: f64,
     /// Whether α·M also acts on the joint coordinates (the paper's form, default true).
     pub joints: bool,
@@ -102,23 +102,23 @@ pub struct Model {
     pub geometry: Geometry,
     /// n: number of beam elements of link 2 (0: the rigid robot).
     pub elements: usize,
-    /// m1: mass of link 1 [kg].
+    /// m1: mass of link 1 \[kg\].
     pub m1: f64,
-    /// m2: mass per length of link 2 [kg/m].
+    /// m2: mass per length of link 2 \[kg/m\].
     pub m2: f64,
-    /// E·I: bending stiffness of link 2 [N·m²].
+    /// E·I: bending stiffness of link 2 \[N·m²\].
     pub ei: f64,
-    /// mt: payload mass [kg], `None` when the scene has none.
+    /// mt: payload mass \[kg\], `None` when the scene has none.
     pub payload: Option<f64>,
     /// Rayleigh damping, `None` when the scene has none.
     pub damping: Option<Rayleigh>,
-    /// Gravity (gx, gy) [m/s²], `None` when the scene sets none.
+    /// Gravity (gx, gy) \[m/s²\], `None` when the scene sets none.
     pub gravity: Option<[f64; 2]>,
-    /// K: global stiffness matrix [(2n+4)×(2n+4)], zero in the joint rows and columns.
+    /// K: global stiffness matrix \[(2n+4)×(2n+4)\], zero in the joint rows and columns.
     pub stiffness: DMatrix<f64>,
-    /// Link-2 quadrature on one element: points x [m], weights [m], shape values N(x).
+    /// Link-2 quadrature on one element: points x \[m\], weights \[m\], shape values N(x).
     pub(crate) quad2: Vec<(f64, f64, [f64; 4])>,
-    /// Link-1 quadrature: points σ [m] and weights [m].
+    /// Link-1 quadrature: points σ \[m\] and weights \[m\].
     pub(crate) quad1: Vec<(f64, f64)>,
 }
 
@@ -238,7 +238,7 @@ impl Model {
         )
     }
 
-    /// le = L2/n: element length [m] (L2 for n = 0).
+    /// le = L2/n: element length \[m\] (L2 for n = 0).
     pub fn element_length(&self) -> f64 {
         self.geometry.l2 / self.elements.max(1) as f64
     }
@@ -322,7 +322,7 @@ impl Model {
         out
     }
 
-    /// The tip χ [m] (paper eq. 7 at j = n, x = le), deflection included.
+    /// The tip χ \[m\] (paper eq. 7 at j = n, x = le), deflection included.
     pub fn tip(&self, q: &[f64]) -> [f64; 2] {
         let g = &self.geometry;
         let f = g.link2_frame(q[0], q[1]);
@@ -334,14 +334,14 @@ impl Model {
         g.link2_point(&f, q[1], g.l2, w)
     }
 
-    /// Elastic potential energy ½ uᵀK u [J] plus the gravity potential where the scene sets it.
+    /// Elastic potential energy ½ uᵀK u \[J\] plus the gravity potential where the scene sets it.
     pub fn potential_energy(&self, q: &[f64]) -> f64 {
         let qv = DVector::from_column_slice(q);
         let elastic = 0.5 * qv.dot(&(&self.stiffness * &qv));
         elastic + self.gravity_potential(q)
     }
 
-    /// P_g = −Σ m·g·r over link 1, link 2 and the payload [J]; 0 without gravity.
+    /// P_g = −Σ m·g·r over link 1, link 2 and the payload \[J\]; 0 without gravity.
     pub fn gravity_potential(&self, q: &[f64]) -> f64 {
         let Some(gv) = self.gravity else {
             return 0.0;

@@ -28,7 +28,7 @@ pub struct Report {
     pub dofs: usize,
     /// Names of the coordinates of Q, in order.
     pub coordinates: Vec<String>,
-    /// le = L2/n [m] (null for n = 0).
+    /// le = L2/n \[m\] (null for n = 0).
     pub element_length: Option<f64>,
     /// The boundary condition of link 2.
     pub boundary: String,

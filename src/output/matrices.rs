@@ -3,13 +3,13 @@
 use crate::model::{Model, ModelError};
 use serde::{Deserialize, Serialize};
 
-/// STATE.json: `{"q": [2n+4 values], "qd": [2n+4 values]}`.
+/// STATE.json: `{"q": \[2n+4 values\], "qd": \[2n+4 values\]}`.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct State {
-    /// Q [m, rad].
+    /// Q \[m, rad\].
     pub q: Vec<f64>,
-    /// Q̇ [m/s, rad/s].
+    /// Q̇ \[m/s, rad/s\].
     pub qd: Vec<f64>,
 }
 
@@ -32,7 +32,7 @@ pub struct Matrices {
     pub d: Vec<Vec<f64>>,
     /// C(Q,Q̇)·Q̇.
     pub coriolis: Vec<f64>,
-    /// The tip χ [m].
+    /// The tip χ \[m\].
     pub tip: [f64; 2],
 }
 
@@ -44,7 +44,7 @@ fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
 
 /// The matrices of `model` at `state`.
 ///
-/// For the rigid robot (n = 0) Q = [q1, q2]; a state of the degenerate size 2n+4 = 4 is accepted
+/// For the rigid robot (n = 0) Q = \[q1, q2\]; a state of the degenerate size 2n+4 = 4 is accepted
 /// too, its u1, u2 clamped and with zero rows and columns.
 pub fn matrices(model: &Model, state: &State) -> Result<Matrices, ModelError> {
     let padded = model.elements == 0 && state.q.len() == 4 && state.qd.len() == 4;

@@ -35,11 +35,11 @@ pub enum IkError {
     /// The point is outside the workspace.
     #[error("t = {t} s: point ({x}, {y}) m is outside the workspace: {reason}")]
     OutsideWorkspace {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
-        /// x [m].
+        /// x \[m\].
         x: f64,
-        /// y [m].
+        /// y \[m\].
         y: f64,
         /// Why.
         reason: String,
@@ -49,11 +49,11 @@ pub enum IkError {
         "t = {t} s: point ({x}, {y}) m is a singular pose ({reason}); joint rates are undefined"
     )]
     Singular {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
-        /// x [m].
+        /// x \[m\].
         x: f64,
-        /// y [m].
+        /// y \[m\].
         y: f64,
         /// Which singularity.
         reason: String,
@@ -61,7 +61,7 @@ pub enum IkError {
     /// The trajectory gave a non-finite point.
     #[error("t = {t} s: the trajectory is not finite there ({x}, {y})")]
     NonFinite {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
         /// x.
         x: f64,
@@ -70,7 +70,7 @@ pub enum IkError {
     },
 }
 
-/// Joint positions, rates and accelerations [m or rad, /s, /s²].
+/// Joint positions, rates and accelerations \[m or rad, /s, /s²\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointState {
     /// (q1, q2).
@@ -81,7 +81,7 @@ pub struct JointState {
     pub qdd: [f64; 2],
 }
 
-/// The joint coordinates that put the rigid tip at `p` [m] (time `t` [s] is for messages only).
+/// The joint coordinates that put the rigid tip at `p` \[m\] (time `t` \[s\] is for messages only).
 pub fn inverse_kinematics(
     geo: &Geometry,
     branch: Branch,
@@ -175,7 +175,7 @@ fn check_d2(d2: f64, l2: f64, t: f64, x: f64, y: f64) -> Result<(), IkError> {
     Ok(())
 }
 
-/// q, q̇, q̈ for the tip at `p` with velocity `v` and acceleration `a` [m, m/s, m/s²].
+/// q, q̇, q̈ for the tip at `p` with velocity `v` and acceleration `a` \[m, m/s, m/s²\].
 pub fn joint_state(
     geo: &Geometry,
     branch: Branch,

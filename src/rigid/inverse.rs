@@ -10,10 +10,10 @@ use crate::scene::Branch;
 use crate::trajectory::Trajectory;
 use nalgebra::{Matrix2, Vector2};
 
-/// One row of `flexlink rigid`: time [s], joint state and joint forces [N or N·m].
+/// One row of `flexlink rigid`: time \[s\], joint state and joint forces \[N or N·m\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RigidRow {
-    /// t [s].
+    /// t \[s\].
     pub t: f64,
     /// Joint state at t.
     pub state: JointState,
