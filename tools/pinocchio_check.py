@@ -640,6 +640,17 @@ def cmd_check(args) -> int:
         return 2
     scenes = select(args)
     fails = Failures()
+    if not args.no_selftest:
+        # the reference itself first: a wrong Pinocchio model must not pass or fail flexlink
+        print("== selftest (Pinocchio model vs SymPy Lagrangian, closed forms, FD)")
+        if cmd_selftest(args) != 0:
+            fails.add("selftest", "pinocchio-model", "-", "the Pinocchio model failed its selftest")
+        print("== golden/pinocchio up to date")
+        for sc in scenes:
+            problem = golden_stale(sc)
+            if problem:
+                fails.add(sc.stem, "golden", GOLDEN_DIR, problem)
+        print("== flexlink against Pinocchio")
     with tempfile.TemporaryDirectory(prefix="flexlink-pin-") as tmp:
         work = Path(args.keep) if args.keep else Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
@@ -656,8 +667,8 @@ def cmd_check(args) -> int:
             print(f"{status} {sc.rel} [{sc.config}] {cols}")
     for scene, column, where, err in fails.items:
         print(f"FAIL {scene}: column {column} at {where}: {err}", file=sys.stderr)
-    n_ok = len(scenes) - len({f[0] for f in fails.items})
-    print(f"{n_ok} passed, {len(scenes) - n_ok} failed")
+    failed = {f[0] for f in fails.items} & {sc.stem for sc in scenes}
+    print(f"{len(scenes) - len(failed)} passed, {len(failed)} failed")
     return 1 if fails.items else 0
 
 
@@ -717,6 +728,27 @@ def golden_document(sc: Scene) -> dict:
                                "this file's states (both sides are exact up to rounding)",
         "states": states,
     }
+
+
+# keys of a golden document that may differ between two runs of the same code on the same data
+GOLDEN_VOLATILE = ("generated",)
+
+
+def golden_stale(sc: Scene) -> str | None:
+    """None if golden/pinocchio/<stem>.json equals what `golden` writes now (the date aside)."""
+    path = REPO / GOLDEN_DIR / f"{sc.stem}.json"
+    if not path.is_file():
+        return f"{path.relative_to(REPO)} is missing: run `pinocchio_check.py golden`"
+    have = json.loads(path.read_text())
+    want = json.loads(json.dumps(golden_document(sc)))
+    for key in GOLDEN_VOLATILE:
+        have.pop(key, None)
+        want.pop(key, None)
+    if have != want:
+        diff = sorted(k for k in set(have) | set(want) if have.get(k) != want.get(k))
+        return (f"{path.relative_to(REPO)} differs from a fresh `golden` run in {diff}: "
+                "regenerate it (and give the reason in the commit)")
+    return None
 
 
 def cmd_golden(args) -> int:
@@ -951,6 +983,8 @@ def main(argv=None) -> int:
                     help="only this scene file (repeatable); default golden/scenes/*.toml and "
                          "golden/scenes/pinocchio/*.toml")
     ap.add_argument("--keep", help="check: keep flexlink's CSV/JSON outputs in this folder")
+    ap.add_argument("--no-selftest", action="store_true",
+                    help="check: skip the selftest and the golden-freshness test")
     args = ap.parse_args(argv)
     return {"check": cmd_check, "golden": cmd_golden, "selftest": cmd_selftest,
             "workspace": cmd_workspace}[args.command](args)
