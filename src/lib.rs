@@ -4,12 +4,15 @@
 pub mod ad;
 pub mod beam;
 pub mod boundary;
+pub mod dynamics;
 pub mod energy;
 pub mod expr;
+pub mod integrate;
 pub mod kinematics;
 pub mod model;
 pub mod modes;
 pub mod output;
 pub mod rigid;
 pub mod scene;
+pub mod simulate;
 pub mod trajectory;

@@ -50,6 +50,20 @@ enum Command {
         #[arg(long, allow_negative_numbers = true)]
         q2: Option<f64>,
     },
+    /// Forward dynamics on the solver grid, as CSV.
+    Simulate {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Joint forces: CSV with columns t,f1,f2 (more allowed); overrides the scene's drive.
+        #[arg(long)]
+        forces: Option<PathBuf>,
+        /// How to read --forces between rows: `hold` (row i over (t_{i-1}, t_i], default) or `linear`.
+        #[arg(long, default_value = "hold", value_parser = ["hold", "linear"])]
+        interp: String,
+        /// Output CSV (default: stdout).
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+    },
     /// Rigid inverse kinematics and inverse dynamics on the solver grid, as CSV.
     Rigid {
         /// The scene file (TOML).
@@ -75,6 +89,99 @@ fn write_out(output: Option<&Path>, text: &str) -> Result<()> {
             r => Ok(r?),
         },
     }
+}
+
+fn progress_bar(len: usize) -> indicatif::ProgressBar {
+    // Hidden automatically when stderr is not a terminal.
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(len as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps {elapsed}")
+    {
+        bar.set_style(style);
+    }
+    bar
+}
+
+fn simulate(
+    scene: &Path,
+    forces: Option<&Path>,
+    linear: bool,
+    output: Option<&Path>,
+) -> Result<()> {
+    use flexlink::simulate::{Grid, JointDrive, Simulation, forces::ForceInput};
+    use flexlink::trajectory::Drive;
+    let (s, m) = load(scene)?;
+    let solver = s.solver.as_ref().ok_or_else(|| {
+        anyhow!(
+            "{}: `flexlink simulate` needs a [solver] section (duration, steps)",
+            s.source
+        )
+    })?;
+    let drive = match (forces, &s.drive) {
+        (Some(p), _) => JointDrive::Forces(ForceInput::from_csv(p, linear)?),
+        (None, Some(Drive::Forces { f1, f2 })) => {
+            JointDrive::Forces(ForceInput::Expr([f1.clone(), f2.clone()]))
+        }
+        (None, Some(Drive::Motion { q1, q2 })) => JointDrive::Motion([q1.clone(), q2.clone()]),
+        (None, None) => JointDrive::Forces(ForceInput::Zero),
+    };
+    let (q0, qd0) = match (&s.initial, &s.trajectory) {
+        (Some(i), _) => (i.q, i.qd),
+        (None, Some(t)) => {
+            let st = flexlink::rigid::joint_state(&m.geometry, s.joints.branch, 0.0, {
+                let (p, v, a) = t.derivatives(0.0);
+                [p, v, a]
+            })
+            .map_err(|e| anyhow!("{}: trajectory start: {e}", s.source))?;
+            (st.q, st.qd)
+        }
+        (None, None) => ([0.0; 2], [0.0; 2]),
+    };
+    let grid = Grid {
+        duration: solver.duration,
+        steps: solver.steps,
+        substeps: solver.substeps,
+    };
+    let mut stepper = flexlink::integrate::Method::from_solver(solver).stepper();
+    let bar = progress_bar(grid.steps);
+    let outcome = Simulation::new(&m, &drive).run(stepper.as_mut(), grid, q0, qd0, &mut |i| {
+        bar.set_position(i as u64)
+    });
+    bar.finish_and_clear();
+    let mut csv = String::from("t,q1,q2,q1d,q2d,f1,f2,tip_x,tip_y,w_tip,slope_tip,energy\n");
+    for r in &outcome.rows {
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.t,
+            r.q[0],
+            r.q[1],
+            r.qd[0],
+            r.qd[1],
+            r.f[0],
+            r.f[1],
+            r.tip[0],
+            r.tip[1],
+            r.w_tip,
+            r.slope_tip,
+            r.energy
+        ));
+    }
+    write_out(output, &csv)?;
+    for w in &outcome.warnings {
+        eprintln!("flexlink: warning: {}: {w}", s.source);
+    }
+    if let Some(e) = outcome.failure {
+        return Err(anyhow!(
+            "{}: {e} ({} of {} steps written)",
+            s.source,
+            outcome.rows.len() - 1,
+            grid.steps
+        ));
+    }
+    Ok(())
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -113,6 +220,19 @@ fn run(cli: Cli) -> Result<()> {
             let w = natural_frequencies(&m, q1, q2).map_err(|e| anyhow!("{}: {e}", s.source))?;
             let hz: Vec<f64> = w.iter().map(|w| w / std::f64::consts::TAU).collect();
             println!("{}", serde_json::json!({"omega": w, "hz": hz}));
+        }
+        Command::Simulate {
+            scene,
+            forces,
+            interp,
+            output,
+        } => {
+            simulate(
+                &scene,
+                forces.as_deref(),
+                interp == "linear",
+                output.as_deref(),
+            )?;
         }
         Command::Rigid { scene, output } => {
             let (s, m) = load(&scene)?;

@@ -103,7 +103,7 @@ fn rigid_model_matches_pinocchio_golden() {
             );
             let tj = model
                 .geometry
-                .rigid_tip(seed::<2>(q[0], 0), seed::<2>(q[1], 1));
+                .rigid_tip(seed::<2, _>(q[0], 0), seed::<2, _>(q[1], 1));
             for r in 0..2 {
                 for c in 0..2 {
                     let want = st["tip_jacobian"][r][c].as_f64().unwrap();

@@ -18,54 +18,51 @@
 //! My & Bien (2020), eqs. 3, 8–10, 16–17.
 
 use super::Model;
-use crate::ad::{constant, partial, seed};
+use crate::ad::{Real, constant, partial, seed};
 use crate::beam::shape::deflection;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
-use num_dual::{Dual2_64, DualSVec64};
+use num_dual::{Dual2, DualSVec};
 
-/// M(Q), C(Q,Q̇)·Q̇ and G(Q) at one state; sizes `dim model.dofs()`.
+/// M(Q), C(Q,Q̇)·Q̇ and G(Q) at one state; sizes `dim model.dofs()`. Generic in the scalar so
+/// that num-dual can differentiate the equations of motion themselves (the implicit
+/// integrator's Newton matrix); `f64` everywhere else.
 #[derive(Clone, Debug)]
-pub struct Evaluation {
+pub struct Evaluation<T: Real = f64> {
     /// M(Q) \[kg, kg·m, kg·m²\].
-    pub mass: DMatrix<f64>,
+    pub mass: DMatrix<T>,
     /// C(Q,Q̇)·Q̇ \[N, N·m\].
-    pub coriolis: DVector<f64>,
+    pub coriolis: DVector<T>,
     /// G(Q) = −∂P_g/∂Q \[N, N·m\]; zero without gravity.
-    pub gravity: DVector<f64>,
+    pub gravity: DVector<T>,
 }
 
-impl Evaluation {
+impl<T: Real> Evaluation<T> {
     /// Zeroed storage for a model with `dofs` coordinates.
-    pub fn zeros(dofs: usize) -> Evaluation {
+    pub fn zeros(dofs: usize) -> Evaluation<T> {
+        let z = T::from(0.0);
         Evaluation {
-            mass: DMatrix::zeros(dofs, dofs),
-            coriolis: DVector::zeros(dofs),
-            gravity: DVector::zeros(dofs),
+            mass: DMatrix::from_element(dofs, dofs, z),
+            coriolis: DVector::from_element(dofs, z),
+            gravity: DVector::from_element(dofs, z),
         }
     }
 }
 
-type D6 = DualSVec64<6>;
-
 /// One quadrature point's contribution μ·(JᵀJ, Jᵀa, Jᵀg) to an element's local blocks.
 #[inline]
-fn add_point(
-    r: &[D6; 2],
-    a: [f64; 2],
+fn add_point<T: Real>(
+    r: &[DualSVec<T, 6>; 2],
+    a: [T; 2],
     mu: f64,
     g: [f64; 2],
-    m6: &mut SMatrix<f64, 6, 6>,
-    c6: &mut SVector<f64, 6>,
-    g6: &mut SVector<f64, 6>,
+    m6: &mut SMatrix<T, 6, 6>,
+    c6: &mut SVector<T, 6>,
+    g6: &mut SVector<T, 6>,
 ) {
-    let mut jx = [0.0; 6];
-    let mut jy = [0.0; 6];
-    for k in 0..6 {
-        jx[k] = partial(&r[0], k);
-        jy[k] = partial(&r[1], k);
-    }
+    let jx: [T; 6] = std::array::from_fn(|k| partial(&r[0], k));
+    let jy: [T; 6] = std::array::from_fn(|k| partial(&r[1], k));
     for c in 0..6 {
-        let (xc, yc) = (mu * jx[c], mu * jy[c]);
+        let (xc, yc) = (jx[c] * mu, jy[c] * mu);
         for b in c..6 {
             m6[(b, c)] += xc * jx[b] + yc * jy[b];
         }
@@ -76,7 +73,8 @@ fn add_point(
 
 /// Calls `f(i, k)` for every entry of M's sparsity pattern (size `n`): rows and columns 0 and 1,
 /// and |i − k| ≤ 3 among the elastic coordinates. O(n) entries.
-fn for_each_in_pattern(n: usize, mut f: impl FnMut(usize, usize)) {
+#[inline(always)]
+pub(crate) fn for_each_in_pattern(n: usize, mut f: impl FnMut(usize, usize)) {
     for i in 0..n {
         for k in 0..n.min(2) {
             f(i, k);
@@ -99,43 +97,42 @@ impl Model {
     /// rows and columns (the boundary conditions remove them later). `out` must come from
     /// [`Evaluation::zeros`] and only ever be filled here: entries outside M's sparsity pattern
     /// are left untouched (zero).
-    pub fn evaluate_into(&self, q: &[f64], qd: &[f64], out: &mut Evaluation) {
+    pub fn evaluate_into<T: Real>(&self, q: &[T], qd: &[T], out: &mut Evaluation<T>) {
+        let zero = T::from(0.0);
         // M's pattern is the joint rows and columns plus the band |i − k| ≤ 3 of the elastic
         // block; only it is zeroed and written (entries outside stay zero), so the cost stays
         // linear in n.
-        for_each_in_pattern(out.mass.nrows(), |i, k| out.mass[(i, k)] = 0.0);
-        out.coriolis.fill(0.0);
-        out.gravity.fill(0.0);
+        for_each_in_pattern(out.mass.nrows(), |i, k| out.mass[(i, k)] = zero);
+        out.coriolis.fill(zero);
+        out.gravity.fill(zero);
         let geo = &self.geometry;
         let elastic = self.elements > 0;
         let gv = self.gravity.unwrap_or([0.0, 0.0]);
         let le = self.element_length();
 
         // Frame of link 2: depends on (q1, q2) only, shared by every element.
-        let (q1j, q2j) = (seed::<6>(q[0], 0), seed::<6>(q[1], 1));
+        let (q1j, q2j) = (seed::<6, _>(q[0], 0), seed::<6, _>(q[1], 1));
         let frame_j = geo.link2_frame(q1j, q2j);
-        let (q1a, q2a) = (
-            Dual2_64::new(q[0], qd[0], 0.0),
-            Dual2_64::new(q[1], qd[1], 0.0),
-        );
+        let (q1a, q2a) = (Dual2::new(q[0], qd[0], zero), Dual2::new(q[1], qd[1], zero));
         let frame_a = geo.link2_frame(q1a, q2a);
 
         let segments = self.elements.max(1);
         for j in 1..=segments {
-            let (uj, ua): ([D6; 4], [Dual2_64; 4]) = if elastic {
+            let (uj, ua): ([DualSVec<T, 6>; 4], [Dual2<T>; 4]) = if elastic {
                 let o = 2 * j;
                 (
-                    std::array::from_fn(|k| seed::<6>(q[o + k], 2 + k)),
-                    std::array::from_fn(|k| Dual2_64::new(q[o + k], qd[o + k], 0.0)),
+                    std::array::from_fn(|k| seed::<6, _>(q[o + k], 2 + k)),
+                    std::array::from_fn(|k| Dual2::new(q[o + k], qd[o + k], zero)),
                 )
             } else {
-                ([constant::<6>(0.0); 4], [Dual2_64::from(0.0); 4])
+                ([constant::<6, _>(zero); 4], [Dual2::from_re(zero); 4])
             };
-            let mut m6 = SMatrix::<f64, 6, 6>::zeros();
-            let mut c6 = SVector::<f64, 6>::zeros();
-            let mut g6 = SVector::<f64, 6>::zeros();
+            let mut m6 = SMatrix::<T, 6, 6>::from_element(zero);
+            let mut c6 = SVector::<T, 6>::from_element(zero);
+            let mut g6 = SVector::<T, 6>::from_element(zero);
             let mut point = |s: f64, nn: &[f64; 4], mu: f64| {
                 let rj = geo.link2_point(&frame_j, q2j, s, deflection(nn, &uj));
+                // (the Dual2 along Q̇ gives a_c in its second-derivative part)
                 let ra = geo.link2_point(&frame_a, q2a, s, deflection(nn, &ua));
                 add_point(&rj, [ra[0].v2, ra[1].v2], mu, gv, &mut m6, &mut c6, &mut g6);
             };
@@ -149,7 +146,11 @@ impl Model {
             let k = if elastic { 6 } else { 2 };
             for c in 0..k {
                 for b in c..k {
-                    out.mass[(idx[b], idx[c])] += m6[(b, c)];
+                    let v = m6[(b, c)];
+                    out.mass[(idx[b], idx[c])] += v;
+                    if b != c {
+                        out.mass[(idx[c], idx[b])] += v;
+                    }
                 }
                 out.coriolis[idx[c]] += c6[c];
                 out.gravity[idx[c]] += g6[c];
@@ -158,35 +159,62 @@ impl Model {
 
         // Link 1, a rigid uniform rod of mass m1 from the joint-1 axis to O1.
         if self.m1 > 0.0 {
-            let q1s = seed::<1>(q[0], 0);
+            let q1s = seed::<1, _>(q[0], 0);
             for &(sigma, w) in &self.quad1 {
                 let mu = self.m1 / geo.l1 * w;
                 let r = geo.link1_point(q1s, sigma);
                 let ra = geo.link1_point(q1a, sigma);
                 let (jx, jy) = (partial(&r[0], 0), partial(&r[1], 0));
-                out.mass[(0, 0)] += mu * (jx * jx + jy * jy);
-                out.coriolis[0] += mu * (jx * ra[0].v2 + jy * ra[1].v2);
-                out.gravity[0] += mu * (jx * gv[0] + jy * gv[1]);
+                out.mass[(0, 0)] += (jx * jx + jy * jy) * mu;
+                // (diagonal entry: no mirror needed)
+                out.coriolis[0] += (jx * ra[0].v2 + jy * ra[1].v2) * mu;
+                out.gravity[0] += (jx * gv[0] + jy * gv[1]) * mu;
             }
         }
+    }
 
-        // Symmetrize: only the lower triangle was accumulated.
-        for_each_in_pattern(out.mass.nrows(), |i, k| {
-            if k > i {
-                out.mass[(i, k)] = out.mass[(k, i)];
+    /// The element mass matrix M_j (paper eqs. 8–10): the contribution of link-2 element `j`
+    /// (1-based, 1 ≤ j ≤ n) alone, over Q_jg = (q1, q2, u_{2j−1}, u_{2j}, u_{2j+1}, u_{2j+2}),
+    /// at state `q` (length [`Model::dofs`]). Same AD route as [`Model::evaluate_into`]; no
+    /// link 1, no payload.
+    pub fn element_mass_matrix(&self, j: usize, q: &[f64]) -> SMatrix<f64, 6, 6> {
+        let geo = &self.geometry;
+        let le = self.element_length();
+        let frame = geo.link2_frame(seed::<6, _>(q[0], 0), seed::<6, _>(q[1], 1));
+        let q2 = seed::<6, _>(q[1], 1);
+        let o = 2 * j;
+        let u: [DualSVec<f64, 6>; 4] = std::array::from_fn(|k| seed::<6, _>(q[o + k], 2 + k));
+        let mut m6 = SMatrix::<f64, 6, 6>::zeros();
+        let (mut c6, mut g6) = (SVector::zeros(), SVector::zeros());
+        for (x, w, nn) in &self.quad2 {
+            let r = geo.link2_point(&frame, q2, (j - 1) as f64 * le + x, deflection(nn, &u));
+            add_point(
+                &r,
+                [0.0, 0.0],
+                self.m2 * w,
+                [0.0, 0.0],
+                &mut m6,
+                &mut c6,
+                &mut g6,
+            );
+        }
+        for c in 0..6 {
+            for b in c + 1..6 {
+                m6[(c, b)] = m6[(b, c)];
             }
-        });
+        }
+        m6
     }
 
     /// M(Q), C·Q̇ and G at (`q`, `qd`).
-    pub fn evaluate(&self, q: &[f64], qd: &[f64]) -> Evaluation {
+    pub fn evaluate<T: Real>(&self, q: &[T], qd: &[T]) -> Evaluation<T> {
         let mut out = Evaluation::zeros(self.dofs());
         self.evaluate_into(q, qd, &mut out);
         out
     }
 
     /// M(Q) alone.
-    pub fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
-        self.evaluate(q, &vec![0.0; q.len()]).mass
+    pub fn mass_matrix<T: Real>(&self, q: &[T]) -> DMatrix<T> {
+        self.evaluate(q, &vec![T::from(0.0); q.len()]).mass
     }
 }

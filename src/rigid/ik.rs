@@ -183,7 +183,7 @@ pub fn joint_state(
     [p, v, a]: [[f64; 2]; 3],
 ) -> Result<JointState, IkError> {
     let q = inverse_kinematics(geo, branch, t, p)?;
-    let tip = geo.rigid_tip(seed::<2>(q[0], 0), seed::<2>(q[1], 1));
+    let tip = geo.rigid_tip(seed::<2, _>(q[0], 0), seed::<2, _>(q[1], 1));
     let j = [
         [partial(&tip[0], 0), partial(&tip[0], 1)],
         [partial(&tip[1], 0), partial(&tip[1], 1)],

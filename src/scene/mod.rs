@@ -247,13 +247,17 @@ pub struct Solver {
     pub horizon_lambda: Option<f64>,
     /// iteration cap of a horizon inverse solver, 1 ≤ cap ≤ 10⁵; default none
     pub horizon_max_iterations: Option<usize>,
+    /// relative tolerance of the explicit integrators (`dopri5`, `dop853`), > 0; default 1e-10
+    pub rtol: f64,
+    /// absolute tolerance of the explicit integrators, > 0; default 1e-12
+    pub atol: f64,
     /// time before t = 0 over which the joints are pre-actuated \[s\], ≥ 0; default none
     pub pre_actuation: Option<f64>,
 }
 
 impl Solver {
     /// The forward integrators a scene may name in `solver.integrator`.
-    pub const INTEGRATORS: &'static [&'static str] = &["generalized-alpha", "dopri5"];
+    pub const INTEGRATORS: &'static [&'static str] = &["generalized-alpha", "dopri5", "dop853"];
     /// The readings of the paper's step 4 a scene may name in `solver.step4`.
     pub const STEP4_READINGS: &'static [&'static str] = &["rigid-delta"];
     /// Default ε \[m\].
@@ -282,6 +286,8 @@ impl Solver {
             horizon_lambda: None,
             horizon_max_iterations: None,
             pre_actuation: None,
+            rtol: 1e-10,
+            atol: 1e-12,
         }
     }
 

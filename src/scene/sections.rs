@@ -251,6 +251,8 @@ fn solver(s: &Section) -> Result<Solver> {
         "horizon_lambda",
         "horizon_max_iterations",
         "pre_actuation",
+        "rtol",
+        "atol",
     ])?;
     let mut solver = Solver::new(
         s.real_req("duration", Bound::Positive)?,
@@ -280,6 +282,12 @@ fn solver(s: &Section) -> Result<Solver> {
     solver.horizon_lambda = s.real("horizon_lambda", Bound::NonNegative)?;
     solver.horizon_max_iterations = s.count("horizon_max_iterations", 1, MAX_ITERATIONS)?;
     solver.pre_actuation = s.real("pre_actuation", Bound::NonNegative)?;
+    if let Some(v) = s.real("rtol", Bound::Positive)? {
+        solver.rtol = v;
+    }
+    if let Some(v) = s.real("atol", Bound::Positive)? {
+        solver.atol = v;
+    }
     Ok(solver)
 }
 

@@ -1,0 +1,248 @@
+//! The generalized-α method (Chung & Hulbert 1993; Arnold & Brüls 2007) for
+//! r(Q, Q̇, Q̈) = 0 (paper eq. 2).
+//!
+//! With h the step and the acceleration-like variable a,
+//!
+//! (1 − α_m)·a_{n+1} + α_m·a_n = (1 − α_f)·Q̈_{n+1} + α_f·Q̈_n,
+//! Q_{n+1} = Q_n + h·Q̇_n + h²(½ − β)·a_n + h²β·a_{n+1},
+//! Q̇_{n+1} = Q̇_n + h(1 − γ)·a_n + hγ·a_{n+1},
+//! r(Q_{n+1}, Q̇_{n+1}, Q̈_{n+1}) = 0 on the free rows,
+//!
+//! α_m = (2ρ∞ − 1)/(ρ∞ + 1), α_f = ρ∞/(ρ∞ + 1), γ = ½ − α_m + α_f, β = ¼(1 − α_m + α_f)²:
+//! second order, unconditionally stable, high-frequency damping set by ρ∞ (1: none).
+//!
+//! Newton on Q̈_{n+1}: the iteration matrix S = ∂r/∂Q̈ + γ′·∂r/∂Q̇ + β′·∂r/∂Q with
+//! β′ = h²β(1−α_f)/(1−α_m), γ′ = hγ(1−α_f)/(1−α_m) is formed column by column by num-dual
+//! (one dual residual per free coordinate, seeded along (β′, γ′, 1)), factored by LU, and
+//! reused across steps (modified Newton) while it converges well; it is re-formed when the
+//! step size or the free set changes, or when an iteration contracts poorly.
+//!
+//! Convergence test: the scaled displacement correction β′·max_k|ΔQ̈_k| ≤
+//! [`NEWTON_TOLERANCE`]·max(1, L1 + L2) \[m or rad\].
+
+use super::{Counters, State, StepContext, StepError, Stepper, check_finite};
+use crate::model::Model;
+use crate::model::mass::Evaluation;
+use nalgebra::{DMatrix, DVector, LU};
+use num_dual::Dual64;
+
+/// Displacement-correction tolerance of Newton's method, relative to the robot's size: 1e-10,
+/// i.e. 0.1 nm on a 1 m arm — two orders below the 1e-6-of-peak-deflection accuracy asked of a
+/// refined run (peak deflections are mm to cm), so Newton's error never shows in a convergence
+/// study, while modified Newton needs only 2–3 iterations per step.
+pub const NEWTON_TOLERANCE: f64 = 1e-10;
+/// Iteration cap per step (after one refresh of the Newton matrix).
+pub const MAX_ITERATIONS: usize = 30;
+/// An iteration whose correction shrinks by less than this factor (0.5: modified Newton no
+/// longer gains a digit in ~3 iterations) triggers a fresh matrix.
+const POOR_CONTRACTION: f64 = 0.5;
+/// More iterations than this in a step also trigger a fresh matrix.
+const SLOW_ITERATIONS: usize = 6;
+/// Newton matrices formed at most per step.
+const MAX_REFRESHES: usize = 8;
+
+/// The generalized-α stepper with its cached Newton matrix.
+pub struct GeneralizedAlpha {
+    am: f64,
+    af: f64,
+    gamma: f64,
+    beta: f64,
+    cache: Option<Cache>,
+    /// (t_n, Q̈_{n−1}, h of the step that ended at t_n): the history of the predictor.
+    history: Option<(f64, Vec<f64>, f64)>,
+    /// Scratch of the residual (reused across steps).
+    work: Option<(Evaluation, DVector<f64>)>,
+    counters: Counters,
+}
+
+struct Cache {
+    h: f64,
+    free: Vec<usize>,
+    lu: LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+}
+
+impl GeneralizedAlpha {
+    /// The method with spectral radius `rho_inf` ∈ \[0, 1\].
+    pub fn new(rho_inf: f64) -> GeneralizedAlpha {
+        let r = rho_inf.clamp(0.0, 1.0);
+        let am = (2.0 * r - 1.0) / (r + 1.0);
+        let af = r / (r + 1.0);
+        let gamma = 0.5 - am + af;
+        let beta = 0.25 * (1.0 - am + af).powi(2);
+        GeneralizedAlpha {
+            am,
+            af,
+            gamma,
+            beta,
+            cache: None,
+            history: None,
+            work: None,
+            counters: Counters::default(),
+        }
+    }
+
+    /// Q, Q̇ at t_{n+1} of the free coordinates from a trial Q̈_{n+1}.
+    fn update(&self, s: &State, h: f64, acc1: &[f64], free: &[usize], out: &mut State) {
+        for &i in free {
+            let a1 = ((1.0 - self.af) * acc1[i] + self.af * s.acc[i] - self.am * s.a[i])
+                / (1.0 - self.am);
+            out.a[i] = a1;
+            out.acc[i] = acc1[i];
+            out.q[i] = s.q[i] + h * s.v[i] + h * h * ((0.5 - self.beta) * s.a[i] + self.beta * a1);
+            out.v[i] = s.v[i] + h * ((1.0 - self.gamma) * s.a[i] + self.gamma * a1);
+        }
+    }
+
+    fn newton_matrix(
+        &self,
+        model: &Model,
+        st: &State,
+        f: [f64; 2],
+        free: &[usize],
+        bp: f64,
+        gp: f64,
+    ) -> DMatrix<f64> {
+        let n = model.dofs();
+        let lift = |x: &[f64]| x.iter().map(|&y| Dual64::from(y)).collect::<Vec<_>>();
+        let (mut q, mut v, mut acc) = (lift(&st.q), lift(&st.v), lift(&st.acc));
+        let fd = [Dual64::from(f[0]), Dual64::from(f[1])];
+        let mut work = Evaluation::<Dual64>::zeros(n);
+        let mut res = DVector::from_element(n, Dual64::from(0.0));
+        let mut s = DMatrix::zeros(free.len(), free.len());
+        for (c, &k) in free.iter().enumerate() {
+            q[k].eps = bp;
+            v[k].eps = gp;
+            acc[k].eps = 1.0;
+            model.residual_into(&q, &v, &acc, fd, &mut work, &mut res);
+            for (r, &i) in free.iter().enumerate() {
+                s[(r, c)] = res[i].eps;
+            }
+            q[k].eps = 0.0;
+            v[k].eps = 0.0;
+            acc[k].eps = 0.0;
+        }
+        s
+    }
+}
+
+impl Stepper for GeneralizedAlpha {
+    fn step(
+        &mut self,
+        model: &Model,
+        s: &State,
+        h: f64,
+        ctx: &StepContext,
+    ) -> Result<State, StepError> {
+        let t1 = s.t + h;
+        let n = model.dofs();
+        let f = (ctx.force)(t1);
+        let bp = h * h * self.beta * (1.0 - self.af) / (1.0 - self.am);
+        let gp = h * self.gamma * (1.0 - self.af) / (1.0 - self.am);
+        let tol = NEWTON_TOLERANCE * (model.geometry.l1 + model.geometry.l2).max(1.0);
+
+        let mut out = s.clone();
+        out.t = t1;
+        for (i, q, v, a) in (ctx.fixed)(t1) {
+            out.q[i] = q;
+            out.v[i] = v;
+            out.acc[i] = a;
+            out.a[i] = a;
+        }
+        let mut acc1 = out.acc.clone();
+        // Predictor: linear extrapolation of Q̈ from the last two steps when they are this
+        // stepper's own (same free set, continuing), else Q̈_{n+1} = Q̈_n.
+        match &self.history {
+            Some((tn, prev, hp)) if *tn == s.t && prev.len() == n => {
+                let r = h / hp;
+                for &i in ctx.free {
+                    acc1[i] = s.acc[i] + r * (s.acc[i] - prev[i]);
+                }
+            }
+            _ => {
+                for &i in ctx.free {
+                    acc1[i] = s.acc[i];
+                }
+            }
+        }
+        let (mut work, mut res) = match self.work.take() {
+            Some((w, r)) if r.len() == n => (w, r),
+            _ => (Evaluation::zeros(n), DVector::zeros(n)),
+        };
+        let mut refreshes = 0;
+        let mut last = f64::INFINITY;
+        let mut iterations = 0;
+        loop {
+            self.update(s, h, &acc1, ctx.free, &mut out);
+            let stale = match &self.cache {
+                // Grid steps differ by rounding; S depends smoothly on h, so a relative 1e-6
+                // change keeps it (modified Newton corrects the rest).
+                Some(c) => (c.h - h).abs() > 1e-6 * h || c.free != ctx.free,
+                None => true,
+            };
+            if stale {
+                let m = self.newton_matrix(model, &out, f, ctx.free, bp, gp);
+                self.counters.jacobians += 1;
+                refreshes += 1;
+                self.cache = Some(Cache {
+                    h,
+                    free: ctx.free.to_vec(),
+                    lu: m.lu(),
+                });
+            }
+            model.residual_into(&out.q, &out.v, &out.acc, f, &mut work, &mut res);
+            let rhs = DVector::from_fn(ctx.free.len(), |r, _| -res[ctx.free[r]]);
+            let cache = self.cache.as_ref().expect("formed above when stale");
+            let Some(delta) = cache.lu.solve(&rhs) else {
+                return Err(StepError::SingularMass { t: t1 });
+            };
+            iterations += 1;
+            self.counters.iterations += 1;
+            let size = bp * delta.amax();
+            for (r, &i) in ctx.free.iter().enumerate() {
+                acc1[i] += delta[r];
+            }
+            if !size.is_finite() {
+                return Err(StepError::Newton {
+                    t: t1,
+                    iterations,
+                    correction: size,
+                });
+            }
+            if size <= tol {
+                break;
+            }
+            if iterations >= MAX_ITERATIONS {
+                return Err(StepError::Newton {
+                    t: t1,
+                    iterations,
+                    correction: size,
+                });
+            }
+            if (size > POOR_CONTRACTION * last || iterations >= SLOW_ITERATIONS)
+                && refreshes < MAX_REFRESHES
+            {
+                self.cache = None; // re-form S at the current iterate (full Newton)
+            }
+            last = size;
+        }
+        self.update(s, h, &acc1, ctx.free, &mut out);
+        self.counters.steps += 1;
+        self.history = Some((t1, s.acc.clone(), h));
+        self.work = Some((work, res));
+        check_finite(&out)?;
+        Ok(out)
+    }
+
+    fn reset(&mut self) {
+        self.cache = None;
+        self.history = None;
+    }
+
+    fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    fn name(&self) -> &'static str {
+        "generalized-alpha"
+    }
+}

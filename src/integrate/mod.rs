@@ -1,0 +1,174 @@
+//! Time integration of the equations of motion (paper eq. 2) over one step.
+//!
+//! Two seams implement [`Stepper`]:
+//! - [`generalized_alpha`]: the implicit generalized-α method of Chung & Hulbert (1993) in the
+//!   form of Arnold & Brüls (2007) (equilibrium at t_{n+1}), second order, with user-set
+//!   spectral radius ρ∞ — the method for the stiff elastic coordinates;
+//! - [`explicit`]: an explicit adaptive Dormand–Prince 8(5,3) (`ode_solvers::Dop853`), a
+//!   high-accuracy reference for non-stiff cross-checks.
+//!
+//! A step knows which coordinates are unknown ([`StepContext::free`]); every other coordinate
+//! is given by [`StepContext::fixed`] (clamped elastic coordinates at zero, or joints with a
+//! prescribed motion).
+
+pub mod explicit;
+pub mod generalized_alpha;
+
+use crate::model::Model;
+
+/// The state at one time: Q, Q̇, Q̈ and the generalized-α acceleration-like variable a.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// t \[s\].
+    pub t: f64,
+    /// Q.
+    pub q: Vec<f64>,
+    /// Q̇.
+    pub v: Vec<f64>,
+    /// Q̈.
+    pub acc: Vec<f64>,
+    /// a (generalized-α history; equal to Q̈ after a restart).
+    pub a: Vec<f64>,
+}
+
+/// Values of the non-free coordinates at time t: (index, q, q̇, q̈).
+pub type Fixed<'a> = &'a dyn Fn(f64) -> Vec<(usize, f64, f64, f64)>;
+
+/// What a step needs besides the state.
+pub struct StepContext<'a> {
+    /// The unknown coordinates (ascending 0-based indices into Q).
+    pub free: &'a [usize],
+    /// The prescribed ones at time t (clamped elastic coordinates: zeros).
+    pub fixed: Fixed<'a>,
+    /// Joint forces (f1, f2) at time t within the step \[N or N·m\].
+    pub force: &'a dyn Fn(f64) -> [f64; 2],
+}
+
+/// Errors of a step, naming the time.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum StepError {
+    /// Newton's method did not converge.
+    #[error(
+        "Newton did not converge at t = {t} s ({iterations} iterations, last correction {correction:e})"
+    )]
+    Newton {
+        /// Time \[s\].
+        t: f64,
+        /// Iterations spent.
+        iterations: usize,
+        /// Size of the last displacement correction (scaled).
+        correction: f64,
+    },
+    /// The mass matrix on the free coordinates is not positive definite.
+    #[error("the mass matrix is singular at t = {t} s")]
+    SingularMass {
+        /// Time \[s\].
+        t: f64,
+    },
+    /// The explicit integrator failed (step size underflow, too many steps).
+    #[error("explicit integrator failed at t = {t} s: {reason}")]
+    Explicit {
+        /// Time \[s\].
+        t: f64,
+        /// Its message.
+        reason: String,
+    },
+    /// The state became NaN or infinite.
+    #[error("the state is not finite at t = {t} s (coordinate {index})")]
+    NonFinite {
+        /// Time \[s\].
+        t: f64,
+        /// 0-based coordinate.
+        index: usize,
+    },
+}
+
+/// Work counters of a stepper.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Steps taken.
+    pub steps: usize,
+    /// Newton iterations (implicit) or right-hand-side evaluations (explicit).
+    pub iterations: usize,
+    /// Newton matrices formed (implicit) or rejected steps (explicit).
+    pub jacobians: usize,
+}
+
+/// One integration step of `h` seconds from `s`.
+pub trait Stepper {
+    /// Integrates from `s` to `s.t + h`.
+    fn step(
+        &mut self,
+        model: &Model,
+        s: &State,
+        h: f64,
+        ctx: &StepContext,
+    ) -> Result<State, StepError>;
+    /// Forgets cached matrices (after a change of the free set).
+    fn reset(&mut self);
+    /// Work done so far.
+    fn counters(&self) -> Counters;
+    /// A short name for reports.
+    fn name(&self) -> &'static str;
+}
+
+/// Which stepper a scene asks for (`solver.integrator`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// Generalized-α with spectral radius ρ∞ at infinite frequency.
+    GeneralizedAlpha {
+        /// ρ∞ in \[0, 1\].
+        rho_inf: f64,
+    },
+    /// An explicit Dormand–Prince pair with relative and absolute tolerances.
+    Explicit {
+        /// Which pair.
+        pair: explicit::Pair,
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+    },
+}
+
+impl Method {
+    /// The method a scene's `[solver]` names (default generalized-α with its ρ∞).
+    pub fn from_solver(s: &crate::scene::Solver) -> Method {
+        let pair = |pair| Method::Explicit {
+            pair,
+            rtol: s.rtol,
+            atol: s.atol,
+        };
+        match s.integrator.as_deref() {
+            Some("dopri5") => pair(explicit::Pair::Dopri5),
+            Some("dop853") => pair(explicit::Pair::Dop853),
+            _ => Method::GeneralizedAlpha { rho_inf: s.rho_inf },
+        }
+    }
+
+    /// A boxed stepper of this method.
+    pub fn stepper(self) -> Box<dyn Stepper> {
+        match self {
+            Method::GeneralizedAlpha { rho_inf } => {
+                Box::new(generalized_alpha::GeneralizedAlpha::new(rho_inf))
+            }
+            Method::Explicit { pair, rtol, atol } => {
+                Box::new(explicit::Explicit::new(pair, rtol, atol))
+            }
+        }
+    }
+}
+
+/// Checks that every entry of a state is finite.
+pub(crate) fn check_finite(s: &State) -> Result<(), StepError> {
+    for (i, x) in s.q.iter().chain(&s.v).enumerate() {
+        if !x.is_finite() {
+            return Err(StepError::NonFinite {
+                t: s.t,
+                index: i % s.q.len(),
+            });
+        }
+    }
+    Ok(())
+}

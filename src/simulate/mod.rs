@@ -1,0 +1,504 @@
+//! Forward dynamics on the solver grid (`flexlink simulate`; SPEC §3 `[drive]`, §4).
+//!
+//! Joint forces (expressions or a table) or prescribed joint motions drive the flexible model;
+//! the chosen [`Stepper`] advances it, `substeps` steps per grid step. For a P joint 2 the hub
+//! is an event: a node enters or leaves the hub at the time d2 crosses L2 − k·le, located inside
+//! the step by the Illinois method on the step length (not snapped to the grid); a captured
+//! node's displacement, slope and their rates are set to zero and the energy this removes is
+//! booked as hub work; a released node starts free from rest at zero. After an event the
+//! integrator restarts from consistent accelerations.
+//!
+//! Energy accounting: E(t) − E(0) = W_joints − W_damping − W_hub, with W_joints the work of the
+//! joint forces (exact for a zero-order hold, trapezoidal otherwise), W_damping = ∫Q̇ᵀDQ̇ dt
+//! (trapezoidal) and W_hub the energy removed at captures.
+
+pub mod forces;
+
+use crate::expr::Expr;
+use crate::integrate::{Counters, State, StepContext, StepError, Stepper};
+use crate::model::Model;
+use forces::ForceInput;
+
+/// Margin \[relative to L2\] by which d2 must pass a node's threshold before a release fires:
+/// 1e-10·L2 keeps a node just captured at d2 ≈ L2 − k·le (located to 1e-12·L2) from being
+/// released at once by rounding, and delays a release by no more than that distance.
+pub const RELEASE_MARGIN: f64 = 1e-10;
+/// Tolerance \[relative to L2\] on d2 at a located hub event.
+pub const EVENT_TOLERANCE: f64 = 1e-12;
+
+/// What drives the joints.
+#[derive(Clone, Debug)]
+pub enum JointDrive {
+    /// Joint forces.
+    Forces(ForceInput),
+    /// Prescribed joint motions q1(t), q2(t); the joint forces are outputs.
+    Motion([Expr; 2]),
+}
+
+/// One output row on the grid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Row {
+    /// t \[s\].
+    pub t: f64,
+    /// (q1, q2).
+    pub q: [f64; 2],
+    /// (q̇1, q̇2).
+    pub qd: [f64; 2],
+    /// The joint forces held over (t_{i−1}, t_i] (prescribed motion: those it needs at t_i).
+    pub f: [f64; 2],
+    /// The tip χ \[m\].
+    pub tip: [f64; 2],
+    /// Tip flexural displacement u_{2n+1} \[m\].
+    pub w_tip: f64,
+    /// Tip slope u_{2n+2} \[rad\].
+    pub slope_tip: f64,
+    /// E = T + P \[J\].
+    pub energy: f64,
+}
+
+/// A node entering or leaving the hub.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HubEvent {
+    /// When \[s\].
+    pub t: f64,
+    /// Node index k (0-based).
+    pub node: usize,
+    /// Captured (true) or released.
+    pub capture: bool,
+    /// Energy removed \[J\] (0 for a release).
+    pub energy: f64,
+}
+
+/// Why a run stopped early.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SimError {
+    /// The integrator failed.
+    #[error(transparent)]
+    Step(#[from] StepError),
+    /// d2 > L2: the hub ran out of link.
+    #[error("the hub ran out of link at t = {t} s (d2 = {d2} m > L2)")]
+    OutOfLink {
+        /// Time \[s\].
+        t: f64,
+        /// d2 \[m\].
+        d2: f64,
+    },
+    /// The initial accelerations could not be solved for.
+    #[error("singular mass matrix at the initial state")]
+    SingularInitial,
+}
+
+/// Everything a forward run produced.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// Rows at t_i = i·T/m up to where the run stopped.
+    pub rows: Vec<Row>,
+    /// Work of the joint forces \[J\].
+    pub work: f64,
+    /// Energy dissipated by damping \[J\].
+    pub dissipation: f64,
+    /// Energy removed at hub captures \[J\].
+    pub hub_work: f64,
+    /// Hub events in time order.
+    pub events: Vec<HubEvent>,
+    /// Warnings (one line each, with times).
+    pub warnings: Vec<String>,
+    /// Integrator work.
+    pub counters: Counters,
+    /// The state reached last.
+    pub last: State,
+    /// Why the run stopped early, if it did.
+    pub failure: Option<SimError>,
+}
+
+/// Grid and integrator settings of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid {
+    /// T \[s\].
+    pub duration: f64,
+    /// m.
+    pub steps: usize,
+    /// Integrator steps per grid step.
+    pub substeps: usize,
+}
+
+impl Grid {
+    /// t_i = i·T/m (the last exactly T).
+    pub fn time(&self, i: usize) -> f64 {
+        if i == self.steps {
+            self.duration
+        } else {
+            self.duration * i as f64 / self.steps as f64
+        }
+    }
+}
+
+/// The forward-run driver: the model, its drive, and the hub bookkeeping.
+pub struct Simulation<'a> {
+    model: &'a Model,
+    drive: &'a JointDrive,
+    /// Clamped nodes (0..clamped) right now.
+    clamped: usize,
+    hub: bool,
+    /// (E, Q̇ᵀDQ̇) at the current state (cached between steps).
+    power: Option<(f64, f64)>,
+}
+
+impl<'a> Simulation<'a> {
+    /// A driver for `model` under `drive`.
+    pub fn new(model: &'a Model, drive: &'a JointDrive) -> Simulation<'a> {
+        let hub = model.elements > 0 && !model.is_revolute(1);
+        Simulation {
+            model,
+            drive,
+            clamped: 1,
+            hub,
+            power: None,
+        }
+    }
+
+    fn prescribed(&self) -> bool {
+        matches!(self.drive, JointDrive::Motion(_))
+    }
+
+    /// Free coordinates for the current clamp.
+    fn free(&self) -> Vec<usize> {
+        let n = self.model.dofs();
+        let mut f = vec![];
+        if !self.prescribed() {
+            f.extend([0, 1]);
+        }
+        if self.model.elements > 0 {
+            f.extend(2 + 2 * self.clamped..n);
+        }
+        f
+    }
+
+    /// Fixed coordinates at t: prescribed joints and clamped elastic coordinates.
+    fn fixed(&self, t: f64) -> Vec<(usize, f64, f64, f64)> {
+        let mut out = vec![];
+        if let JointDrive::Motion(e) = self.drive {
+            for (k, ek) in e.iter().enumerate() {
+                let (q, v, a) = ek.derivatives(t);
+                out.push((k, q, v, a));
+            }
+        }
+        if self.model.elements > 0 {
+            for i in 2..2 + 2 * self.clamped {
+                out.push((i, 0.0, 0.0, 0.0));
+            }
+        }
+        out
+    }
+
+    fn clamp_count(&self, d2: f64) -> usize {
+        self.model.clamp(d2).clamped_nodes(self.model.elements)
+    }
+
+    /// Joint forces at `s` (prescribed motion: the joint rows of the residual with F = 0).
+    fn joint_forces(&self, s: &State, input_force: [f64; 2]) -> [f64; 2] {
+        if !self.prescribed() {
+            return input_force;
+        }
+        let n = self.model.dofs();
+        let mut work = crate::model::mass::Evaluation::zeros(n);
+        let mut res = nalgebra::DVector::zeros(n);
+        self.model
+            .residual_into(&s.q, &s.v, &s.acc, [0.0, 0.0], &mut work, &mut res);
+        [res[0], res[1]]
+    }
+
+    /// The output row at `s` (its energy from the cache that [`Self::book`] keeps for the
+    /// current state).
+    fn row(&self, s: &State, f: [f64; 2]) -> Row {
+        let n = self.model.elements;
+        let (w, sl) = if n > 0 {
+            (s.q[2 * n + 2], s.q[2 * n + 3])
+        } else {
+            (0.0, 0.0)
+        };
+        Row {
+            t: s.t,
+            q: [s.q[0], s.q[1]],
+            qd: [s.v[0], s.v[1]],
+            f,
+            tip: self.model.tip(&s.q),
+            w_tip: w,
+            slope_tip: sl,
+            energy: match self.power {
+                Some((e, _)) => e,
+                None => self.model.total_energy(&s.q, &s.v),
+            },
+        }
+    }
+
+    /// Restarts the state at `s`: consistent accelerations on the free set, a = Q̈.
+    fn restart(&self, s: &mut State, force: [f64; 2]) -> Result<(), SimError> {
+        for (i, q, v, a) in self.fixed(s.t) {
+            s.q[i] = q;
+            s.v[i] = v;
+            s.acc[i] = a;
+        }
+        let free = self.free();
+        self.model
+            .solve_accelerations(&s.q, &s.v, &mut s.acc, force, &free)
+            .ok_or(SimError::SingularInitial)?;
+        s.a = s.acc.clone();
+        Ok(())
+    }
+
+    /// Runs from joint state (`q0`, `qd0`) (elastic coordinates at rest at zero; ignored for a
+    /// prescribed motion) over `grid` with `stepper`. `progress(i)` is called after grid step i.
+    pub fn run(
+        &mut self,
+        stepper: &mut dyn Stepper,
+        grid: Grid,
+        q0: [f64; 2],
+        qd0: [f64; 2],
+        progress: &mut dyn FnMut(usize),
+    ) -> Outcome {
+        let model = self.model;
+        let n = model.dofs();
+        let mut s = State {
+            t: 0.0,
+            q: vec![0.0; n],
+            v: vec![0.0; n],
+            acc: vec![0.0; n],
+            a: vec![0.0; n],
+        };
+        s.q[..2].copy_from_slice(&q0);
+        s.v[..2].copy_from_slice(&qd0);
+        if let JointDrive::Motion(e) = self.drive {
+            for (k, ek) in e.iter().enumerate() {
+                let (q, v, _) = ek.derivatives(0.0);
+                s.q[k] = q;
+                s.v[k] = v;
+            }
+        }
+        let mut out = Outcome {
+            rows: vec![],
+            work: 0.0,
+            dissipation: 0.0,
+            hub_work: 0.0,
+            events: vec![],
+            warnings: vec![],
+            counters: Counters::default(),
+            last: s.clone(),
+            failure: None,
+        };
+        let force_at = |t: f64| match self.drive {
+            JointDrive::Forces(fi) => fi.at(t),
+            JointDrive::Motion(_) => [0.0, 0.0],
+        };
+        if self.hub {
+            if s.q[1] > model.geometry.l2 * (1.0 + crate::boundary::HUB_TOLERANCE) {
+                out.failure = Some(SimError::OutOfLink { t: 0.0, d2: s.q[1] });
+                return out;
+            }
+            self.clamped = self.clamp_count(s.q[1]);
+        }
+        if let Err(e) = self.restart(&mut s, force_at(0.0)) {
+            out.failure = Some(e);
+            return out;
+        }
+        let f0 = self.joint_forces(&s, force_at(0.0));
+        out.rows.push(self.row(&s, f0));
+        let mut least_d2 = f64::INFINITY;
+        let mut max_rate: (f64, f64) = (0.0, 0.0);
+        for i in 1..=grid.steps {
+            let (ta, tb) = (grid.time(i - 1), grid.time(i));
+            let h = (tb - ta) / grid.substeps as f64;
+            // A zero-order hold is constant over the whole grid step; other inputs vary.
+            let zoh = matches!(
+                self.drive,
+                JointDrive::Forces(ForceInput::Table { linear: false, .. })
+            );
+            let held = force_at(tb);
+            let force = move |t: f64| if zoh { held } else { force_at(t) };
+            for k in 0..grid.substeps {
+                let t_end = if k + 1 == grid.substeps {
+                    tb
+                } else {
+                    ta + (k + 1) as f64 * h
+                };
+                if let Err(e) = self.advance(stepper, &mut s, t_end, &force, &mut out) {
+                    out.failure = Some(e);
+                    out.counters = stepper.counters();
+                    out.last = s;
+                    return out;
+                }
+            }
+            let f = self.joint_forces(&s, force(tb));
+            out.rows.push(self.row(&s, f));
+            if self.hub {
+                least_d2 = least_d2.min(s.q[1]);
+            }
+            for k in 0..2 {
+                if model.is_revolute(k) && s.v[k].abs() > max_rate.0 {
+                    max_rate = (s.v[k].abs(), s.t);
+                }
+            }
+            progress(i);
+        }
+        if least_d2 < 0.0 {
+            out.warnings.push(format!(
+                "d2 < 0: the tip was drawn back behind the hub (least d2 = {least_d2} m); every node was clamped there"
+            ));
+        }
+        if model.elements > 0 && max_rate.0 > 0.0 && model.is_revolute(1) {
+            if let Ok(w) = crate::modes::natural_frequencies(model, s.q[0], s.q[1]) {
+                if let Some(&w1) = w.first() {
+                    if max_rate.0 > w1 {
+                        out.warnings.push(format!(
+                            "a joint rate reached {} rad/s at t = {} s, above link 2's first clamped frequency {w1} rad/s: without geometric stiffening the linear beam model is not valid there",
+                            max_rate.0, max_rate.1
+                        ));
+                    }
+                }
+            }
+        }
+        out.counters = stepper.counters();
+        out.last = s;
+        out
+    }
+
+    /// Advances `s` to `t_end`, locating and applying hub events on the way, and books the
+    /// work of the joint forces and the damping dissipation.
+    fn advance(
+        &mut self,
+        stepper: &mut dyn Stepper,
+        s: &mut State,
+        t_end: f64,
+        force: &dyn Fn(f64) -> [f64; 2],
+        out: &mut Outcome,
+    ) -> Result<(), SimError> {
+        let l2 = self.model.geometry.l2;
+        let le = self.model.element_length();
+        let ne = self.model.elements;
+        let mut guard = 0;
+        while s.t < t_end {
+            guard += 1;
+            let h = t_end - s.t;
+            let free = self.free();
+            let fixed = |t: f64| self.fixed(t);
+            let ctx = StepContext {
+                free: &free,
+                fixed: &fixed,
+                force,
+            };
+            let trial = stepper.step(self.model, s, h, &ctx)?;
+            // Which hub event, if any, the trial step crosses.
+            let mut event: Option<(f64, bool)> = None; // (target d2, capture?)
+            if self.hub && guard < 4 * (ne + 2) {
+                let d2 = trial.q[1];
+                if self.clamped <= ne && d2 <= l2 - self.clamped as f64 * le {
+                    event = Some((l2 - self.clamped as f64 * le, true));
+                } else {
+                    let release = l2 - (self.clamped - 1) as f64 * le + RELEASE_MARGIN * l2;
+                    if d2 > release {
+                        if self.clamped == 1 {
+                            return Err(SimError::OutOfLink { t: trial.t, d2 });
+                        }
+                        event = Some((release, false));
+                    }
+                }
+            }
+            let Some((target, capture)) = event else {
+                self.book(s, &trial, force, out);
+                *s = trial;
+                continue;
+            };
+            // Illinois (modified regula falsi) on τ ∈ (0, h) for d2(s.t + τ) = target.
+            let g0 = s.q[1] - target;
+            let (mut lo, mut glo) = (0.0, g0);
+            let (mut hi, mut ghi) = (h, trial.q[1] - target);
+            let mut best = trial;
+            let mut side = 0i8;
+            for _ in 0..100 {
+                let tau = if (ghi - glo).abs() > 0.0 {
+                    (lo - glo * (hi - lo) / (ghi - glo))
+                        .clamp(lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))
+                } else {
+                    0.5 * (lo + hi)
+                };
+                let st = stepper.step(self.model, s, tau, &ctx)?;
+                let g = st.q[1] - target;
+                best = st;
+                if g.abs() <= EVENT_TOLERANCE * l2 || hi - lo <= 1e-14 * h.max(1e-300) {
+                    break;
+                }
+                if g.signum() == glo.signum() {
+                    lo = tau;
+                    glo = g;
+                    if side == -1 {
+                        ghi *= 0.5;
+                    }
+                    side = -1;
+                } else {
+                    hi = tau;
+                    ghi = g;
+                    if side == 1 {
+                        glo *= 0.5;
+                    }
+                    side = 1;
+                }
+            }
+            self.book(s, &best, force, out);
+            *s = best;
+            stepper.reset();
+            let e_before = self.model.total_energy(&s.q, &s.v);
+            let node = if capture {
+                self.clamped
+            } else {
+                self.clamped - 1
+            };
+            if capture {
+                for i in [2 + 2 * node, 3 + 2 * node] {
+                    s.q[i] = 0.0;
+                    s.v[i] = 0.0;
+                }
+                self.clamped += 1;
+            } else {
+                self.clamped -= 1;
+            }
+            let removed = e_before - self.model.total_energy(&s.q, &s.v);
+            self.power = None;
+            out.hub_work += removed;
+            out.events.push(HubEvent {
+                t: s.t,
+                node,
+                capture,
+                energy: removed,
+            });
+            self.restart(s, force(s.t))?;
+        }
+        Ok(())
+    }
+
+    fn book(&mut self, a: &State, b: &State, force: &dyn Fn(f64) -> [f64; 2], out: &mut Outcome) {
+        let h = b.t - a.t;
+        if self.prescribed() {
+            let (fa, fb) = (
+                self.joint_forces(a, [0.0; 2]),
+                self.joint_forces(b, [0.0; 2]),
+            );
+            out.work +=
+                0.5 * h * (fa[0] * a.v[0] + fa[1] * a.v[1] + fb[0] * b.v[0] + fb[1] * b.v[1]);
+        } else {
+            let f = match self.drive {
+                JointDrive::Forces(ForceInput::Table { linear: false, .. }) => force(b.t),
+                JointDrive::Forces(fi) => fi.step_mean(a.t, b.t),
+                JointDrive::Motion(_) => [0.0, 0.0],
+            };
+            out.work += f[0] * (b.q[0] - a.q[0]) + f[1] * (b.q[1] - a.q[1]);
+        }
+        let pa = self
+            .power
+            .unwrap_or_else(|| self.model.energy_and_damping_power(&a.q, &a.v))
+            .1;
+        let eb = self.model.energy_and_damping_power(&b.q, &b.v);
+        out.dissipation += 0.5 * h * (pa + eb.1);
+        self.power = Some(eb);
+    }
+}
