@@ -8,7 +8,7 @@
 
 use crate::ad::Real;
 use crate::model::Model;
-use crate::model::mass::{Evaluation, for_each_in_pattern};
+use crate::model::mass::Evaluation;
 use nalgebra::{DMatrix, DVector};
 
 impl Model {
@@ -34,7 +34,7 @@ impl Model {
         res[1] -= f[1];
         let m = &work.mass;
         let k = &self.stiffness;
-        for_each_in_pattern(res.len(), |i, c| {
+        self.for_each_entry(res.len(), |i, c| {
             let a = if joints || (i >= 2 && c >= 2) {
                 alpha
             } else {
@@ -63,7 +63,7 @@ impl Model {
             .map_or((0.0, 0.0, true), |d| (d.alpha, d.beta, d.joints));
         let (mut t2, mut ue2, mut pd) = (0.0, 0.0, 0.0);
         let k = &self.stiffness;
-        for_each_in_pattern(q.len(), |i, c| {
+        self.for_each_entry(q.len(), |i, c| {
             let mv = m[(i, c)] * v[i] * v[c];
             t2 += mv;
             ue2 += k[(i, c)] * q[i] * q[c];

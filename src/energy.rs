@@ -30,14 +30,27 @@ pub fn kinetic_energy<D: Real>(model: &Model, q: &[D], qd: &[D], points: usize) 
         t += half(geo.link1_point(z[0], *sigma)) * (model.m1 / geo.l1 * w);
     }
     let le = model.element_length();
-    let (xs, ws) = gauss_legendre_on(points, le);
+    // With foreshortening the integrand has degree 10: at least 8 points (exact to 15).
+    let stiff = model.geometric_stiffening();
+    let (xs, ws) = gauss_legendre_on(if stiff { points.max(8) } else { points }, le);
     let frame = geo.link2_frame(z[0], z[1]);
+    let mut shortening = Dual::<D>::from(0.0); // ½∫₀^{(j−1)le} (w′)² so far
     for j in 1..=model.elements.max(1) {
         let u = model.element_u(&z, j);
         for (x, w) in xs.iter().zip(&ws) {
             let nn = hermite(*x, le);
-            let r = geo.link2_point(&frame, z[1], (j - 1) as f64 * le + x, deflection(&nn, &u));
+            let s = (j - 1) as f64 * le + x;
+            let axial = geo.abscissa(z[1], s)
+                - if stiff {
+                    shortening + half_slope_integral(&u, *x, le)
+                } else {
+                    Dual::from(0.0)
+                };
+            let r = frame.to_base(axial, deflection(&nn, &u));
             t += half(r) * (model.m2 * w);
+        }
+        if stiff {
+            shortening += half_slope_integral(&u, le, le);
         }
     }
     if let Some(mt) = model.payload {
@@ -46,7 +59,23 @@ pub fn kinetic_energy<D: Real>(model: &Model, q: &[D], qd: &[D], points: usize) 
         } else {
             z[2 * model.elements + 2]
         };
-        t += half(geo.link2_point(&frame, z[1], geo.l2, w)) * mt;
+        t += half(frame.to_base(geo.abscissa(z[1], geo.l2) - shortening, w)) * mt;
     }
     t
+}
+
+/// ½∫₀ˣ (∂w/∂σ)² dσ on one element with nodal values `u`, the slope w′ from the num-dual
+/// derivative of the shape functions in σ, integrated by 3-point Gauss (degree 4: exact).
+fn half_slope_integral<D: Real>(u: &[D; 4], x: f64, le: f64) -> D {
+    if x <= 0.0 {
+        return D::from(0.0);
+    }
+    let (ss, ws) = gauss_legendre_on(3, x);
+    let mut acc = D::from(0.0);
+    for (s, w) in ss.iter().zip(&ws) {
+        let d = hermite(num_dual::Dual64::from(*s).derivative(), le);
+        let slope = u[0] * d[0].eps + u[1] * d[1].eps + u[2] * d[2].eps + u[3] * d[3].eps;
+        acc += slope * slope * *w;
+    }
+    acc * 0.5
 }

@@ -296,9 +296,16 @@ fn eval_node<D: DualNum<Primitive = f64> + Copy>(node: &Node, t: D) -> D {
             if y.re().is_nan() {
                 return y;
             }
+            // At a tie the two branches have the same value but may differ in their
+            // derivatives: take the mean of the two (the midpoint of the subdifferential), so
+            // that a piecewise path written as f(min(t, T)) + g(max(t − T, 0)) has the right
+            // one-sided-mean rate at its joint.
+            if x.re() == y.re() {
+                return (x + y) * 0.5;
+            }
             let x_first = match f {
-                Func2::Min => x.re() <= y.re(),
-                Func2::Max => x.re() >= y.re(),
+                Func2::Min => x.re() < y.re(),
+                Func2::Max => x.re() > y.re(),
             };
             if x_first { x } else { y }
         }

@@ -1,5 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
+// Index loops over matrix entries read as the formulas do.
+#![allow(clippy::needless_range_loop)]
 
 pub mod ad;
 pub mod beam;
@@ -12,6 +14,7 @@ pub mod kinematics;
 pub mod model;
 pub mod modes;
 pub mod output;
+pub mod paper;
 pub mod rigid;
 pub mod scene;
 pub mod simulate;

@@ -64,6 +64,12 @@ enum Command {
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
     },
+    /// Every printed formula of the paper (eqs. 11–15) against the AD-derived element matrix.
+    PaperCheck {
+        /// Print JSON (a list of entries) instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Rigid inverse kinematics and inverse dynamics on the solver grid, as CSV.
     Rigid {
         /// The scene file (TOML).
@@ -233,6 +239,14 @@ fn run(cli: Cli) -> Result<()> {
                 interp == "linear",
                 output.as_deref(),
             )?;
+        }
+        Command::PaperCheck { json } => {
+            let entries = flexlink::paper::paper_check()?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&entries)?);
+            } else {
+                print!("{}", flexlink::paper::report_text(&entries));
+            }
         }
         Command::Rigid { scene, output } => {
             let (s, m) = load(&scene)?;

@@ -89,7 +89,8 @@ proptest! {
     #[test]
     fn elastic_block_is_consistent_mass(c in case_strategy()) {
         let n = c.model.elements;
-        prop_assume!(n > 0);
+        // (With geometric stiffening the block has O(u²) foreshortening terms besides.)
+        prop_assume!(n > 0 && !c.model.geometric_stiffening());
         let m = c.model.mass_matrix(&c.q);
         let expected = consistent_mass(&c.model);
         let got = m.view((2, 2), (2 * n + 2, 2 * n + 2)).clone_owned();

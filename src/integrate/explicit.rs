@@ -1,19 +1,26 @@
-//! An explicit adaptive reference: Dormand–Prince 8(5,3) from `ode_solvers`, on the first-order
+//! An explicit adaptive reference: Dormand–Prince 5(4) from `ode_solvers`, on the first-order
 //! form y = (Q_free, Q̇_free), ẏ = (Q̇_free, Q̈_free) with Q̈_free from M_ff·Q̈_free = −r_f
 //! (paper eq. 2 solved for the accelerations). For non-stiff cross-checks and high-accuracy
 //! reference runs: on a stiff beam its step is bounded by the highest elastic mode.
 
 use super::{Counters, State, StepContext, StepError, Stepper, check_finite};
 use crate::model::Model;
-use ode_solvers::{DVector as OdeVector, Dop853, Dopri5, System};
+use ode_solvers::{DVector as OdeVector, Dopri5, OutputType, System};
+
+/// Step cap of one grid step; the stiffness heuristic of `ode_solvers` is switched off (a
+/// reference run is meant to resolve every mode, however many steps that takes).
+const MAX_STEPS: u32 = 100_000_000;
 
 /// Which Dormand–Prince pair.
+///
+/// Only 5(4): `ode_solvers` 0.6.2's `Dop853` was tried and rejected — on a 6-element arm its
+/// step count grew like tol^(−1/2) (6.6 million steps for 0.05 s at rtol 1e-12, against 1 255
+/// for `Dopri5` at 1e-10, with the same answer) and with Rayleigh damping it produced
+/// non-finite stages (a singular mass matrix at the trial state).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Pair {
     /// 5(4), `ode_solvers::Dopri5`.
     Dopri5,
-    /// 8(5,3), `ode_solvers::Dop853`.
-    Dop853,
 }
 
 /// The explicit stepper with its tolerances.
@@ -109,13 +116,25 @@ impl Stepper for Explicit {
             reason: e.to_string(),
         };
         let (stats, y) = match self.pair {
-            Pair::Dop853 => {
-                let mut solver = Dop853::new(rhs, s.t, t1, h, y0, self.rtol, self.atol);
-                let stats = solver.integrate().map_err(err)?;
-                (stats, solver.y_out().last().cloned())
-            }
             Pair::Dopri5 => {
-                let mut solver = Dopri5::new(rhs, s.t, t1, h, y0, self.rtol, self.atol);
+                let mut solver = Dopri5::from_param(
+                    rhs,
+                    s.t,
+                    t1,
+                    h,
+                    y0,
+                    self.rtol,
+                    self.atol,
+                    0.9,
+                    0.04,
+                    0.2,
+                    10.0,
+                    h,
+                    0.0,
+                    MAX_STEPS,
+                    u32::MAX,
+                    OutputType::Sparse,
+                );
                 let stats = solver.integrate().map_err(err)?;
                 (stats, solver.y_out().last().cloned())
             }
@@ -160,7 +179,6 @@ impl Stepper for Explicit {
     fn name(&self) -> &'static str {
         match self.pair {
             Pair::Dopri5 => "dopri5",
-            Pair::Dop853 => "dop853",
         }
     }
 }

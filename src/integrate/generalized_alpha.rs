@@ -18,7 +18,8 @@
 //! step size or the free set changes, or when an iteration contracts poorly.
 //!
 //! Convergence test: the scaled displacement correction β′·max_k|ΔQ̈_k| ≤
-//! [`NEWTON_TOLERANCE`]·max(1, L1 + L2) \[m or rad\].
+//! tol·max(1, L1 + L2) \[m or rad\] with tol = [`NEWTON_TOLERANCE`]·(h/1 ms)³, clamped to
+//! \[[`NEWTON_FLOOR`], [`NEWTON_TOLERANCE`]\].
 
 use super::{Counters, State, StepContext, StepError, Stepper, check_finite};
 use crate::model::Model;
@@ -26,11 +27,16 @@ use crate::model::mass::Evaluation;
 use nalgebra::{DMatrix, DVector, LU};
 use num_dual::Dual64;
 
-/// Displacement-correction tolerance of Newton's method, relative to the robot's size: 1e-10,
-/// i.e. 0.1 nm on a 1 m arm — two orders below the 1e-6-of-peak-deflection accuracy asked of a
-/// refined run (peak deflections are mm to cm), so Newton's error never shows in a convergence
-/// study, while modified Newton needs only 2–3 iterations per step.
+/// Displacement-correction tolerance of Newton's method at the reference step
+/// [`NEWTON_REFERENCE_STEP`], relative to the robot's size: 1e-10, i.e. 0.1 nm on a 1 m arm.
 pub const NEWTON_TOLERANCE: f64 = 1e-10;
+/// The step \[s\] at which [`NEWTON_TOLERANCE`] applies. The tolerance scales as (h/h_ref)³,
+/// like the method's local error, so that the Newton error summed over a run
+/// (≈ tol·T/h ∝ h²) stays below the O(h²) discretization error however far the step is
+/// refined — down to the floor [`NEWTON_FLOOR`].
+pub const NEWTON_REFERENCE_STEP: f64 = 1e-3;
+/// The smallest tolerance used: 1e-14 of the robot's size, a few ulps of its coordinates.
+pub const NEWTON_FLOOR: f64 = 1e-14;
 /// Iteration cap per step (after one refresh of the Newton matrix).
 pub const MAX_ITERATIONS: usize = 30;
 /// An iteration whose correction shrinks by less than this factor (0.5: modified Newton no
@@ -138,7 +144,9 @@ impl Stepper for GeneralizedAlpha {
         let f = (ctx.force)(t1);
         let bp = h * h * self.beta * (1.0 - self.af) / (1.0 - self.am);
         let gp = h * self.gamma * (1.0 - self.af) / (1.0 - self.am);
-        let tol = NEWTON_TOLERANCE * (model.geometry.l1 + model.geometry.l2).max(1.0);
+        let tol = (NEWTON_TOLERANCE * (h / NEWTON_REFERENCE_STEP).powi(3))
+            .clamp(NEWTON_FLOOR, NEWTON_TOLERANCE)
+            * (model.geometry.l1 + model.geometry.l2).max(1.0);
 
         let mut out = s.clone();
         out.t = t1;

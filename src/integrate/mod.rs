@@ -4,7 +4,7 @@
 //! - [`generalized_alpha`]: the implicit generalized-α method of Chung & Hulbert (1993) in the
 //!   form of Arnold & Brüls (2007) (equilibrium at t_{n+1}), second order, with user-set
 //!   spectral radius ρ∞ — the method for the stiff elastic coordinates;
-//! - [`explicit`]: an explicit adaptive Dormand–Prince 8(5,3) (`ode_solvers::Dop853`), a
+//! - [`explicit`]: an explicit adaptive Dormand–Prince 5(4) (`ode_solvers::Dopri5`), a
 //!   high-accuracy reference for non-stiff cross-checks.
 //!
 //! A step knows which coordinates are unknown ([`StepContext::free`]); every other coordinate
@@ -142,7 +142,6 @@ impl Method {
         };
         match s.integrator.as_deref() {
             Some("dopri5") => pair(explicit::Pair::Dopri5),
-            Some("dop853") => pair(explicit::Pair::Dop853),
             _ => Method::GeneralizedAlpha { rho_inf: s.rho_inf },
         }
     }

@@ -91,6 +91,134 @@ pub(crate) fn for_each_in_pattern(n: usize, mut f: impl FnMut(usize, usize)) {
 }
 
 impl Model {
+    /// Calls `f(i, k)` for every entry of M that can be nonzero: the banded pattern of
+    /// [`for_each_in_pattern`], or every entry with geometric stiffening (M is then dense).
+    #[inline(always)]
+    pub(crate) fn for_each_entry(&self, n: usize, mut f: impl FnMut(usize, usize)) {
+        if self.stiffening.is_some() {
+            for k in 0..n {
+                for i in 0..n {
+                    f(i, k);
+                }
+            }
+        } else {
+            for_each_in_pattern(n, f);
+        }
+    }
+
+    /// [`Model::evaluate_into`] with axial foreshortening in the kinematics
+    /// ([`super::stiffening`]). Per point of element j the position depends on (q1, q2, u_j)
+    /// and on G_{j−1} = Σ_{i<j}½u_iᵀH u_i; J is taken by dual vectors over those seven
+    /// inputs and the G column is spread over the earlier elements' coordinates by the chain
+    /// rule ∂r/∂u_p = ∂r/∂G·∂G/∂u_p. a_c comes from a second-order dual along Q̇ through G as
+    /// well, so Ġ and G̈ enter exactly.
+    fn evaluate_stiffened_into<T: Real>(&self, q: &[T], qd: &[T], out: &mut Evaluation<T>) {
+        let zero = T::from(0.0);
+        out.mass.fill(zero);
+        out.coriolis.fill(zero);
+        out.gravity.fill(zero);
+        let fs = self
+            .stiffening
+            .as_ref()
+            .expect("called only with stiffening");
+        let geo = &self.geometry;
+        let gv = self.gravity.unwrap_or([0.0, 0.0]);
+        let le = self.element_length();
+        let n = self.elements;
+        let dofs = out.mass.nrows();
+        let frame_j = geo.link2_frame(seed::<7, _>(q[0], 0), seed::<7, _>(q[1], 1));
+        let q2j = seed::<7, _>(q[1], 1);
+        let (q1a, q2a) = (Dual2::new(q[0], qd[0], zero), Dual2::new(q[1], qd[1], zero));
+        let frame_a = geo.link2_frame(q1a, q2a);
+        // G_{j−1}: value, gradient over Q, and its second-order dual along Q̇.
+        let mut g_val = zero;
+        let mut grad = vec![zero; dofs];
+        let mut g_a = Dual2::from_re(zero);
+        let mut grad_end = 2; // grad is zero from here on
+        for j in 1..=n {
+            let o = 2 * j;
+            let idx = [0, 1, o, o + 1, o + 2, o + 3];
+            let uj: [DualSVec<T, 7>; 4] = std::array::from_fn(|k| seed::<7, _>(q[o + k], 2 + k));
+            let ua: [Dual2<T>; 4] = std::array::from_fn(|k| Dual2::new(q[o + k], qd[o + k], zero));
+            let gj = seed::<7, _>(g_val, 6);
+            let mut m7 = SMatrix::<T, 7, 7>::from_element(zero);
+            let mut c7 = SVector::<T, 7>::from_element(zero);
+            let mut g7 = SVector::<T, 7>::from_element(zero);
+            let mut point = |x: f64, nn: &[f64; 4], h: &super::stiffening::Hmat, mu: f64| {
+                let s = (j - 1) as f64 * le + x;
+                let xj = geo.abscissa(q2j, s) - gj - super::stiffening::half_quadratic(h, &uj);
+                let rj = frame_j.to_base(xj, deflection(nn, &uj));
+                let xa = geo.abscissa(q2a, s) - g_a - super::stiffening::half_quadratic(h, &ua);
+                let ra = frame_a.to_base(xa, deflection(nn, &ua));
+                let jx: [T; 7] = std::array::from_fn(|k| partial(&rj[0], k));
+                let jy: [T; 7] = std::array::from_fn(|k| partial(&rj[1], k));
+                for c in 0..7 {
+                    let (xc, yc) = (jx[c] * mu, jy[c] * mu);
+                    for b in c..7 {
+                        m7[(b, c)] += xc * jx[b] + yc * jy[b];
+                    }
+                    c7[c] += xc * ra[0].v2 + yc * ra[1].v2;
+                    g7[c] += xc * gv[0] + yc * gv[1];
+                }
+            };
+            for (x, w, nn, h) in &fs.points {
+                point(*x, nn, h, self.m2 * w);
+            }
+            if let (Some(mt), true) = (self.payload, j == n) {
+                point(le, &[0.0, 0.0, 1.0, 0.0], &fs.element_h, mt);
+            }
+            for c in 0..7 {
+                for b in 0..c {
+                    m7[(b, c)] = m7[(c, b)];
+                }
+            }
+            // Local block.
+            for a in 0..6 {
+                for b in 0..6 {
+                    out.mass[(idx[a], idx[b])] += m7[(a, b)];
+                }
+                out.coriolis[idx[a]] += c7[a];
+                out.gravity[idx[a]] += g7[a];
+            }
+            // The G column spread over the earlier coordinates 2..grad_end.
+            for p in 2..grad_end {
+                let gp = grad[p];
+                for a in 0..6 {
+                    let v = m7[(a, 6)] * gp;
+                    out.mass[(idx[a], p)] += v;
+                    out.mass[(p, idx[a])] += v;
+                }
+                for p2 in 2..grad_end {
+                    out.mass[(p, p2)] += m7[(6, 6)] * gp * grad[p2];
+                }
+                out.coriolis[p] += c7[6] * gp;
+                out.gravity[p] += g7[6] * gp;
+            }
+            // Add element j to G: value, gradient H(le)·u_j, dual along Q̇.
+            let uf: [T; 4] = std::array::from_fn(|k| q[o + k]);
+            g_val += super::stiffening::half_quadratic(&fs.element_h, &uf);
+            g_a += super::stiffening::half_quadratic(&fs.element_h, &ua);
+            for a in 0..4 {
+                for b in 0..4 {
+                    grad[o + a] += uf[b] * fs.element_h[a][b];
+                }
+            }
+            grad_end = o + 4;
+        }
+        if self.m1 > 0.0 {
+            let q1s = seed::<1, _>(q[0], 0);
+            for &(sigma, w) in &self.quad1 {
+                let mu = self.m1 / geo.l1 * w;
+                let r = geo.link1_point(q1s, sigma);
+                let ra = geo.link1_point(q1a, sigma);
+                let (jx, jy) = (partial(&r[0], 0), partial(&r[1], 0));
+                out.mass[(0, 0)] += (jx * jx + jy * jy) * mu;
+                out.coriolis[0] += (jx * ra[0].v2 + jy * ra[1].v2) * mu;
+                out.gravity[0] += (jx * gv[0] + jy * gv[1]) * mu;
+            }
+        }
+    }
+
     /// M(Q), C·Q̇ and G at state (`q`, `qd`) of length [`Model::dofs`], into `out`.
     ///
     /// The caller checks the lengths ([`Model::check_state`]); clamped coordinates keep their
@@ -98,6 +226,9 @@ impl Model {
     /// [`Evaluation::zeros`] and only ever be filled here: entries outside M's sparsity pattern
     /// are left untouched (zero).
     pub fn evaluate_into<T: Real>(&self, q: &[T], qd: &[T], out: &mut Evaluation<T>) {
+        if self.stiffening.is_some() {
+            return self.evaluate_stiffened_into(q, qd, out);
+        }
         let zero = T::from(0.0);
         // M's pattern is the joint rows and columns plus the band |i − k| ≤ 3 of the elastic
         // block; only it is zeroed and written (entries outside stay zero), so the cost stays

@@ -16,6 +16,7 @@
 
 pub mod mass;
 pub mod reference;
+pub mod stiffening;
 
 use crate::beam::quadrature::gauss_legendre_on;
 use crate::beam::shape::hermite;
@@ -120,16 +121,20 @@ pub struct Model {
     pub(crate) quad2: Vec<(f64, f64, [f64; 4])>,
     /// Link-1 quadrature: points σ \[m\] and weights \[m\].
     pub(crate) quad1: Vec<(f64, f64)>,
+    /// Geometric stiffening (axial foreshortening in the kinematics), `None` for the paper's
+    /// linear beam.
+    pub(crate) stiffening: Option<stiffening::Foreshortening>,
 }
 
 impl Model {
     /// Builds the model that `scene` needs.
     pub fn from_scene(scene: &Scene) -> Result<Model, ModelError> {
-        if scene.link2.geometric_stiffening {
+        if scene.link2.geometric_stiffening && scene.configuration.joint2() == JointKind::Prismatic
+        {
             return Err(ModelError::Unsupported {
                 file: scene.source.clone(),
                 key: "link2.geometric_stiffening",
-                what: "geometric stiffening",
+                what: "geometric stiffening with a P joint 2 (sliding link)",
             });
         }
         let geometry = Geometry {
@@ -150,7 +155,8 @@ impl Model {
             })
             .filter(|d| d.alpha != 0.0 || d.beta != 0.0);
         let gravity = scene.gravity.filter(|g| g[0] != 0.0 || g[1] != 0.0);
-        Ok(Model::new(
+        let stiff = scene.link2.geometric_stiffening && scene.link2.elements > 0;
+        let model = Model::new(
             geometry,
             scene.link2.elements,
             scene.link1.mass,
@@ -159,7 +165,12 @@ impl Model {
             payload,
             damping,
             gravity,
-        ))
+        );
+        Ok(if stiff {
+            model.with_geometric_stiffening()
+        } else {
+            model
+        })
     }
 
     /// Builds a model from its parameters (units as on the fields).
@@ -209,7 +220,21 @@ impl Model {
             stiffness,
             quad2,
             quad1,
+            stiffening: None,
         }
+    }
+
+    /// This model with geometric stiffening: the axial foreshortening
+    /// −½∫₀ˢ(∂w/∂σ)²dσ enters the link-2 kinematics (R joint 2 only), so that the automatic
+    /// differentiation of the kinetic energy produces the centrifugal stiffening terms.
+    pub fn with_geometric_stiffening(mut self) -> Model {
+        self.stiffening = Some(stiffening::Foreshortening::new(self.element_length()));
+        self
+    }
+
+    /// Whether geometric stiffening is on.
+    pub fn geometric_stiffening(&self) -> bool {
+        self.stiffening.is_some()
     }
 
     /// The configuration.
@@ -331,7 +356,22 @@ impl Model {
         } else {
             q[2 * self.elements + 2]
         };
-        g.link2_point(&f, q[1], g.l2, w)
+        let shortening = self.foreshortening_at(q, self.elements, self.element_length());
+        f.to_base(g.abscissa(q[1], g.l2) - shortening, w)
+    }
+
+    /// ½∫₀ˢ(∂w/∂σ)²dσ \[m\] at s = (j−1)·le + x, 0 when stiffening is off.
+    pub fn foreshortening_at(&self, q: &[f64], j: usize, x: f64) -> f64 {
+        match &self.stiffening {
+            Some(fs) if j >= 1 => {
+                let mut g = 0.0;
+                for i in 1..j {
+                    g += fs.element(&self.element_u(q, i));
+                }
+                g + fs.partial(&self.element_u(q, j), x)
+            }
+            _ => 0.0,
+        }
     }
 
     /// Elastic potential energy ½ uᵀK u \[J\] plus the gravity potential where the scene sets it.
@@ -356,10 +396,15 @@ impl Model {
         let le = self.element_length();
         for j in 1..=self.elements.max(1) {
             let u = self.element_u(q, j);
-            for &(x, w, ref nn) in &self.quad2 {
+            let points: Vec<(f64, f64, [f64; 4])> = match &self.stiffening {
+                Some(fs) => fs.points.iter().map(|p| (p.0, p.1, p.2)).collect(),
+                None => self.quad2.clone(),
+            };
+            for &(x, w, ref nn) in &points {
                 let s = (j - 1) as f64 * le + x;
                 let wdef = crate::beam::shape::deflection(nn, &u);
-                p -= self.m2 * w * dot(g.link2_point(&frame, q[1], s, wdef));
+                let x_axial = g.abscissa(q[1], s) - self.foreshortening_at(q, j, x);
+                p -= self.m2 * w * dot(frame.to_base(x_axial, wdef));
             }
         }
         if let Some(mt) = self.payload {

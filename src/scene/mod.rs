@@ -247,7 +247,7 @@ pub struct Solver {
     pub horizon_lambda: Option<f64>,
     /// iteration cap of a horizon inverse solver, 1 ≤ cap ≤ 10⁵; default none
     pub horizon_max_iterations: Option<usize>,
-    /// relative tolerance of the explicit integrators (`dopri5`, `dop853`), > 0; default 1e-10
+    /// relative tolerance of the explicit integrator (`dopri5`), > 0; default 1e-10
     pub rtol: f64,
     /// absolute tolerance of the explicit integrators, > 0; default 1e-12
     pub atol: f64,
@@ -257,7 +257,7 @@ pub struct Solver {
 
 impl Solver {
     /// The forward integrators a scene may name in `solver.integrator`.
-    pub const INTEGRATORS: &'static [&'static str] = &["generalized-alpha", "dopri5", "dop853"];
+    pub const INTEGRATORS: &'static [&'static str] = &["generalized-alpha", "dopri5"];
     /// The readings of the paper's step 4 a scene may name in `solver.step4`.
     pub const STEP4_READINGS: &'static [&'static str] = &["rigid-delta"];
     /// Default ε \[m\].

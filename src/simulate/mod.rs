@@ -258,8 +258,7 @@ impl<'a> Simulation<'a> {
         qd0: [f64; 2],
         progress: &mut dyn FnMut(usize),
     ) -> Outcome {
-        let model = self.model;
-        let n = model.dofs();
+        let n = self.model.dofs();
         let mut s = State {
             t: 0.0,
             q: vec![0.0; n],
@@ -269,6 +268,19 @@ impl<'a> Simulation<'a> {
         };
         s.q[..2].copy_from_slice(&q0);
         s.v[..2].copy_from_slice(&qd0);
+        self.run_from(stepper, grid, s, progress)
+    }
+
+    /// Runs from a full initial state `s` (its Q, Q̇; accelerations are made consistent).
+    /// For a prescribed motion the joint entries are taken from the drive at t = 0.
+    pub fn run_from(
+        &mut self,
+        stepper: &mut dyn Stepper,
+        grid: Grid,
+        mut s: State,
+        progress: &mut dyn FnMut(usize),
+    ) -> Outcome {
+        let model = self.model;
         if let JointDrive::Motion(e) = self.drive {
             for (k, ek) in e.iter().enumerate() {
                 let (q, v, _) = ek.derivatives(0.0);
@@ -346,7 +358,11 @@ impl<'a> Simulation<'a> {
                 "d2 < 0: the tip was drawn back behind the hub (least d2 = {least_d2} m); every node was clamped there"
             ));
         }
-        if model.elements > 0 && max_rate.0 > 0.0 && model.is_revolute(1) {
+        if model.elements > 0
+            && max_rate.0 > 0.0
+            && model.is_revolute(1)
+            && !model.geometric_stiffening()
+        {
             if let Ok(w) = crate::modes::natural_frequencies(model, s.q[0], s.q[1]) {
                 if let Some(&w1) = w.first() {
                     if max_rate.0 > w1 {

@@ -37,8 +37,9 @@ pub fn model_strategy() -> impl Strategy<Value = Model> {
         (0.01f64..2.0, 0.01f64..2.0, 1.0f64..1e4),
         prop::option::of(0.0f64..1.0),
         prop::option::of((0.0f64..0.1, 0.0f64..0.01, any::<bool>())),
+        prop::bool::weighted(0.3),
     )
-        .prop_map(|(c, l1, l2, a0, b0, n, (m1, m2, ei), mt, damp)| {
+        .prop_map(|(c, l1, l2, a0, b0, n, (m1, m2, ei), mt, damp, stiff)| {
             let configuration = CONFIGS[c];
             let geometry = Geometry {
                 configuration,
@@ -55,7 +56,7 @@ pub fn model_strategy() -> impl Strategy<Value = Model> {
                     0.0
                 },
             };
-            Model::new(
+            let m = Model::new(
                 geometry,
                 n,
                 m1,
@@ -68,7 +69,13 @@ pub fn model_strategy() -> impl Strategy<Value = Model> {
                     joints,
                 }),
                 None,
-            )
+            );
+            // Geometric stiffening (R joint 2 only) on some of the robots.
+            if stiff && n > 0 && configuration.joint2() == JointKind::Revolute {
+                m.with_geometric_stiffening()
+            } else {
+                m
+            }
         })
 }
 

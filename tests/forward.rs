@@ -1,0 +1,342 @@
+//! Forward dynamics (paper eq. 2 integrated in time): energy balance, order of accuracy, free
+//! vibration against `modes`, implicit against explicit, stiff beams, and the moving hub.
+//! References: the energy theorem, a step-halving study, the eigenproblem solved here
+//! independently, and a tight-tolerance explicit Dormand–Prince 5(4) run.
+
+#![allow(clippy::needless_range_loop)] // index loops read as the formulas do
+
+use flexlink::expr::Expr;
+use flexlink::integrate::explicit::Pair;
+use flexlink::integrate::{Method, State};
+use flexlink::kinematics::Geometry;
+use flexlink::model::{Model, Rayleigh};
+use flexlink::modes::natural_frequencies;
+use flexlink::scene::Configuration;
+use flexlink::simulate::forces::ForceInput;
+use flexlink::simulate::{Grid, JointDrive, Outcome, Simulation};
+use nalgebra::DMatrix;
+
+fn ex(s: &str) -> Expr {
+    Expr::parse(s).unwrap()
+}
+
+/// A 6-element RR arm (moderately flexible: first free-joint frequency ≈ 55 rad/s, highest
+/// ≈ 7.7e3 rad/s), light stiffness-proportional damping β = 1e-4 s (its fastest decay rate
+/// β·ω_max² ≈ 6e3 /s keeps the explicit reference affordable).
+fn rr_arm(ei: f64, n: usize, damping: bool) -> Model {
+    let g = Geometry {
+        configuration: Configuration::RR,
+        l1: 0.5,
+        l2: 0.6,
+        alpha0: 0.0,
+        beta0: 0.0,
+    };
+    let d = damping.then_some(Rayleigh {
+        alpha: 0.01,
+        beta: 1e-4,
+        joints: true,
+    });
+    Model::new(g, n, 0.5, 0.3, ei, Some(0.05), d, None)
+}
+
+fn torques() -> JointDrive {
+    JointDrive::Forces(ForceInput::Expr([
+        ex("0.2*sin(2*t)"),
+        ex("-0.05*sin(3*t)^2"),
+    ]))
+}
+
+fn run(model: &Model, drive: &JointDrive, method: Method, t: f64, steps: usize) -> Outcome {
+    let mut st = method.stepper();
+    let grid = Grid {
+        duration: t,
+        steps,
+        substeps: 1,
+    };
+    let o = Simulation::new(model, drive).run(st.as_mut(), grid, [0.0; 2], [0.0; 2], &mut |_| {});
+    assert!(o.failure.is_none(), "{:?}", o.failure);
+    o
+}
+
+fn reference() -> Method {
+    Method::Explicit {
+        pair: Pair::Dopri5,
+        rtol: 1e-12,
+        atol: 1e-14,
+    }
+}
+
+fn ga(rho: f64) -> Method {
+    Method::GeneralizedAlpha { rho_inf: rho }
+}
+
+fn balance_error(o: &Outcome) -> f64 {
+    let e0 = o.rows[0].energy;
+    let e1 = o.rows.last().unwrap().energy;
+    (e1 - e0) - (o.work - o.dissipation - o.hub_work)
+}
+
+/// E(T) − E(0) = W − W_damping − W_hub, the error falling by ≈ 4 per halving of the step
+/// (second order), on a torque-driven damped RR arm.
+#[test]
+fn energy_balance_converges_at_second_order() {
+    let m = rr_arm(0.7, 6, true);
+    // Steps coarse enough that the O(h²) error stays far above Newton's tolerance floor.
+    let errs: Vec<f64> = [100, 200, 400, 800]
+        .iter()
+        .map(|&k| balance_error(&run(&m, &torques(), ga(0.9), 1.0, k)).abs())
+        .collect();
+    let scale = run(&m, &torques(), ga(0.9), 1.0, 100).work.abs();
+    for w in errs.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!(ratio > 3.0 && ratio < 5.5, "ratio {ratio}: {errs:?}");
+    }
+    assert!(errs[3] < 1e-4 * scale, "{errs:?} vs work {scale}");
+    eprintln!("energy balance errors at m = 100…800: {errs:?} (work {scale} J)");
+}
+
+/// On the explicit reference trajectory (accurate to 1e-12) the balance error is that of the
+/// bookkeeping alone — trapezoidal power on the grid, O(h²): 1e-6 of the work at m = 1000.
+#[test]
+fn energy_balance_of_the_reference() {
+    let m = rr_arm(0.7, 6, true);
+    let o = run(&m, &torques(), reference(), 1.0, 1000);
+    assert!(
+        balance_error(&o).abs() < 1e-6 * o.work.abs(),
+        "{}",
+        balance_error(&o)
+    );
+}
+
+/// Observed order of generalized-α from a step-halving study on a smooth case: ≈ 2.
+#[test]
+fn observed_order_is_two() {
+    let m = rr_arm(0.7, 6, true);
+    let exact = run(&m, &torques(), reference(), 1.0, 10);
+    let tip_ref = exact.rows.last().unwrap();
+    let err = |k: usize| {
+        let o = run(&m, &torques(), ga(0.8), 1.0, k);
+        let r = o.rows.last().unwrap();
+        (r.tip[0] - tip_ref.tip[0]).hypot(r.tip[1] - tip_ref.tip[1])
+    };
+    let e: Vec<f64> = [100, 200, 400, 800].iter().map(|&k| err(k)).collect();
+    for w in e.windows(2) {
+        let p = (w[0] / w[1]).log2();
+        assert!((1.8..2.3).contains(&p), "observed order {p}: {e:?}");
+    }
+}
+
+/// Joints locked (prescribed constant motion), undamped, started in the first clamped mode:
+/// the tip oscillates at the first frequency `modes` gives (zero crossings over 20 periods).
+#[test]
+fn free_vibration_at_the_modes_frequency() {
+    for config in [Configuration::RR, Configuration::RP] {
+        let g = Geometry {
+            configuration: config,
+            l1: 0.3,
+            l2: 0.8,
+            alpha0: 0.0,
+            beta0: 0.2,
+        };
+        let m = Model::new(g, 8, 0.2, 0.1, 2.0, Some(0.02), None, None);
+        let (q1, q2) = (0.4, 0.6);
+        let w = natural_frequencies(&m, q1, q2).unwrap();
+        // First mode shape, solved here independently: K φ = ω² M φ on the active block.
+        let n = m.dofs();
+        let mut q = vec![0.0; n];
+        q[0] = q1;
+        q[1] = q2;
+        let act: Vec<usize> = m
+            .active(q2)
+            .unwrap()
+            .into_iter()
+            .filter(|&i| i >= 2)
+            .collect();
+        let mm = m.mass_matrix(&q);
+        let pick =
+            |a: &DMatrix<f64>| DMatrix::from_fn(act.len(), act.len(), |r, c| a[(act[r], act[c])]);
+        let (mu, ku) = (pick(&mm), pick(&m.stiffness));
+        let minv = mu.clone().try_inverse().unwrap();
+        let e = (&minv * &ku).clone().eigen_approx();
+        let shape = e.1;
+        let w1_check = e.0.sqrt();
+        assert!(
+            (w1_check - w[0]).abs() < 1e-8 * w[0],
+            "{w1_check} vs {}",
+            w[0]
+        );
+        let mut s = State {
+            t: 0.0,
+            q: q.clone(),
+            v: vec![0.0; n],
+            acc: vec![0.0; n],
+            a: vec![0.0; n],
+        };
+        let tipi = act.iter().position(|&i| i == 2 * m.elements + 2).unwrap();
+        for (r, &i) in act.iter().enumerate() {
+            s.q[i] = 0.01 * shape[r] / shape[tipi];
+        }
+        let drive = JointDrive::Motion([ex(&q1.to_string()), ex(&q2.to_string())]);
+        let period = std::f64::consts::TAU / w[0];
+        let steps = 4000;
+        let grid = Grid {
+            duration: 20.0 * period,
+            steps,
+            substeps: 1,
+        };
+        let mut st = ga(1.0).stepper();
+        let o = Simulation::new(&m, &drive).run_from(st.as_mut(), grid, s, &mut |_| {});
+        assert!(o.failure.is_none());
+        let crossings: Vec<f64> = o
+            .rows
+            .windows(2)
+            .filter(|p| p[0].w_tip > 0.0 && p[1].w_tip <= 0.0)
+            .map(|p| p[0].t + (p[1].t - p[0].t) * p[0].w_tip / (p[0].w_tip - p[1].w_tip))
+            .collect();
+        let measured = (crossings.last().unwrap() - crossings[0]) / (crossings.len() - 1) as f64;
+        // Trapezoidal (ρ∞ = 1) period error ≈ (ωh)²/12 ≈ 2e-4 at 200 steps a period.
+        let rel = (measured - period).abs() / period;
+        assert!(
+            rel < 5e-4,
+            "{config:?}: period {measured} vs {period} (rel {rel})"
+        );
+    }
+}
+
+trait EigenApprox {
+    fn eigen_approx(self) -> (f64, Vec<f64>);
+}
+impl EigenApprox for DMatrix<f64> {
+    /// Smallest eigenvalue and its vector of a matrix similar to a symmetric one, by inverse
+    /// iteration.
+    fn eigen_approx(self) -> (f64, Vec<f64>) {
+        let n = self.nrows();
+        let lu = self.clone().lu();
+        let mut x = nalgebra::DVector::from_element(n, 1.0);
+        let mut lambda = 0.0;
+        for _ in 0..200 {
+            let y = lu.solve(&x).unwrap();
+            let norm = y.norm();
+            lambda = x.dot(&y) / x.dot(&x);
+            x = y / norm;
+        }
+        (1.0 / lambda, x.iter().copied().collect())
+    }
+}
+
+/// Implicit and explicit agree on a non-stiff case; the implicit method at the scene's step is
+/// within 1 % of the peak elastic tip deflection and converges to the reference as the step
+/// is refined.
+#[test]
+fn implicit_agrees_with_explicit_reference() {
+    let m = rr_arm(0.7, 6, true);
+    let exact = run(&m, &torques(), reference(), 2.0, 200);
+    let peak = exact.rows.iter().fold(0.0f64, |a, r| a.max(r.w_tip.abs()));
+    assert!(peak > 1e-3, "the case must deflect: {peak}");
+    // 1 ms (the arm's scene step) within 1 % of the peak deflection, and 1/16 of it within
+    // 1e-5 (h² convergence; Newton's tolerance and the reference lie below 1e-8 m).
+    for (steps, tol) in [(2000, 1e-2), (32000, 1e-5)] {
+        let o = run(&m, &torques(), ga(0.9), 2.0, steps);
+        let every = steps / 200;
+        eprintln!(
+            "m = {steps}: max tip error {} (peak deflection {peak})",
+            exact
+                .rows
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    let s = &o.rows[i * every];
+                    (s.tip[0] - r.tip[0]).hypot(s.tip[1] - r.tip[1])
+                })
+                .fold(0.0, f64::max)
+        );
+        let worst = exact
+            .rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let s = &o.rows[i * every];
+                (s.tip[0] - r.tip[0]).hypot(s.tip[1] - r.tip[1])
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            worst < tol * peak,
+            "m = {steps}: tip error {worst} vs peak deflection {peak}"
+        );
+    }
+}
+
+/// Stiff: E × 10⁴ and n = 40 (highest mode 3.4e7 rad/s). Generalized-α takes the 1 ms grid
+/// step without blow-up over 0.2 s; the explicit method is bounded by the highest mode
+/// (h ≲ 3.3/ω_max ≈ 1e-7 s) and needs thousands of steps for each 1 ms one. Compared over
+/// the first 5 ms, where the explicit run is affordable.
+#[test]
+fn stiff_beam_implicit_at_grid_step_explicit_needs_tiny_steps() {
+    let m = rr_arm(0.7e4, 40, false);
+    let o = run(&m, &torques(), ga(0.8), 0.2, 200);
+    assert!(
+        o.rows
+            .iter()
+            .all(|r| r.w_tip.is_finite() && r.w_tip.abs() < 1e-3)
+    );
+    let short = run(&m, &torques(), ga(0.8), 0.005, 5);
+    let e = run(
+        &m,
+        &torques(),
+        Method::Explicit {
+            pair: Pair::Dopri5,
+            rtol: 1e-6,
+            atol: 1e-9,
+        },
+        0.005,
+        5,
+    );
+    let (ni, nx) = (short.counters.steps, e.counters.steps);
+    assert!(nx > 1000 * ni, "explicit steps {nx} vs implicit {ni}");
+    let (a, b) = (short.rows.last().unwrap(), e.rows.last().unwrap());
+    let rigid_motion = (a.tip[0] - 1.1).hypot(a.tip[1]);
+    let d = (a.tip[0] - b.tip[0]).hypot(a.tip[1] - b.tip[1]);
+    // Five 1 ms steps through the start-up transient: O(h²) error of a few per cent.
+    assert!(
+        d < 5e-2 * rigid_motion,
+        "implicit vs explicit tip {d} (motion {rigid_motion})"
+    );
+    eprintln!("stiff case, 5 ms: implicit {ni} steps, explicit {nx} steps; tip difference {d:e} m");
+}
+
+/// RP with prescribed motion: d2 sweeps nodes out of and into the hub. Each event sits at its
+/// crossing time (d2 = L2 − k·le to 1e-12), both directions occur, captured coordinates are
+/// zero after capture, and the energy balance (with hub work) converges.
+#[test]
+fn hub_events_located_in_both_directions() {
+    let g = Geometry {
+        configuration: Configuration::RP,
+        l1: 0.2,
+        l2: 0.8,
+        alpha0: 0.0,
+        beta0: 0.0,
+    };
+    let d = Some(Rayleigh {
+        alpha: 0.005,
+        beta: 0.007,
+        joints: true,
+    });
+    let m = Model::new(g, 5, 0.226, 0.0785, 0.004, Some(0.02), d, None);
+    let q2 = ex("0.4 + 0.35*sin(2*t)");
+    let drive = JointDrive::Motion([ex("0.5*sin(t)"), q2.clone()]);
+    let mut errs = vec![];
+    for steps in [400, 800, 1600] {
+        let o = run(&m, &drive, ga(0.9), 4.0, steps);
+        let captures = o.events.iter().filter(|e| e.capture).count();
+        let releases = o.events.len() - captures;
+        assert!(captures >= 4 && releases >= 4, "{:?}", o.events);
+        for e in &o.events {
+            let threshold = 0.8 - e.node as f64 * 0.16;
+            let d2 = q2.eval_f64(e.t);
+            let margin = if e.capture { 0.0 } else { 1e-10 * 0.8 };
+            assert!((d2 - threshold - margin).abs() < 1e-11, "{e:?}: d2 {d2}");
+        }
+        errs.push(balance_error(&o).abs());
+    }
+    assert!(errs[2] < errs[0] / 8.0, "balance errors {errs:?}");
+}
