@@ -203,3 +203,72 @@ fn bad_input_gives_one_line_errors() {
     )));
     assert!(e.contains("[trajectory]"), "{e}");
 }
+
+const SIM_HEADER: &str = "t,q1,q2,q1d,q2d,f1,f2,tip_x,tip_y,w_tip,slope_tip,energy";
+
+/// `simulate` writes SPEC's columns on the grid; a forces CSV holds row i over (t_{i−1}, t_i],
+/// so its own output replays as it is.
+#[test]
+fn simulate_columns_and_force_replay() {
+    let scene = tmp(
+        "sim.toml",
+        "configuration = \"RR\"\n[link1]\nlength = 0.5\nmass = 0.5\n[link2]\nlength = 0.6\nmass_per_length = 0.3\nyoungs_modulus = 7e10\nsecond_moment = 1e-11\nelements = 4\n[drive]\nf1 = \"0.2*sin(2*t)\"\nf2 = \"-0.05*sin(3*t)\"\n[solver]\nduration = 0.5\nsteps = 50\n",
+    );
+    let out = tmp("sim.csv", "");
+    run_ok(bin().arg("simulate").arg(&scene).arg("-o").arg(&out));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), SIM_HEADER);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 51);
+    assert!(rows.iter().flatten().all(|x| x.is_finite()));
+    assert!((rows[50][0] - 0.5).abs() < 1e-15);
+    // Replaying its own forces (held per step) reproduces a run driven by the held forces.
+    let replay = tmp("replay.csv", "");
+    run_ok(
+        bin()
+            .arg("simulate")
+            .arg(&scene)
+            .arg("--forces")
+            .arg(&out)
+            .arg("-o")
+            .arg(&replay),
+    );
+    let again = std::fs::read_to_string(&replay).unwrap();
+    let rows2: Vec<Vec<f64>> = again
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    for (a, b) in rows.iter().zip(&rows2) {
+        assert_eq!(a[5], b[5], "f1 column replays exactly");
+    }
+    // Generalized-α samples the force at t_{n+1} (equilibrium at the step's end), which is
+    // the held row's value: the replay reproduces the run exactly.
+    for (a, b) in rows.iter().zip(&rows2) {
+        assert_eq!(&a[7..9], &b[7..9], "tip replays exactly at t = {}", a[0]);
+    }
+}
+
+#[test]
+fn simulate_bad_inputs_are_one_line_errors() {
+    let scene = paper_scene("cpr.toml");
+    let bad = tmp("bad_forces.csv", "t,f1\n0,1\n");
+    let e = run_err(bin().arg("simulate").arg(&scene).arg("--forces").arg(&bad));
+    assert!(e.contains("bad_forces.csv") && e.contains("f2"), "{e}");
+    let bad = tmp("nan_forces.csv", "t,f1,f2\n0,1,2\n0.1,x,2\n");
+    let e = run_err(bin().arg("simulate").arg(&scene).arg("--forces").arg(&bad));
+    assert!(e.contains("line 3") && e.contains("f1"), "{e}");
+    // An RP run whose prescribed d2 leaves the hub stops with the time, rows written so far.
+    let rp = tmp(
+        "out_of_link.toml",
+        "configuration = \"RP\"\n[link1]\nlength = 0.2\nmass = 0.2\n[link2]\nlength = 0.8\nmass_per_length = 0.08\nyoungs_modulus = 2e10\nsecond_moment = 2e-13\nelements = 5\n[drive]\nq1 = \"0\"\nq2 = \"0.7 + 0.2*t\"\n[solver]\nduration = 1.0\nsteps = 100\n",
+    );
+    let out = tmp("out_of_link.csv", "");
+    let e = run_err(bin().arg("simulate").arg(&rp).arg("-o").arg(&out));
+    assert!(e.contains("ran out of link at t = 0.5"), "{e}");
+    let n = std::fs::read_to_string(&out).unwrap().lines().count();
+    assert!((50..=52).contains(&n), "rows written up to the stop: {n}");
+}

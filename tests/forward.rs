@@ -340,3 +340,66 @@ fn hub_events_located_in_both_directions() {
     }
     assert!(errs[2] < errs[0] / 8.0, "balance errors {errs:?}");
 }
+
+/// The spin-up of a 10 m beam (Simo & Vu-Quoc 1986; golden/scenes/forward/spinup.toml, ωs = 4
+/// rad/s) with geometric stiffening matches the nonlinear (ANCF) reference's minimum tip
+/// deflection −0.400 m within 1 % of it at the scene's own step; at ωs = 6 and 10 the
+/// references −0.574 m and −0.858 m. Without stiffening the linear beam diverges (first clamped
+/// frequency 3.80 rad/s < ωs) and the run says so in a warning.
+#[test]
+fn spin_up_with_geometric_stiffening() {
+    use flexlink::scene::Scene;
+    use flexlink::trajectory::Drive;
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/forward/spinup.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    for (ws, reference, stiff) in [
+        (4.0, -0.400, true),
+        (6.0, -0.574, true),
+        (10.0, -0.858, true),
+        (4.0, -0.400, false),
+    ] {
+        let t = text
+            .replace("q2 = \"4/15", &format!("q2 = \"{ws}/15"))
+            .replace("+ 4*max", &format!("+ {ws}*max"))
+            .replace(
+                "geometric_stiffening = true",
+                &format!("geometric_stiffening = {stiff}"),
+            );
+        let scene = Scene::from_str(&t, "spinup.toml").unwrap();
+        let model = Model::from_scene(&scene).unwrap();
+        let Some(Drive::Motion { q1, q2 }) = &scene.drive else {
+            panic!("motion drive")
+        };
+        let drive = JointDrive::Motion([q1.clone(), q2.clone()]);
+        let s = scene.solver.as_ref().unwrap();
+        let mut st = Method::from_solver(s).stepper();
+        let grid = Grid {
+            duration: s.duration,
+            steps: s.steps,
+            substeps: 1,
+        };
+        let o =
+            Simulation::new(&model, &drive).run(st.as_mut(), grid, [0.0; 2], [0.0; 2], &mut |_| {});
+        let min = o.rows.iter().map(|r| r.w_tip).fold(f64::INFINITY, f64::min);
+        eprintln!(
+            "spin-up ωs = {ws}, stiffening {stiff}: min tip deflection {min} m (reference {reference})"
+        );
+        if stiff {
+            assert!(o.failure.is_none());
+            assert!(
+                (min - reference).abs() < 0.01 * reference.abs(),
+                "ωs = {ws}: {min} vs {reference}"
+            );
+        } else {
+            assert!(min < 10.0 * reference, "the linear beam diverges: {min}");
+            assert!(
+                o.warnings
+                    .iter()
+                    .any(|w| w.contains("first clamped frequency")),
+                "{:?}",
+                o.warnings
+            );
+        }
+    }
+}
