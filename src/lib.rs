@@ -10,6 +10,7 @@ pub mod dynamics;
 pub mod energy;
 pub mod expr;
 pub mod integrate;
+pub mod inverse;
 pub mod kinematics;
 pub mod model;
 pub mod modes;

@@ -64,6 +64,20 @@ enum Command {
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
     },
+    /// Inverse dynamics: joint forces that make the flexible tip follow the trajectory, as CSV.
+    Inverse {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Output CSV (default: stdout; the summary then goes to stderr).
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+        /// Write the paper's figures 4–9 for this scene (SVG) into DIR.
+        #[arg(long)]
+        plots: Option<PathBuf>,
+        /// The inverse solver.
+        #[arg(long, default_value = "bisection", value_parser = ["bisection"])]
+        solver: String,
+    },
     /// Every printed formula of the paper (eqs. 11–15) against the AD-derived element matrix.
     PaperCheck {
         /// Print JSON (a list of entries) instead of text.
@@ -109,6 +123,31 @@ fn progress_bar(len: usize) -> indicatif::ProgressBar {
         bar.set_style(style);
     }
     bar
+}
+
+/// The scene's substeps, or the automatic choice for the implicit integrator
+/// (`flexlink::integrate::auto_substeps`) when the scene does not set them.
+fn substeps_for(sv: &flexlink::scene::Solver, m: &Model, q0: [f64; 2]) -> usize {
+    match (
+        sv.substeps_given,
+        flexlink::integrate::Method::from_solver(sv),
+    ) {
+        (true, _) => sv.substeps,
+        (false, flexlink::integrate::Method::GeneralizedAlpha { .. }) => {
+            flexlink::integrate::auto_substeps(m, q0, sv.duration / sv.steps as f64)
+        }
+        (false, _) => 1,
+    }
+}
+
+/// The rigid IK of the trajectory's start (zeros without a trajectory or outside the workspace).
+fn traj_start(s: &Scene, m: &Model) -> [f64; 2] {
+    s.trajectory
+        .as_ref()
+        .and_then(|t| {
+            inverse_kinematics(&m.geometry, s.joints.branch, 0.0, t.derivatives(0.0).0).ok()
+        })
+        .unwrap_or([0.0; 2])
 }
 
 fn simulate(
@@ -190,6 +229,113 @@ fn simulate(
     Ok(())
 }
 
+fn inverse(scene: &Path, output: Option<&Path>, plots: Option<&Path>) -> Result<()> {
+    use flexlink::inverse::bisection::{Settings, Step4, solve};
+    let (s, m) = load(scene)?;
+    let traj = s.trajectory.as_ref().ok_or_else(|| {
+        anyhow!(
+            "{}: `flexlink inverse` needs a [trajectory] section",
+            s.source
+        )
+    })?;
+    let sv = s
+        .solver
+        .as_ref()
+        .ok_or_else(|| anyhow!("{}: `flexlink inverse` needs a [solver] section", s.source))?;
+    let step4 = Step4::from_name(&sv.step4).ok_or_else(|| {
+        anyhow!(
+            "{}: key `solver.step4`: unknown reading `{}`",
+            s.source,
+            sv.step4
+        )
+    })?;
+    let settings = Settings {
+        duration: sv.duration,
+        steps: sv.steps,
+        epsilon: sv.epsilon,
+        kappa: sv.kappa,
+        max_iterations: sv.max_iterations,
+        step4,
+        branch: s.joints.branch,
+        substeps: substeps_for(sv, &m, traj_start(&s, &m)),
+    };
+    let mut stepper = flexlink::integrate::Method::from_solver(sv).stepper();
+    let bar = progress_bar(sv.steps);
+    let start = std::time::Instant::now();
+    let o = solve(&m, traj, settings, stepper.as_mut(), &mut |i| {
+        bar.set_position(i as u64)
+    });
+    let wall = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let mut csv = String::from(
+        "t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,tip_y,w_tip,slope_tip,delta,tip_error,iterations\n",
+    );
+    for r in &o.rows {
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.t,
+            r.q[0],
+            r.q[1],
+            r.q_rigid[0],
+            r.q_rigid[1],
+            r.f[0],
+            r.f[1],
+            r.f_rigid[0],
+            r.f_rigid[1],
+            r.tip[0],
+            r.tip[1],
+            r.w_tip,
+            r.slope_tip,
+            r.delta,
+            r.tip_error,
+            r.iterations
+        ));
+    }
+    write_out(output, &csv)?;
+    let summary = format!(
+        "summary: steps {}/{}, max delta {:e} m, max tip error {:e} m, rms tip error {:e} m, failed steps {}, forward integrations {}, wall {:.3} s",
+        o.rows.len().saturating_sub(1),
+        sv.steps,
+        o.max_delta(),
+        o.max_tip_error(),
+        o.rms_tip_error(),
+        o.failed_steps,
+        o.forward_integrations,
+        wall
+    );
+    if output.is_some() {
+        println!("{summary}");
+    } else {
+        eprintln!("{summary}");
+    }
+    if let Some(dir) = plots {
+        let jn = |k: usize| {
+            if m.is_revolute(k) {
+                format!("θ{} (rad)", k + 1)
+            } else {
+                format!("d{} (m)", k + 1)
+            }
+        };
+        let fnm = |k: usize| {
+            if m.is_revolute(k) {
+                format!("τ{} (N·m)", k + 1)
+            } else {
+                format!("F{} (N)", k + 1)
+            }
+        };
+        flexlink::output::plots::inverse_figures(&o.rows, [&jn(0), &jn(1), &fnm(0), &fnm(1)], dir)?;
+    }
+    if let Some(e) = o.failure {
+        return Err(anyhow!(
+            "{}: {e} ({} of {} steps written)",
+            s.source,
+            o.rows.len() - 1,
+            sv.steps
+        ));
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { scene, json } => {
@@ -239,6 +385,14 @@ fn run(cli: Cli) -> Result<()> {
                 interp == "linear",
                 output.as_deref(),
             )?;
+        }
+        Command::Inverse {
+            scene,
+            output,
+            plots,
+            solver: _,
+        } => {
+            inverse(&scene, output.as_deref(), plots.as_deref())?;
         }
         Command::PaperCheck { json } => {
             let entries = flexlink::paper::paper_check()?;

@@ -3,3 +3,4 @@
 
 pub mod check;
 pub mod matrices;
+pub mod plots;

@@ -235,8 +235,12 @@ pub struct Solver {
     /// the forward integrator, one of [`Solver::INTEGRATORS`]; default none (the toolkit's
     /// choice)
     pub integrator: Option<String>,
-    /// integrator substeps per time step, 1 ≤ substeps ≤ 10⁵; default 1
+    /// integrator substeps per time step, 1 ≤ substeps ≤ 10⁵; default 1, or automatic (see
+    /// `substeps_given`)
     pub substeps: usize,
+    /// whether the scene set `substeps`; if not, the implicit integrator picks them from the
+    /// highest free vibration frequency (`crate::integrate::auto_substeps`)
+    pub substeps_given: bool,
     /// ρ∞: spectral radius at infinite frequency of the generalized-α integrator, in [0, 1];
     /// default 0.9
     pub rho_inf: f64,
@@ -259,7 +263,7 @@ impl Solver {
     /// The forward integrators a scene may name in `solver.integrator`.
     pub const INTEGRATORS: &'static [&'static str] = &["generalized-alpha", "dopri5"];
     /// The readings of the paper's step 4 a scene may name in `solver.step4`.
-    pub const STEP4_READINGS: &'static [&'static str] = &["rigid-delta"];
+    pub const STEP4_READINGS: &'static [&'static str] = &["rigid-delta", "rigid-ik"];
     /// Default ε \[m\].
     pub const DEFAULT_EPSILON: f64 = 1e-6;
     /// Default κ.
@@ -281,6 +285,7 @@ impl Solver {
             max_iterations: Solver::DEFAULT_MAX_ITERATIONS,
             integrator: None,
             substeps: 1,
+            substeps_given: false,
             rho_inf: Solver::DEFAULT_RHO_INF,
             step4: Solver::DEFAULT_STEP4.to_string(),
             horizon_lambda: None,

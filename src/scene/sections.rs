@@ -272,6 +272,7 @@ fn solver(s: &Section) -> Result<Solver> {
         .map(str::to_string);
     if let Some(v) = s.count("substeps", 1, MAX_ITERATIONS)? {
         solver.substeps = v;
+        solver.substeps_given = true;
     }
     if let Some(v) = s.real("rho_inf", Bound::UnitInterval)? {
         solver.rho_inf = v;

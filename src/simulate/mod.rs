@@ -23,6 +23,11 @@ use forces::ForceInput;
 /// 1e-10·L2 keeps a node just captured at d2 ≈ L2 − k·le (located to 1e-12·L2) from being
 /// released at once by rounding, and delays a release by no more than that distance.
 pub const RELEASE_MARGIN: f64 = 1e-10;
+/// Largest change of any coordinate in one integrator step, relative to max(1, L1 + L2)
+/// \[m or rad\]: 0.2. Larger jumps make the driver halve the step (see [`MAX_HALVINGS`]).
+pub const MAX_INCREMENT: f64 = 0.2;
+/// At most 2^6 = 64 halvings of a step.
+pub const MAX_HALVINGS: u32 = 6;
 /// Tolerance \[relative to L2\] on d2 at a located hub event.
 pub const EVENT_TOLERANCE: f64 = 1e-12;
 
@@ -67,6 +72,17 @@ pub struct HubEvent {
     pub capture: bool,
     /// Energy removed \[J\] (0 for a release).
     pub energy: f64,
+}
+
+/// The result of [`Simulation::trial`].
+#[derive(Clone, Debug)]
+pub struct Trial {
+    /// The state reached.
+    pub state: State,
+    /// Clamped nodes after it.
+    pub clamped: usize,
+    /// Hub events inside it.
+    pub events: Vec<HubEvent>,
 }
 
 /// Why a run stopped early.
@@ -379,6 +395,75 @@ impl<'a> Simulation<'a> {
         out
     }
 
+    /// Prepares `s` as the initial state of a step-by-step driver (the inverse solvers): sets
+    /// the clamp from its d2, the fixed coordinates, and consistent accelerations under
+    /// `force`.
+    pub fn start(&mut self, s: &mut State, force: [f64; 2]) -> Result<(), SimError> {
+        if self.hub {
+            if s.q[1] > self.model.geometry.l2 * (1.0 + crate::boundary::HUB_TOLERANCE) {
+                return Err(SimError::OutOfLink { t: s.t, d2: s.q[1] });
+            }
+            self.clamped = self.clamp_count(s.q[1]);
+        }
+        self.power = None;
+        self.restart(s, force)
+    }
+
+    /// One trial integration from `s` to `t_end` under the constant joint force `f` (a
+    /// zero-order hold), hub events included, without changing the driver: returns the state
+    /// reached and the driver bookkeeping to [`Simulation::commit`] if it is accepted.
+    pub fn trial(
+        &mut self,
+        stepper: &mut dyn Stepper,
+        s: &State,
+        t_end: f64,
+        substeps: usize,
+        f: [f64; 2],
+    ) -> Result<Trial, SimError> {
+        let (clamped0, power0) = (self.clamped, self.power);
+        let mut scratch = Outcome {
+            rows: vec![],
+            work: 0.0,
+            dissipation: 0.0,
+            hub_work: 0.0,
+            events: vec![],
+            warnings: vec![],
+            counters: Counters::default(),
+            last: s.clone(),
+            failure: None,
+        };
+        let mut st = s.clone();
+        let force = move |_t: f64| f;
+        let t0 = s.t;
+        let k = substeps.max(1);
+        let mut r = Ok(());
+        for i in 1..=k {
+            let ti = if i == k {
+                t_end
+            } else {
+                t0 + (t_end - t0) * i as f64 / k as f64
+            };
+            r = self.advance(stepper, &mut st, ti, &force, &mut scratch);
+            if r.is_err() {
+                break;
+            }
+        }
+        let trial = Trial {
+            state: st,
+            clamped: self.clamped,
+            events: scratch.events,
+        };
+        self.clamped = clamped0;
+        self.power = power0;
+        r.map(|_| trial)
+    }
+
+    /// Accepts a [`Trial`]: the driver continues from its state.
+    pub fn commit(&mut self, trial: &Trial) {
+        self.clamped = trial.clamped;
+        self.power = None;
+    }
+
     /// Advances `s` to `t_end`, locating and applying hub events on the way, and books the
     /// work of the joint forces and the damping dissipation.
     fn advance(
@@ -395,7 +480,7 @@ impl<'a> Simulation<'a> {
         let mut guard = 0;
         while s.t < t_end {
             guard += 1;
-            let h = t_end - s.t;
+            let mut h = t_end - s.t;
             let free = self.free();
             let fixed = |t: f64| self.fixed(t);
             let ctx = StepContext {
@@ -403,7 +488,33 @@ impl<'a> Simulation<'a> {
                 fixed: &fixed,
                 force,
             };
-            let trial = stepper.step(self.model, s, h, &ctx)?;
+            // A step whose Newton iteration fails, or that moves a coordinate by more than
+            // MAX_INCREMENT (a sign that Newton found a non-physical root), is retried in
+            // halves, down to 1/MAX_HALVINGS² of it.
+            let span = t_end - s.t;
+            let limit = MAX_INCREMENT * (self.model.geometry.l1 + self.model.geometry.l2).max(1.0);
+            let trial = loop {
+                let can_halve = h > span / (1u64 << MAX_HALVINGS) as f64;
+                match stepper.step(self.model, s, h, &ctx) {
+                    Ok(t) => {
+                        let jump =
+                            t.q.iter()
+                                .zip(&s.q)
+                                .map(|(a, b)| (a - b).abs())
+                                .fold(0.0, f64::max);
+                        if jump <= limit || !can_halve {
+                            break t;
+                        }
+                        h *= 0.5;
+                        stepper.reset();
+                    }
+                    Err(StepError::Newton { .. }) if can_halve => {
+                        h *= 0.5;
+                        stepper.reset();
+                    }
+                    Err(e) => return Err(e.into()),
+                }
+            };
             // Which hub event, if any, the trial step crosses.
             let mut event: Option<(f64, bool)> = None; // (target d2, capture?)
             if self.hub && guard < 4 * (ne + 2) {

@@ -1,0 +1,48 @@
+//! Criterion benchmark of the paper's inverse algorithm's unit of work: one forward
+//! integration of one grid step of C_PR (n = 5, Δt = 10 ms, the automatic 2 substeps), from
+//! the state the first step of the algorithm starts from, as the bisection calls it.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use flexlink::integrate::{Method, State, auto_substeps};
+use flexlink::model::Model;
+use flexlink::rigid::rigid_trajectory;
+use flexlink::scene::Scene;
+use flexlink::simulate::{JointDrive, Simulation, forces::ForceInput};
+use std::path::Path;
+
+fn inverse(c: &mut Criterion) {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/cpr.toml");
+    let s = Scene::from_file(&p).unwrap();
+    let m = Model::from_scene(&s).unwrap();
+    let sv = s.solver.as_ref().unwrap();
+    let rows = rigid_trajectory(
+        &m.rigid(),
+        s.trajectory.as_ref().unwrap(),
+        s.joints.branch,
+        sv.duration,
+        sv.steps,
+    )
+    .unwrap();
+    let n = m.dofs();
+    let mut st = State {
+        t: 0.0,
+        q: vec![0.0; n],
+        v: vec![0.0; n],
+        acc: vec![0.0; n],
+        a: vec![0.0; n],
+    };
+    st.q[..2].copy_from_slice(&rows[0].state.q);
+    st.v[..2].copy_from_slice(&rows[0].state.qd);
+    let drive = JointDrive::Forces(ForceInput::Zero);
+    let mut sim = Simulation::new(&m, &drive);
+    sim.start(&mut st, rows[0].f).unwrap();
+    let k = auto_substeps(&m, rows[0].state.q, sv.duration / sv.steps as f64);
+    let mut stepper = Method::from_solver(sv).stepper();
+    let f = rows[1].f;
+    c.bench_function("forward_integration_cpr_one_grid_step", |b| {
+        b.iter(|| sim.trial(stepper.as_mut(), &st, rows[1].t, k, f).unwrap())
+    });
+}
+
+criterion_group!(benches, inverse);
+criterion_main!(benches);

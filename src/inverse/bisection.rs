@@ -1,0 +1,337 @@
+//! The paper's bisection algorithm (My & Bien 2020, §"Inverse dynamics analysis"; SPEC §2).
+//!
+//! On the grid t_i = i·T/m, the joint forces are held constant over (t_{i−1}, t_i]. At t_i:
+//!
+//! 1. F^r(t_i): the rigid inverse dynamics at χ(t_i) ([`crate::rigid`]).
+//! 2. One forward integration of the flexible model from the accepted state at t_{i−1} under
+//!    F^r gives the tip χ^C(t_i).
+//! 3. δ = |Δχ × χ̇(t_i)| / |χ̇(t_i)|, Δχ = χ(t_i) − χ^C(t_i) (eq. 21); δ = |Δχ| where χ̇ = 0.
+//! 4. F^U = F^r + κ·ΔF from the rigid model's response to Δχ ([`Step4`]).
+//! 5. Loop: F_M = ½(F^U + F^r); integrate under F_M; δ_f := previous δ; recompute δ; if
+//!    δ_f < δ then F^U := F_M else F^r := F_M; until δ < ε or the iteration cap.
+//! 6. F(t_i) = F_M (the last midpoint), accepted as it is; a step that hits the cap is counted
+//!    as failed, never hidden.
+//!
+//! If δ(F^r) < ε already at step 3, F^r is accepted without a bisection.
+//!
+//! # The reading of step 4
+//! The paper: "corresponding to Δχ, compute ΔΘ and its time derivatives via the inverse
+//! kinematics of the rigid model; substituting them into eq. 2 (neglecting the elastic
+//! deformation) yields ΔF". A force held over one step moves the joints from rest by
+//! ½·Θ̈·Δt², so the joint correction ΔΘ needs ΔΘ̈ = 2ΔΘ/Δt² and reaches ΔΘ̇ = 2ΔΘ/Δt at the
+//! step's end; ΔF = M_r·ΔΘ̈ + D_r·ΔΘ̇ (the velocity-product terms, quadratic in the small
+//! ΔΘ̇, are neglected). The two readings of ΔΘ offered:
+//! - [`Step4::RigidDelta`] (`"rigid-delta"`, default): ΔΘ = J(q^r)⁻¹·Δχ, the rigid tip
+//!   Jacobian's linear response — the most literal "corresponding to Δχ";
+//! - [`Step4::RigidIk`] (`"rigid-ik"`): ΔΘ = IK(χ(t_i)) − IK(χ^C(t_i)) by the closed-form IK
+//!   (the same to first order; differs for large Δχ, and fails where χ^C leaves the workspace).
+
+use super::{InverseError, InverseOutcome, InverseRow};
+use crate::integrate::{State, Stepper};
+use crate::model::Model;
+use crate::rigid::{RigidRow, inverse_kinematics, rigid_trajectory};
+use crate::scene::Branch;
+use crate::simulate::{JointDrive, Simulation, forces::ForceInput};
+use crate::trajectory::Trajectory;
+use nalgebra::{Matrix2, Vector2};
+
+/// The reading of the paper's step 4.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Step4 {
+    /// ΔΘ = J⁻¹Δχ.
+    RigidDelta,
+    /// ΔΘ = IK(χ) − IK(χ^C).
+    RigidIk,
+}
+
+impl Step4 {
+    /// From the scene's `solver.step4`.
+    pub fn from_name(name: &str) -> Option<Step4> {
+        match name {
+            "rigid-delta" => Some(Step4::RigidDelta),
+            "rigid-ik" => Some(Step4::RigidIk),
+            _ => None,
+        }
+    }
+}
+
+/// Settings of the algorithm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// T \[s\].
+    pub duration: f64,
+    /// m.
+    pub steps: usize,
+    /// ε \[m\].
+    pub epsilon: f64,
+    /// κ.
+    pub kappa: f64,
+    /// Bisection cap per step.
+    pub max_iterations: usize,
+    /// Reading of step 4.
+    pub step4: Step4,
+    /// IK branch.
+    pub branch: Branch,
+    /// Integrator substeps per grid step.
+    pub substeps: usize,
+}
+
+/// δ of eq. 21.
+pub fn delta(dchi: [f64; 2], chid: [f64; 2]) -> f64 {
+    let speed = chid[0].hypot(chid[1]);
+    if speed == 0.0 {
+        dchi[0].hypot(dchi[1])
+    } else {
+        (dchi[0] * chid[1] - dchi[1] * chid[0]).abs() / speed
+    }
+}
+
+/// Runs the paper's algorithm on `model` along `trajectory`. `progress(i)` after each step.
+pub fn solve(
+    model: &Model,
+    trajectory: &Trajectory,
+    settings: Settings,
+    stepper: &mut dyn Stepper,
+    progress: &mut dyn FnMut(usize),
+) -> InverseOutcome {
+    let mut out = InverseOutcome {
+        rows: vec![],
+        failed_steps: 0,
+        forward_integrations: 0,
+        failure: None,
+    };
+    let rigid = model.rigid();
+    let rows = match rigid_trajectory(
+        &rigid,
+        trajectory,
+        settings.branch,
+        settings.duration,
+        settings.steps,
+    ) {
+        Ok(r) => r,
+        Err(e) => {
+            out.failure = Some(e.into());
+            return out;
+        }
+    };
+    let drive = JointDrive::Forces(ForceInput::Zero);
+    let mut sim = Simulation::new(model, &drive);
+    let n = model.dofs();
+    let r0 = &rows[0];
+    let mut s = State {
+        t: 0.0,
+        q: vec![0.0; n],
+        v: vec![0.0; n],
+        acc: vec![0.0; n],
+        a: vec![0.0; n],
+    };
+    s.q[..2].copy_from_slice(&r0.state.q);
+    s.v[..2].copy_from_slice(&r0.state.qd);
+    if let Err(e) = sim.start(&mut s, r0.f) {
+        out.failure = Some(e.into());
+        return out;
+    }
+    out.rows.push(row(model, &s, r0, r0.f, trajectory, 0, 0));
+    for i in 1..=settings.steps {
+        match step(
+            model,
+            &rigid,
+            &mut sim,
+            stepper,
+            &s,
+            &rows[i],
+            &rows[i - 1],
+            trajectory,
+            &settings,
+        ) {
+            Ok((trial, f, iterations, integrations, failed)) => {
+                out.forward_integrations += integrations;
+                if failed {
+                    out.failed_steps += 1;
+                }
+                sim.commit(&trial);
+                s = trial.state;
+                out.rows.push(row(
+                    model,
+                    &s,
+                    &rows[i],
+                    f,
+                    trajectory,
+                    iterations,
+                    integrations,
+                ));
+                let wmax = (2..n).step_by(2).map(|k| s.q[k].abs()).fold(0.0, f64::max);
+                if !wmax.is_finite() || wmax > model.geometry.l2 {
+                    out.failure = Some(InverseError::Diverged {
+                        t: s.t,
+                        w: wmax,
+                        l2: model.geometry.l2,
+                    });
+                    return out;
+                }
+                let reach = model.geometry.l1 + model.geometry.l2;
+                let err = out.rows.last().map_or(0.0, |r| r.tip_error);
+                if !err.is_finite() || err > reach {
+                    out.failure = Some(InverseError::LostPath {
+                        t: s.t,
+                        error: err,
+                        reach,
+                    });
+                    return out;
+                }
+            }
+            Err((e, integrations)) => {
+                out.forward_integrations += integrations;
+                out.failure = Some(e);
+                return out;
+            }
+        }
+        progress(i);
+    }
+    out
+}
+
+type StepResult =
+    Result<(crate::simulate::Trial, [f64; 2], usize, usize, bool), (InverseError, usize)>;
+
+#[allow(clippy::too_many_arguments)]
+fn step(
+    model: &Model,
+    rigid: &Model,
+    sim: &mut Simulation,
+    stepper: &mut dyn Stepper,
+    s: &State,
+    r: &RigidRow,
+    prev: &RigidRow,
+    trajectory: &Trajectory,
+    settings: &Settings,
+) -> StepResult {
+    let t = r.t;
+    let (chi, chid, _) = trajectory.derivatives(t);
+    let mut integrations = 0;
+    let mut integrate = |f: [f64; 2], integrations: &mut usize| {
+        *integrations += 1;
+        sim.trial(stepper, s, t, settings.substeps, f)
+    };
+    let eval = |trial: &crate::simulate::Trial| {
+        let tip = model.tip(&trial.state.q);
+        let d = [chi[0] - tip[0], chi[1] - tip[1]];
+        (delta(d, chid), d, tip)
+    };
+    // Steps 1–3.
+    let mut fr = r.f;
+    let first = integrate(fr, &mut integrations).map_err(|e| (e.into(), integrations))?;
+    let (mut d_prev, dchi, tip) = eval(&first);
+    if d_prev < settings.epsilon {
+        return Ok((first, fr, 0, integrations, false));
+    }
+    // Step 4.
+    let dt = t - prev.t;
+    let dtheta = match settings.step4 {
+        Step4::RigidDelta => {
+            let j = jacobian(rigid, r.state.q);
+            j.try_inverse().map(|ji| ji * Vector2::from(dchi))
+        }
+        Step4::RigidIk => {
+            let a = inverse_kinematics(&rigid.geometry, settings.branch, t, chi);
+            let b = inverse_kinematics(&rigid.geometry, settings.branch, t, tip);
+            match (a, b) {
+                (Ok(a), Ok(b)) => Some(Vector2::new(a[0] - b[0], a[1] - b[1])),
+                _ => None,
+            }
+        }
+    }
+    .unwrap_or_else(Vector2::zeros);
+    let e = rigid.evaluate(&r.state.q, &r.state.qd);
+    let m = Matrix2::new(
+        e.mass[(0, 0)],
+        e.mass[(0, 1)],
+        e.mass[(1, 0)],
+        e.mass[(1, 1)],
+    );
+    let dm = rigid.damping_matrix(&e.mass);
+    let d = Matrix2::new(dm[(0, 0)], dm[(0, 1)], dm[(1, 0)], dm[(1, 1)]);
+    let df = m * (dtheta * (2.0 / (dt * dt))) + d * (dtheta * (2.0 / dt));
+    let mut fu = [
+        fr[0] + settings.kappa * df[0],
+        fr[1] + settings.kappa * df[1],
+    ];
+    // Step 5: the paper's loop.
+    let mut last = first;
+    let mut last_f = fr;
+    let mut fm;
+    let mut iterations = 0;
+    while iterations < settings.max_iterations {
+        iterations += 1;
+        fm = [0.5 * (fu[0] + fr[0]), 0.5 * (fu[1] + fr[1])];
+        // A candidate the forward model cannot integrate counts as δ = ∞ (the bracket then
+        // shrinks towards F^r); the step keeps the last integrable state.
+        let (dm_, trial) = match integrate(fm, &mut integrations) {
+            Ok(trial) => (eval(&trial).0, Some(trial)),
+            Err(_) => (f64::INFINITY, None),
+        };
+        let d_f = d_prev;
+        d_prev = dm_;
+        if let Some(trial) = trial {
+            last = trial;
+            last_f = fm;
+        }
+        if d_prev < settings.epsilon {
+            return Ok((last, last_f, iterations, integrations, false));
+        }
+        if d_f < d_prev {
+            fu = fm;
+        } else {
+            fr = fm;
+        }
+    }
+    Ok((last, last_f, iterations, integrations, true))
+}
+
+/// The rigid tip Jacobian ∂χ/∂q at q (num-dual).
+fn jacobian(rigid: &Model, q: [f64; 2]) -> Matrix2<f64> {
+    use crate::ad::{partial, seed};
+    let tip = rigid
+        .geometry
+        .rigid_tip(seed::<2, _>(q[0], 0), seed::<2, _>(q[1], 1));
+    Matrix2::new(
+        partial(&tip[0], 0),
+        partial(&tip[0], 1),
+        partial(&tip[1], 0),
+        partial(&tip[1], 1),
+    )
+}
+
+fn row(
+    model: &Model,
+    s: &State,
+    r: &RigidRow,
+    f: [f64; 2],
+    trajectory: &Trajectory,
+    iterations: usize,
+    integrations: usize,
+) -> InverseRow {
+    let (chi, chid, _) = trajectory.derivatives(r.t);
+    let tip = model.tip(&s.q);
+    let d = [chi[0] - tip[0], chi[1] - tip[1]];
+    let ne = model.elements;
+    let (w, sl) = if ne > 0 {
+        (s.q[2 * ne + 2], s.q[2 * ne + 3])
+    } else {
+        (0.0, 0.0)
+    };
+    InverseRow {
+        t: r.t,
+        q: [s.q[0], s.q[1]],
+        q_rigid: r.state.q,
+        f,
+        f_rigid: r.f,
+        tip,
+        w_tip: w,
+        slope_tip: sl,
+        delta: delta(d, chid),
+        tip_error: d[0].hypot(d[1]),
+        iterations,
+        integrations,
+    }
+}

@@ -1,0 +1,104 @@
+//! Inverse dynamics of the flexible robot: the joint forces that make the tip follow χ(t).
+//!
+//! [`bisection`] is the paper's causal, step-by-step algorithm (My & Bien 2020, §"Inverse
+//! dynamics analysis", steps 1–6; SPEC §2).
+
+pub mod bisection;
+
+/// One row of `flexlink inverse` (SPEC §4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InverseRow {
+    /// t_i \[s\].
+    pub t: f64,
+    /// Flexible joint coordinates reached at t_i.
+    pub q: [f64; 2],
+    /// Rigid IK at t_i.
+    pub q_rigid: [f64; 2],
+    /// Forces held over (t_{i−1}, t_i] (row 0: the rigid force at t = 0).
+    pub f: [f64; 2],
+    /// Rigid forces at t_i.
+    pub f_rigid: [f64; 2],
+    /// Tip χ^C(t_i) \[m\].
+    pub tip: [f64; 2],
+    /// Tip flexural displacement u_{2n+1} \[m\].
+    pub w_tip: f64,
+    /// Tip slope u_{2n+2} \[rad\].
+    pub slope_tip: f64,
+    /// δ of eq. 21 \[m\].
+    pub delta: f64,
+    /// |χ(t_i) − χ^C(t_i)| \[m\].
+    pub tip_error: f64,
+    /// Bisection iterations.
+    pub iterations: usize,
+    /// Forward integrations spent on this step.
+    pub integrations: usize,
+}
+
+/// Why an inverse run stopped early.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum InverseError {
+    /// The rigid IK left the workspace.
+    #[error(transparent)]
+    Ik(#[from] crate::rigid::IkError),
+    /// The forward model failed.
+    #[error(transparent)]
+    Forward(#[from] crate::simulate::SimError),
+    /// The elastic response grew without bound.
+    #[error("the elastic response diverged at t = {t} s (max |w| = {w} m exceeds L2 = {l2} m)")]
+    Diverged {
+        /// Time \[s\].
+        t: f64,
+        /// Largest nodal deflection \[m\].
+        w: f64,
+        /// L2 \[m\].
+        l2: f64,
+    },
+    /// The tip left the path by more than the robot's reach.
+    #[error(
+        "the tip left the path at t = {t} s (tip error {error} m exceeds the reach L1 + L2 = {reach} m)"
+    )]
+    LostPath {
+        /// Time \[s\].
+        t: f64,
+        /// |Δχ| \[m\].
+        error: f64,
+        /// L1 + L2 \[m\].
+        reach: f64,
+    },
+}
+
+/// The outcome of an inverse run: its rows up to where it stopped, and the summary.
+#[derive(Clone, Debug)]
+pub struct InverseOutcome {
+    /// Rows t_0 … (SPEC §4).
+    pub rows: Vec<InverseRow>,
+    /// Steps whose bisection hit the iteration cap without δ < ε.
+    pub failed_steps: usize,
+    /// Forward integrations in all.
+    pub forward_integrations: usize,
+    /// Why it stopped early, if it did.
+    pub failure: Option<InverseError>,
+}
+
+impl InverseOutcome {
+    /// max δ over the rows \[m\].
+    pub fn max_delta(&self) -> f64 {
+        self.rows.iter().map(|r| r.delta).fold(0.0, f64::max)
+    }
+    /// max |Δχ| \[m\].
+    pub fn max_tip_error(&self) -> f64 {
+        self.rows.iter().map(|r| r.tip_error).fold(0.0, f64::max)
+    }
+    /// RMS |Δχ| \[m\].
+    pub fn rms_tip_error(&self) -> f64 {
+        let n = self.rows.len().max(1) as f64;
+        (self
+            .rows
+            .iter()
+            .map(|r| r.tip_error * r.tip_error)
+            .sum::<f64>()
+            / n)
+            .sqrt()
+    }
+}

@@ -1,0 +1,172 @@
+//! The paper's figures 4–9 for an inverse run, as SVG (plotters): joint displacements flexible
+//! vs rigid (figs. 4, 7), joint forces flexible vs rigid and their difference (figs. 5, 8), the
+//! tip's flexural displacement and slope (figs. 6, 9).
+
+use crate::inverse::InverseRow;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// A figure could not be written.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[error("cannot write plot {file}: {message}")]
+pub struct PlotError {
+    /// The file.
+    pub file: String,
+    /// Why.
+    pub message: String,
+}
+
+type Series<'a> = (&'a str, Vec<(f64, f64)>, RGBColor);
+
+fn panel(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    title: &str,
+    ylabel: &str,
+    series: &[Series],
+) -> Result<(), String> {
+    let xs = series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
+    let ys = series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
+    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    let (mut y0, mut y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+        (a.min(y), b.max(y))
+    });
+    if !(y0.is_finite() && y1.is_finite()) {
+        return Err("no finite data".into());
+    }
+    if y1 - y0 < 1e-12 * (1.0 + y0.abs()) {
+        y0 -= 1.0;
+        y1 += 1.0;
+    }
+    let pad = 0.05 * (y1 - y0);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1.max(x0 + 1e-9), (y0 - pad)..(y1 + pad))
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(ylabel)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (name, pts, color) in series {
+        let c = *color;
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label(*name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+    }
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Writes `joints.svg`, `forces.svg` and `tip.svg` into `dir` for the run's `rows`.
+/// `names` are the joint coordinates and forces with units, e.g. ("d1 (m)", "θ2 (rad)",
+/// "F1 (N)", "τ2 (N·m)").
+pub fn inverse_figures(
+    rows: &[InverseRow],
+    names: [&str; 4],
+    dir: &Path,
+) -> Result<Vec<PathBuf>, PlotError> {
+    std::fs::create_dir_all(dir).map_err(|e| PlotError {
+        file: dir.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let col = |f: &dyn Fn(&InverseRow) -> f64| rows.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>();
+    let blue = RGBColor(31, 119, 180);
+    let orange = RGBColor(255, 127, 14);
+    let green = RGBColor(44, 160, 44);
+    type Fig<'a> = (&'a str, [(String, String, Vec<Series<'a>>); 2]);
+    let figs: Vec<Fig> = vec![
+        (
+            "joints.svg",
+            [
+                (
+                    "(a) joint 1 displacement".to_string(),
+                    names[0].to_string(),
+                    vec![
+                        ("rigid model", col(&|r| r.q_rigid[0]), blue),
+                        ("flexible model", col(&|r| r.q[0]), orange),
+                        ("deviation", col(&|r| r.q[0] - r.q_rigid[0]), green),
+                    ],
+                ),
+                (
+                    "(b) joint 2 displacement".to_string(),
+                    names[1].to_string(),
+                    vec![
+                        ("rigid model", col(&|r| r.q_rigid[1]), blue),
+                        ("flexible model", col(&|r| r.q[1]), orange),
+                        ("deviation", col(&|r| r.q[1] - r.q_rigid[1]), green),
+                    ],
+                ),
+            ],
+        ),
+        (
+            "forces.svg",
+            [
+                (
+                    "(a) joint 1 force".to_string(),
+                    names[2].to_string(),
+                    vec![
+                        ("rigid model", col(&|r| r.f_rigid[0]), blue),
+                        ("flexible model", col(&|r| r.f[0]), orange),
+                        ("difference", col(&|r| r.f[0] - r.f_rigid[0]), green),
+                    ],
+                ),
+                (
+                    "(b) joint 2 force".to_string(),
+                    names[3].to_string(),
+                    vec![
+                        ("rigid model", col(&|r| r.f_rigid[1]), blue),
+                        ("flexible model", col(&|r| r.f[1]), orange),
+                        ("difference", col(&|r| r.f[1] - r.f_rigid[1]), green),
+                    ],
+                ),
+            ],
+        ),
+        (
+            "tip.svg",
+            [
+                (
+                    "(a) tip flexural displacement".to_string(),
+                    "w_tip (m)".to_string(),
+                    vec![("u_{2n+1}", col(&|r| r.w_tip), orange)],
+                ),
+                (
+                    "(b) tip slope".to_string(),
+                    "slope (rad)".to_string(),
+                    vec![("u_{2n+2}", col(&|r| r.slope_tip), orange)],
+                ),
+            ],
+        ),
+    ];
+    let mut written = vec![];
+    for (name, panels) in &figs {
+        let path = dir.join(name);
+        let err = |message: String| PlotError {
+            file: path.display().to_string(),
+            message,
+        };
+        {
+            let root = SVGBackend::new(&path, (900, 700)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+            let areas = root.split_evenly((2, 1));
+            for (area, (title, ylabel, series)) in areas.iter().zip(panels) {
+                panel(area, title, ylabel, series).map_err(err)?;
+            }
+            root.present().map_err(|e| err(e.to_string()))?;
+        }
+        written.push(path);
+    }
+    Ok(written)
+}

@@ -1,0 +1,185 @@
+//! The paper's inverse algorithm (SPEC §2): δ of eq. 21, the step bookkeeping, divergence
+//! reported on one line with the rows written, and replay of the written forces through
+//! `flexlink simulate` (the same integrator) reproducing the tip path.
+
+use flexlink::inverse::bisection::delta;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_flexlink"))
+}
+
+fn golden(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("golden/scenes")
+        .join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexlink-inv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+/// δ is the distance from χ^C to the tangent line of the path at χ(t_i) (eq. 21): the normal
+/// component of Δχ; |Δχ| where the path stands still.
+#[test]
+fn delta_is_normal_distance() {
+    assert!((delta([0.3, 0.4], [2.0, 0.0]) - 0.4).abs() < 1e-15);
+    assert!((delta([0.3, 0.4], [0.0, -5.0]) - 0.3).abs() < 1e-15);
+    assert!((delta([1.0, 1.0], [1.0, 1.0])).abs() < 1e-15);
+    assert!((delta([0.3, 0.4], [0.0, 0.0]) - 0.5).abs() < 1e-15);
+}
+
+const HEADER: &str = "t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,tip_y,w_tip,slope_tip,delta,tip_error,iterations";
+
+/// On the paper's C_PR scene the algorithm diverges (as exact causal tip tracking of a
+/// non-minimum-phase system does): one line naming the time and the cause, exit non-zero,
+/// the rows reached written, each step's δ either below ε or the step at the cap; and the
+/// written forces, replayed through `simulate`, reproduce the tip path that was reported.
+#[test]
+fn cpr_diverges_honestly_and_replays() {
+    let out = tmp("cpr_inv.csv");
+    let o = bin()
+        .arg("inverse")
+        .arg(golden("cpr.toml"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("diverged at t = ") || err.contains("did not converge at t = "),
+        "{err}"
+    );
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        stdout.contains("failed steps") && stdout.contains("forward integrations"),
+        "{stdout}"
+    );
+    let (header, rows) = read_csv(&out);
+    assert_eq!(header.join(","), HEADER);
+    assert!(rows.len() >= 2);
+    assert!(rows.iter().flatten().all(|x| x.is_finite()));
+    for r in &rows[1..] {
+        let (delta, iterations) = (r[13], r[15]);
+        assert!(
+            delta < 1e-6 || iterations == 60.0,
+            "t = {}: δ {delta} after {iterations}",
+            r[0]
+        );
+    }
+    // Replay: the same integrator under the written forces, over the rows the run reached.
+    let k = rows.len() - 1;
+    let text = std::fs::read_to_string(golden("cpr.toml"))
+        .unwrap()
+        .replace("duration = 4.0", &format!("duration = {}", rows[k][0]))
+        .replace("steps = 400", &format!("steps = {k}"));
+    let short = tmp("cpr_short.toml");
+    std::fs::write(&short, text).unwrap();
+    let replay = tmp("cpr_replay.csv");
+    let _ = bin()
+        .arg("simulate")
+        .arg(&short)
+        .arg("--forces")
+        .arg(&out)
+        .arg("-o")
+        .arg(&replay)
+        .output()
+        .unwrap();
+    let (_, sim) = read_csv(&replay);
+    // The replayed tip stays within the run's own reported tip error of the desired path, to
+    // 1e-3 of the path's size (the integrator re-runs the steps from a different Newton
+    // history, and this arm's first steps are at the edge of what a 5 ms substep resolves).
+    let scale = 0.3; // the path's radius [m]
+    for (a, b) in rows.iter().zip(&sim) {
+        assert!((a[0] - b[0]).abs() < 1e-12);
+        let t = a[0];
+        let chi = [0.5 + 0.3 * t.cos(), 0.3 * t.sin()];
+        let off = (b[7] - chi[0]).hypot(b[8] - chi[1]);
+        assert!(
+            off <= a[14] + 1e-3 * scale,
+            "t = {t}: replayed tip {off} m off the path, reported {}",
+            a[14]
+        );
+    }
+}
+
+/// The rigid robot (n = 0) with ε above the integration error: the rigid forces are accepted
+/// at every step (no bisection), the tip stays on the path, and the replay through
+/// `simulate` is exact to Newton's tolerance.
+#[test]
+fn rigid_robot_tracks_its_path() {
+    let text = std::fs::read_to_string(golden("rr.toml"))
+        .unwrap()
+        .replace("elements = 5", "elements = 0")
+        .replace("epsilon = 1e-6", "epsilon = 1e-4");
+    let scene = tmp("rr_rigid.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = tmp("rr_rigid_inv.csv");
+    let o = bin()
+        .arg("inverse")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, rows) = read_csv(&out);
+    let worst = rows.iter().map(|r| r[14]).fold(0.0, f64::max);
+    assert!(worst < 1e-4, "max tip error {worst}");
+    assert!(rows.iter().all(|r| r[15] == 0.0));
+    let replay = tmp("rr_rigid_replay.csv");
+    let o = bin()
+        .arg("simulate")
+        .arg(&scene)
+        .arg("--forces")
+        .arg(&out)
+        .arg("-o")
+        .arg(&replay)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let (_, sim) = read_csv(&replay);
+    for (a, b) in rows.iter().zip(&sim) {
+        let d = (a[9] - b[7]).hypot(a[10] - b[8]);
+        assert!(d < 1e-9, "t = {}: {d}", a[0]);
+    }
+}
+
+/// The paper's step-5 loop compares each midpoint's δ with the previous one's, not with the
+/// bracket's ends, so it can discard the side that holds the answer. A one-dimensional
+/// stand-in for δ(F) = |F − 1| on \[F^r, F^U\] = \[0, 4\]: the first midpoint 2 ties with
+/// F^r (δ = 1 both), the loop sets F^r := 2 and never returns below 2.
+#[test]
+fn the_papers_loop_can_lose_the_root() {
+    let d = |f: f64| (f - 1.0).abs();
+    let (mut fr, mut fu) = (0.0f64, 4.0f64);
+    let mut prev = d(fr);
+    let mut fm = fr;
+    for _ in 0..60 {
+        fm = 0.5 * (fr + fu);
+        let df = prev;
+        prev = d(fm);
+        if df < prev { fu = fm } else { fr = fm }
+    }
+    assert!(fm >= 2.0 && d(fm) >= 1.0, "ended at {fm}");
+}
