@@ -694,7 +694,7 @@ fn choices_list_what_is_allowed() {
     );
     assert_eq!(
         message("kappa = 3", "kappa = 3\nstep4 = \"literal\""),
-        "bad.toml: key `solver.step4`: unknown step-4 reading \"literal\"; allowed: rigid-delta"
+        "bad.toml: key `solver.step4`: unknown step-4 reading \"literal\"; allowed: rigid-delta, rigid-ik"
     );
 }
 

@@ -314,12 +314,7 @@ fn row(
     let (chi, chid, _) = trajectory.derivatives(r.t);
     let tip = model.tip(&s.q);
     let d = [chi[0] - tip[0], chi[1] - tip[1]];
-    let ne = model.elements;
-    let (w, sl) = if ne > 0 {
-        (s.q[2 * ne + 2], s.q[2 * ne + 3])
-    } else {
-        (0.0, 0.0)
-    };
+    let (w, sl) = model.tip_deflection(&s.q);
     InverseRow {
         t: r.t,
         q: [s.q[0], s.q[1]],

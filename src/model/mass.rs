@@ -91,6 +91,25 @@ pub(crate) fn for_each_in_pattern(n: usize, mut f: impl FnMut(usize, usize)) {
 }
 
 impl Model {
+    /// Link 1, a rigid uniform rod of mass m1 from the joint-1 axis to O1: its μ·JᵀJ, μ·Jᵀa_c
+    /// and μ·Jᵀg on q1 (2-point Gauss, exact). `q1a` is q1 as a second-order dual along Q̇.
+    fn add_link1<T: Real>(&self, q1: T, q1a: Dual2<T>, gv: [f64; 2], out: &mut Evaluation<T>) {
+        if self.m1 <= 0.0 {
+            return;
+        }
+        let geo = &self.geometry;
+        let q1s = seed::<1, _>(q1, 0);
+        for &(sigma, w) in &self.quad1 {
+            let mu = self.m1 / geo.l1 * w;
+            let r = geo.link1_point(q1s, sigma);
+            let ra = geo.link1_point(q1a, sigma);
+            let (jx, jy) = (partial(&r[0], 0), partial(&r[1], 0));
+            out.mass[(0, 0)] += (jx * jx + jy * jy) * mu;
+            out.coriolis[0] += (jx * ra[0].v2 + jy * ra[1].v2) * mu;
+            out.gravity[0] += (jx * gv[0] + jy * gv[1]) * mu;
+        }
+    }
+
     /// Calls `f(i, k)` for every entry of M that can be nonzero: the banded pattern of
     /// [`for_each_in_pattern`], or every entry with geometric stiffening (M is then dense).
     #[inline(always)]
@@ -205,18 +224,7 @@ impl Model {
             }
             grad_end = o + 4;
         }
-        if self.m1 > 0.0 {
-            let q1s = seed::<1, _>(q[0], 0);
-            for &(sigma, w) in &self.quad1 {
-                let mu = self.m1 / geo.l1 * w;
-                let r = geo.link1_point(q1s, sigma);
-                let ra = geo.link1_point(q1a, sigma);
-                let (jx, jy) = (partial(&r[0], 0), partial(&r[1], 0));
-                out.mass[(0, 0)] += (jx * jx + jy * jy) * mu;
-                out.coriolis[0] += (jx * ra[0].v2 + jy * ra[1].v2) * mu;
-                out.gravity[0] += (jx * gv[0] + jy * gv[1]) * mu;
-            }
-        }
+        self.add_link1(q[0], q1a, gv, out);
     }
 
     /// M(Q), C·Q̇ and G at state (`q`, `qd`) of length [`Model::dofs`], into `out`.
@@ -288,20 +296,7 @@ impl Model {
             }
         }
 
-        // Link 1, a rigid uniform rod of mass m1 from the joint-1 axis to O1.
-        if self.m1 > 0.0 {
-            let q1s = seed::<1, _>(q[0], 0);
-            for &(sigma, w) in &self.quad1 {
-                let mu = self.m1 / geo.l1 * w;
-                let r = geo.link1_point(q1s, sigma);
-                let ra = geo.link1_point(q1a, sigma);
-                let (jx, jy) = (partial(&r[0], 0), partial(&r[1], 0));
-                out.mass[(0, 0)] += (jx * jx + jy * jy) * mu;
-                // (diagonal entry: no mirror needed)
-                out.coriolis[0] += (jx * ra[0].v2 + jy * ra[1].v2) * mu;
-                out.gravity[0] += (jx * gv[0] + jy * gv[1]) * mu;
-            }
-        }
+        self.add_link1(q[0], q1a, gv, out);
     }
 
     /// The element mass matrix M_j (paper eqs. 8–10): the contribution of link-2 element `j`

@@ -360,6 +360,17 @@ impl Model {
         f.to_base(g.abscissa(q[1], g.l2) - shortening, w)
     }
 
+    /// (u_{2n+1}, u_{2n+2}): the tip's flexural displacement \[m\] and slope \[rad\]; zeros for
+    /// the rigid robot.
+    pub fn tip_deflection(&self, q: &[f64]) -> (f64, f64) {
+        let n = self.elements;
+        if n > 0 {
+            (q[2 * n + 2], q[2 * n + 3])
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
     /// ½∫₀ˢ(∂w/∂σ)²dσ \[m\] at s = (j−1)·le + x, 0 when stiffening is off.
     pub fn foreshortening_at(&self, q: &[f64], j: usize, x: f64) -> f64 {
         match &self.stiffening {

@@ -128,6 +128,23 @@ pub struct Outcome {
     pub failure: Option<SimError>,
 }
 
+impl Outcome {
+    /// An empty outcome of a run starting at `s`.
+    pub fn starting_at(s: State) -> Outcome {
+        Outcome {
+            rows: vec![],
+            work: 0.0,
+            dissipation: 0.0,
+            hub_work: 0.0,
+            events: vec![],
+            warnings: vec![],
+            counters: Counters::default(),
+            last: s,
+            failure: None,
+        }
+    }
+}
+
 /// Grid and integrator settings of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grid {
@@ -228,12 +245,7 @@ impl<'a> Simulation<'a> {
     /// The output row at `s` (its energy from the cache that [`Self::book`] keeps for the
     /// current state).
     fn row(&self, s: &State, f: [f64; 2]) -> Row {
-        let n = self.model.elements;
-        let (w, sl) = if n > 0 {
-            (s.q[2 * n + 2], s.q[2 * n + 3])
-        } else {
-            (0.0, 0.0)
-        };
+        let (w, sl) = self.model.tip_deflection(&s.q);
         Row {
             t: s.t,
             q: [s.q[0], s.q[1]],
@@ -304,17 +316,7 @@ impl<'a> Simulation<'a> {
                 s.v[k] = v;
             }
         }
-        let mut out = Outcome {
-            rows: vec![],
-            work: 0.0,
-            dissipation: 0.0,
-            hub_work: 0.0,
-            events: vec![],
-            warnings: vec![],
-            counters: Counters::default(),
-            last: s.clone(),
-            failure: None,
-        };
+        let mut out = Outcome::starting_at(s.clone());
         let force_at = |t: f64| match self.drive {
             JointDrive::Forces(fi) => fi.at(t),
             JointDrive::Motion(_) => [0.0, 0.0],
@@ -421,17 +423,7 @@ impl<'a> Simulation<'a> {
         f: [f64; 2],
     ) -> Result<Trial, SimError> {
         let (clamped0, power0) = (self.clamped, self.power);
-        let mut scratch = Outcome {
-            rows: vec![],
-            work: 0.0,
-            dissipation: 0.0,
-            hub_work: 0.0,
-            events: vec![],
-            warnings: vec![],
-            counters: Counters::default(),
-            last: s.clone(),
-            failure: None,
-        };
+        let mut scratch = Outcome::starting_at(s.clone());
         let mut st = s.clone();
         let force = move |_t: f64| f;
         let t0 = s.t;
