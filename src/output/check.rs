@@ -126,10 +126,14 @@ pub fn report(scene: &Scene, model: &Model) -> Report {
             }
         }
     };
-    out(
-        "geometric stiffening",
-        "link2.geometric_stiffening = false: the paper's linear beam",
-    );
+    if model.geometric_stiffening() {
+        included.push("geometric stiffening: axial foreshortening ½∫(∂w/∂σ)² in the link-2 kinematics (M dense, 6 Gauss points per element)".into());
+    } else {
+        out(
+            "geometric stiffening",
+            "link2.geometric_stiffening = false: the paper's linear beam",
+        );
+    }
     let mut tasks = vec![];
     if let Some(t) = &scene.trajectory {
         tasks.push(format!("trajectory: {t}"));
