@@ -26,13 +26,7 @@ fn forward(c: &mut Criterion) {
     // One implicit step of C_PR from a deflected, moving state (Newton matrix reused, as in a run).
     let (_, m) = scene("cpr.toml");
     let n = m.dofs();
-    let mut s = State {
-        t: 0.0,
-        q: vec![0.0; n],
-        v: vec![0.0; n],
-        acc: vec![0.0; n],
-        a: vec![0.0; n],
-    };
+    let mut s = State::zeros(n);
     s.q[1] = 0.7;
     s.v[..2].copy_from_slice(&[0.3, -0.2]);
     let free: Vec<usize> = [0usize, 1].into_iter().chain(4..n).collect();

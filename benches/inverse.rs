@@ -24,13 +24,7 @@ fn inverse(c: &mut Criterion) {
     )
     .unwrap();
     let n = m.dofs();
-    let mut st = State {
-        t: 0.0,
-        q: vec![0.0; n],
-        v: vec![0.0; n],
-        acc: vec![0.0; n],
-        a: vec![0.0; n],
-    };
+    let mut st = State::zeros(n);
     st.q[..2].copy_from_slice(&rows[0].state.q);
     st.v[..2].copy_from_slice(&rows[0].state.qd);
     let drive = JointDrive::Forces(ForceInput::Zero);

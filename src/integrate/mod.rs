@@ -31,6 +31,19 @@ pub struct State {
     pub a: Vec<f64>,
 }
 
+impl State {
+    /// The state at rest at zero, t = 0, for `n` coordinates.
+    pub fn zeros(n: usize) -> State {
+        State {
+            t: 0.0,
+            q: vec![0.0; n],
+            v: vec![0.0; n],
+            acc: vec![0.0; n],
+            a: vec![0.0; n],
+        }
+    }
+}
+
 /// Values of the non-free coordinates at time t: (index, q, q̇, q̈).
 pub type Fixed<'a> = &'a dyn Fn(f64) -> Vec<(usize, f64, f64, f64)>;
 

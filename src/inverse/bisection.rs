@@ -118,13 +118,7 @@ pub fn solve(
     let mut sim = Simulation::new(model, &drive);
     let n = model.dofs();
     let r0 = &rows[0];
-    let mut s = State {
-        t: 0.0,
-        q: vec![0.0; n],
-        v: vec![0.0; n],
-        acc: vec![0.0; n],
-        a: vec![0.0; n],
-    };
+    let mut s = State::zeros(n);
     s.q[..2].copy_from_slice(&r0.state.q);
     s.v[..2].copy_from_slice(&r0.state.qd);
     if let Err(e) = sim.start(&mut s, r0.f) {

@@ -287,13 +287,7 @@ impl<'a> Simulation<'a> {
         progress: &mut dyn FnMut(usize),
     ) -> Outcome {
         let n = self.model.dofs();
-        let mut s = State {
-            t: 0.0,
-            q: vec![0.0; n],
-            v: vec![0.0; n],
-            acc: vec![0.0; n],
-            a: vec![0.0; n],
-        };
+        let mut s = State::zeros(n);
         s.q[..2].copy_from_slice(&q0);
         s.v[..2].copy_from_slice(&qd0);
         self.run_from(stepper, grid, s, progress)
