@@ -150,12 +150,7 @@ impl Stepper for GeneralizedAlpha {
 
         let mut out = s.clone();
         out.t = t1;
-        for (i, q, v, a) in (ctx.fixed)(t1) {
-            out.q[i] = q;
-            out.v[i] = v;
-            out.acc[i] = a;
-            out.a[i] = a;
-        }
+        out.apply_fixed(&(ctx.fixed)(t1));
         let mut acc1 = out.acc.clone();
         // Predictor: linear extrapolation of Q̈ from the last two steps when they are this
         // stepper's own (same free set, continuing), else Q̈_{n+1} = Q̈_n.

@@ -42,6 +42,16 @@ impl State {
             a: vec![0.0; n],
         }
     }
+
+    /// Sets the non-free coordinates from `fixed` values (index, q, q̇, q̈); their a = q̈.
+    pub fn apply_fixed(&mut self, fixed: &[(usize, f64, f64, f64)]) {
+        for &(i, q, v, a) in fixed {
+            self.q[i] = q;
+            self.v[i] = v;
+            self.acc[i] = a;
+            self.a[i] = a;
+        }
+    }
 }
 
 /// Values of the non-free coordinates at time t: (index, q, q̇, q̈).

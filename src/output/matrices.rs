@@ -55,7 +55,6 @@ pub fn matrices(model: &Model, state: &State) -> Result<Matrices, ModelError> {
     };
     if padded {
         // The two extra entries are the clamped u1, u2: they must still be finite.
-        model.check_state("q", &state.q[..2])?;
         for (i, &v) in state.q.iter().chain(&state.qd).enumerate() {
             if !v.is_finite() {
                 let name = if i < 4 { "q" } else { "qd" };

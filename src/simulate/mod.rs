@@ -263,11 +263,7 @@ impl<'a> Simulation<'a> {
 
     /// Restarts the state at `s`: consistent accelerations on the free set, a = Q̈.
     fn restart(&self, s: &mut State, force: [f64; 2]) -> Result<(), SimError> {
-        for (i, q, v, a) in self.fixed(s.t) {
-            s.q[i] = q;
-            s.v[i] = v;
-            s.acc[i] = a;
-        }
+        s.apply_fixed(&self.fixed(s.t));
         let free = self.free();
         self.model
             .solve_accelerations(&s.q, &s.v, &mut s.acc, force, &free)
