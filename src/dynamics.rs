@@ -6,10 +6,23 @@
 //! block), so a residual costs O(n). Generic in the scalar: num-dual differentiates the
 //! residual itself for the implicit integrator's Newton matrix.
 
-use crate::ad::Real;
+use crate::ad::{Real, seed};
 use crate::model::Model;
-use crate::model::mass::Evaluation;
-use nalgebra::{DMatrix, DVector};
+use crate::model::mass::{Evaluation, for_each_in_pattern};
+use nalgebra::{DMatrix, DVector, SVector};
+use num_dual::{Derivative, Dual2, Dual64, DualSVec64};
+
+/// Weights (w_q, w_v, w_a) of the combination w_q·∂r/∂Q + w_v·∂r/∂Q̇ + w_a·∂r/∂Q̈ that
+/// [`Model::residual_jacobian`] forms (the generalized-α iteration matrix is (β′, γ′, 1)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JacobianWeights {
+    /// w_q \[s²\] for the generalized-α matrix.
+    pub q: f64,
+    /// w_v \[s\].
+    pub v: f64,
+    /// w_a (dimensionless).
+    pub a: f64,
+}
 
 impl Model {
     /// r(Q, Q̇, Q̈) for joint forces `f` \[N or N·m\], all 2n+4 rows, into `res`; `work` is
@@ -45,6 +58,129 @@ impl Model {
         });
     }
 
+    /// S = w_q·∂r/∂Q + w_v·∂r/∂Q̇ + w_a·∂r/∂Q̈ at (`q`, `v`, `acc`), all 2n+4 rows and columns,
+    /// into `out` (entries outside M's pattern are left untouched; `out` starts zeroed and is
+    /// only ever filled here). The joint forces do not depend on the state, so they drop out.
+    ///
+    /// Without geometric stiffening, element by element: element j's residual contribution
+    /// e_j = M_j·(Q̈ + α·Q̇) + (C·Q̇)_j − G_j depends on its six coordinates Q_jg alone, so it
+    /// is evaluated once on nested num-dual numbers whose outer dual vector carries the six
+    /// local columns seeded along (w_q, w_v, w_a); the linear terms K·Q + β·K·Q̇ add
+    /// (w_q + β·w_v)·K. Cost: about seven residuals, whatever n. With stiffening (M dense
+    /// through the foreshortening), one num-dual residual per column.
+    pub fn residual_jacobian(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        acc: &[f64],
+        w: JacobianWeights,
+        out: &mut DMatrix<f64>,
+    ) {
+        let n = self.dofs();
+        if self.stiffening.is_some() {
+            return self.residual_jacobian_by_columns(q, v, acc, w, out);
+        }
+        for_each_in_pattern(n, |i, k| out[(i, k)] = 0.0);
+        let (alpha, beta, joints) = self
+            .damping
+            .map_or((0.0, 0.0, true), |d| (d.alpha, d.beta, d.joints));
+        // Local column c of an element: the outer dual seeded along (w_q, w_v, w_a)·e_c.
+        let lift = |x: f64, c: usize, wt: f64| {
+            let e = SVector::<f64, 6>::from_fn(|r, _| if r == c { wt } else { 0.0 });
+            DualSVec64::<6>::new(x, Derivative::some(e))
+        };
+        let zero = DualSVec64::<6>::from(0.0);
+        let joint_q = [lift(q[0], 0, w.q), lift(q[1], 1, w.q)];
+        let joint_v = [lift(v[0], 0, w.v), lift(v[1], 1, w.v)];
+        let joint_a = [lift(acc[0], 0, w.a), lift(acc[1], 1, w.a)];
+        let frames = self.frames(joint_q, joint_v);
+        let elastic = self.elements > 0;
+        let k = if elastic { 6 } else { 2 };
+        for j in 1..=self.elements.max(1) {
+            let idx = [0, 1, 2 * j, 2 * j + 1, 2 * j + 2, 2 * j + 3];
+            let lq: [DualSVec64<6>; 6] = std::array::from_fn(|c| match c {
+                0 | 1 => joint_q[c],
+                _ if elastic => lift(q[idx[c]], c, w.q),
+                _ => zero,
+            });
+            let lv: [DualSVec64<6>; 6] = std::array::from_fn(|c| match c {
+                0 | 1 => joint_v[c],
+                _ if elastic => lift(v[idx[c]], c, w.v),
+                _ => zero,
+            });
+            let la: [DualSVec64<6>; 6] = std::array::from_fn(|c| match c {
+                0 | 1 => joint_a[c],
+                _ if elastic => lift(acc[idx[c]], c, w.a),
+                _ => zero,
+            });
+            let local = elastic.then(|| {
+                (
+                    std::array::from_fn(|c| seed::<6, _>(lq[2 + c], 2 + c)),
+                    std::array::from_fn(|c| Dual2::new(lq[2 + c], lv[2 + c], zero)),
+                )
+            });
+            let (m6, c6, g6) = self.element_blocks(j, &frames, local);
+            for r in 0..k {
+                let mut e = c6[r] - g6[r];
+                for c in 0..k {
+                    let m = if c >= r { m6[(c, r)] } else { m6[(r, c)] };
+                    let a = if joints || (r >= 2 && c >= 2) {
+                        alpha
+                    } else {
+                        0.0
+                    };
+                    e += m * (la[c] + lv[c] * a);
+                }
+                if let Some(d) = e.eps.0 {
+                    for c in 0..k {
+                        out[(idx[r], idx[c])] += d[c];
+                    }
+                }
+            }
+        }
+        // Link 1 acts on q1 alone.
+        let (m, c, g) = self.link1_terms(joint_q[0], Dual2::new(joint_q[0], joint_v[0], zero));
+        let a1 = if joints { alpha } else { 0.0 };
+        let e = m * (joint_a[0] + joint_v[0] * a1) + c - g;
+        if let Some(d) = e.eps.0 {
+            out[(0, 0)] += d[0];
+        }
+        let kw = w.q + beta * w.v;
+        let stiffness = &self.stiffness;
+        for_each_in_pattern(n, |i, c| out[(i, c)] += kw * stiffness[(i, c)]);
+    }
+
+    /// [`Model::residual_jacobian`] one column at a time: a first-order num-dual residual per
+    /// coordinate, seeded along (w_q, w_v, w_a). Works for every model (dense M included);
+    /// O(n) residuals.
+    pub fn residual_jacobian_by_columns(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        acc: &[f64],
+        w: JacobianWeights,
+        out: &mut DMatrix<f64>,
+    ) {
+        let n = self.dofs();
+        let lift = |x: &[f64]| x.iter().map(|&y| Dual64::from(y)).collect::<Vec<_>>();
+        let (mut qd, mut vd, mut ad) = (lift(q), lift(v), lift(acc));
+        let zero = Dual64::from(0.0);
+        let mut work = Evaluation::<Dual64>::zeros(n);
+        let mut res = DVector::from_element(n, zero);
+        for k in 0..n {
+            qd[k].eps = w.q;
+            vd[k].eps = w.v;
+            ad[k].eps = w.a;
+            self.residual_into(&qd, &vd, &ad, [zero, zero], &mut work, &mut res);
+            for i in 0..n {
+                out[(i, k)] = res[i].eps;
+            }
+            qd[k].eps = 0.0;
+            vd[k].eps = 0.0;
+            ad[k].eps = 0.0;
+        }
+    }
+
     /// Total energy E = T + P \[J\]: ½Q̇ᵀM Q̇ plus the elastic and gravity potentials.
     pub fn total_energy(&self, q: &[f64], v: &[f64]) -> f64 {
         self.energy_and_damping_power(q, v).0
@@ -55,26 +191,26 @@ impl Model {
         self.energy_and_damping_power(q, v).1
     }
 
-    /// (E, Q̇ᵀDQ̇) \[J, W\] from one evaluation of M, by pattern products (O(n)).
+    /// (E, Q̇ᵀDQ̇) \[J, W\]: T and its joint-free part from [`Model::kinetic_energies`]
+    /// (Q̇ᵀα·MQ̇ = 2α·T, or 2α·T_e with `damping.joints = false`), the elastic terms by pattern
+    /// products with K (O(n)), and the gravity potential.
     pub fn energy_and_damping_power(&self, q: &[f64], v: &[f64]) -> (f64, f64) {
-        let m = self.mass_matrix(q);
+        let (t, te) = self.kinetic_energies(q, v);
         let (alpha, beta, joints) = self
             .damping
             .map_or((0.0, 0.0, true), |d| (d.alpha, d.beta, d.joints));
-        let (mut t2, mut ue2, mut pd) = (0.0, 0.0, 0.0);
+        let (mut qkq, mut vkv) = (0.0, 0.0);
         let k = &self.stiffness;
-        self.for_each_entry(q.len(), |i, c| {
-            let mv = m[(i, c)] * v[i] * v[c];
-            t2 += mv;
-            ue2 += k[(i, c)] * q[i] * q[c];
-            let a = if joints || (i >= 2 && c >= 2) {
-                alpha
-            } else {
-                0.0
-            };
-            pd += a * mv + beta * k[(i, c)] * v[i] * v[c];
+        // K is zero in the joint rows and banded in the elastic block: inside M's pattern.
+        for_each_in_pattern(q.len(), |i, c| {
+            qkq += k[(i, c)] * q[i] * q[c];
+            vkv += k[(i, c)] * v[i] * v[c];
         });
-        (0.5 * (t2 + ue2) + self.gravity_potential(q), pd)
+        let damped = if joints { t } else { te };
+        (
+            t + 0.5 * qkq + self.gravity_potential(q),
+            2.0 * alpha * damped + beta * vkv,
+        )
     }
 
     /// The accelerations of the `free` coordinates that satisfy the equations of motion on

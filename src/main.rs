@@ -185,10 +185,11 @@ fn simulate(
         }
         (None, None) => ([0.0; 2], [0.0; 2]),
     };
+    // The same substeps as `inverse` picks, so that an inverse output replays as it ran.
     let grid = Grid {
         duration: solver.duration,
         steps: solver.steps,
-        substeps: solver.substeps,
+        substeps: substeps_for(solver, &m, q0),
     };
     let mut stepper = flexlink::integrate::Method::from_solver(solver).stepper();
     let bar = progress_bar(grid.steps);

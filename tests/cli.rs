@@ -212,7 +212,7 @@ const SIM_HEADER: &str = "t,q1,q2,q1d,q2d,f1,f2,tip_x,tip_y,w_tip,slope_tip,ener
 fn simulate_columns_and_force_replay() {
     let scene = tmp(
         "sim.toml",
-        "configuration = \"RR\"\n[link1]\nlength = 0.5\nmass = 0.5\n[link2]\nlength = 0.6\nmass_per_length = 0.3\nyoungs_modulus = 7e10\nsecond_moment = 1e-11\nelements = 4\n[drive]\nf1 = \"0.2*sin(2*t)\"\nf2 = \"-0.05*sin(3*t)\"\n[solver]\nduration = 0.5\nsteps = 50\n",
+        "configuration = \"RR\"\n[link1]\nlength = 0.5\nmass = 0.5\n[link2]\nlength = 0.6\nmass_per_length = 0.3\nyoungs_modulus = 7e10\nsecond_moment = 1e-11\nelements = 4\n[drive]\nf1 = \"0.2*sin(2*t)\"\nf2 = \"-0.05*sin(3*t)\"\n[solver]\nduration = 0.5\nsteps = 50\nsubsteps = 1\n",
     );
     let out = tmp("sim.csv", "");
     run_ok(bin().arg("simulate").arg(&scene).arg("-o").arg(&out));
@@ -246,7 +246,8 @@ fn simulate_columns_and_force_replay() {
         assert_eq!(a[5], b[5], "f1 column replays exactly");
     }
     // Generalized-α samples the force at t_{n+1} (equilibrium at the step's end), which is
-    // the held row's value: the replay reproduces the run exactly.
+    // the held row's value: with one step per grid step (`substeps = 1`; substeps would
+    // sample the expression inside the grid step) the replay reproduces the run exactly.
     for (a, b) in rows.iter().zip(&rows2) {
         assert_eq!(&a[7..9], &b[7..9], "tip replays exactly at t = {}", a[0]);
     }

@@ -9,15 +9,68 @@
 mod common;
 
 use common::*;
+use flexlink::dynamics::JacobianWeights;
 use flexlink::energy::kinetic_energy;
 use flexlink::kinematics::Geometry;
 use flexlink::model::Model;
+use flexlink::model::mass::Evaluation;
 use flexlink::scene::Configuration;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 
 proptest! {
     #![proptest_config(proptest_config())]
+
+    /// The element-wise nested-dual Newton matrix w_q·∂r/∂Q + w_v·∂r/∂Q̇ + w_a·∂r/∂Q̈ equals
+    /// the column-by-column num-dual one to rounding, and both equal central finite differences
+    /// of the residual (step 1e-6: truncation ~1e-12, cancellation ~ε·|r|/1e-6 ≲ 1e-6 of the
+    /// scale for these residuals, so 1e-5).
+    #[test]
+    fn residual_jacobian_three_routes(c in case_strategy(), acc in prop::collection::vec(-5.0f64..5.0, 16),
+                                      wq in 0.0f64..1e-3, wv in 0.0f64..0.1) {
+        let m = &c.model;
+        let n = m.dofs();
+        let acc: Vec<f64> = (0..n).map(|i| acc[i % acc.len()]).collect();
+        let w = JacobianWeights { q: wq, v: wv, a: 1.0 };
+        let mut fast = DMatrix::zeros(n, n);
+        m.residual_jacobian(&c.q, &c.qd, &acc, w, &mut fast);
+        let mut cols = DMatrix::zeros(n, n);
+        m.residual_jacobian_by_columns(&c.q, &c.qd, &acc, w, &mut cols);
+        let scale = cols.abs().max().max(1e-300);
+        let e = (&fast - &cols).abs().max() / scale;
+        prop_assert!(e <= ROUNDING, "fast vs columns {e:e}");
+        let res = |q: &[f64], v: &[f64], a: &[f64]| {
+            let mut work = Evaluation::zeros(n);
+            let mut r = DVector::zeros(n);
+            m.residual_into(q, v, a, [0.3, -0.2], &mut work, &mut r);
+            r
+        };
+        let hstep = 1e-6;
+        let mut fd = DMatrix::zeros(n, n);
+        for k in 0..n {
+            let shift = |x: &[f64], d: f64| { let mut y = x.to_vec(); y[k] += d; y };
+            let rp = res(&shift(&c.q, wq * hstep), &shift(&c.qd, wv * hstep), &shift(&acc, hstep));
+            let rm = res(&shift(&c.q, -wq * hstep), &shift(&c.qd, -wv * hstep), &shift(&acc, -hstep));
+            fd.set_column(k, &((rp - rm) / (2.0 * hstep)));
+        }
+        let e = (&fast - &fd).abs().max() / scale;
+        prop_assert!(e <= 1e-5, "fast vs finite differences {e:e}");
+    }
+
+    /// The fast kinetic energies (T, T_e) of the bookkeeping equal the directly evaluated
+    /// energy (higher quadrature), with all rates and with the joint rates zeroed.
+    #[test]
+    fn fast_kinetic_energies(c in case_strategy()) {
+        let (t, te) = c.model.kinetic_energies(&c.q, &c.qd);
+        let t_ref = kinetic_energy(&c.model, &c.q, &c.qd, 7);
+        let mut qe = c.qd.clone();
+        qe[0] = 0.0;
+        qe[1] = 0.0;
+        let te_ref = kinetic_energy(&c.model, &c.q, &qe, 7);
+        let scale = t_ref.abs().max(1e-300);
+        prop_assert!((t - t_ref).abs() <= ROUNDING * scale, "T {t} vs {t_ref}");
+        prop_assert!((te - te_ref).abs() <= ROUNDING * scale, "T_e {te} vs {te_ref}");
+    }
 
     /// M is symmetric and positive definite on the active coordinates.
     #[test]

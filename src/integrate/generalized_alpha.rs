@@ -19,13 +19,15 @@
 //!
 //! Convergence test: the scaled displacement correction β′·max_k|ΔQ̈_k| ≤
 //! tol·max(1, L1 + L2) \[m or rad\] with tol = [`NEWTON_TOLERANCE`]·(h/1 ms)³, clamped to
-//! \[[`NEWTON_FLOOR`], [`NEWTON_TOLERANCE`]\].
+//! \[[`NEWTON_FLOOR`], [`NEWTON_TOLERANCE`]\]. The joint rows of the residual at the returned
+//! state ([`Stepper::joint_rows`], the forces a prescribed motion needs) come from the last
+//! evaluation plus the first-order change S·Δ of the final, sub-tolerance correction.
 
 use super::{Counters, State, StepContext, StepError, Stepper, check_finite};
+use crate::dynamics::JacobianWeights;
 use crate::model::Model;
 use crate::model::mass::Evaluation;
 use nalgebra::{DMatrix, DVector, LU};
-use num_dual::Dual64;
 
 /// Displacement-correction tolerance of Newton's method at the reference step
 /// [`NEWTON_REFERENCE_STEP`], relative to the robot's size: 1e-10, i.e. 0.1 nm on a 1 m arm.
@@ -42,8 +44,11 @@ pub const MAX_ITERATIONS: usize = 30;
 /// An iteration whose correction shrinks by less than this factor (0.5: modified Newton no
 /// longer gains a digit in ~3 iterations) triggers a fresh matrix.
 const POOR_CONTRACTION: f64 = 0.5;
-/// More iterations than this in a step also trigger a fresh matrix.
+/// Reaching this many iterations in a step also triggers a fresh matrix (once).
 const SLOW_ITERATIONS: usize = 6;
+/// Steps remembered as predictors for a repeated step over the same interval (a trial of the
+/// inverse solvers runs a few substeps; 16 covers them).
+const WARM_STARTS: usize = 16;
 /// Newton matrices formed at most per step.
 const MAX_REFRESHES: usize = 8;
 
@@ -57,7 +62,13 @@ pub struct GeneralizedAlpha {
     /// (t_n, Q̈_{n−1}, h of the step that ended at t_n): the history of the predictor.
     history: Option<(f64, Vec<f64>, f64)>,
     /// Scratch of the residual (reused across steps).
-    work: Option<(Evaluation, DVector<f64>)>,
+    work: Option<(Evaluation, DVector<f64>, DVector<f64>)>,
+    /// Rows 0 and 1 of r + F at the state last returned.
+    joint_rows: Option<[f64; 2]>,
+    /// (t_n, h, Q̈_{n+1}) of the last [`WARM_STARTS`] steps: predictors for repeated steps.
+    solved: Vec<(f64, f64, Vec<f64>)>,
+    /// Scratch of the full iteration matrix.
+    full: Option<DMatrix<f64>>,
     counters: Counters,
 }
 
@@ -83,6 +94,9 @@ impl GeneralizedAlpha {
             cache: None,
             history: None,
             work: None,
+            full: None,
+            joint_rows: None,
+            solved: Vec::new(),
             counters: Counters::default(),
         }
     }
@@ -99,35 +113,27 @@ impl GeneralizedAlpha {
         }
     }
 
+    /// S on the free rows and columns, at the iterate `st`.
     fn newton_matrix(
-        &self,
+        &mut self,
         model: &Model,
         st: &State,
-        f: [f64; 2],
         free: &[usize],
         bp: f64,
         gp: f64,
     ) -> DMatrix<f64> {
         let n = model.dofs();
-        let lift = |x: &[f64]| x.iter().map(|&y| Dual64::from(y)).collect::<Vec<_>>();
-        let (mut q, mut v, mut acc) = (lift(&st.q), lift(&st.v), lift(&st.acc));
-        let fd = [Dual64::from(f[0]), Dual64::from(f[1])];
-        let mut work = Evaluation::<Dual64>::zeros(n);
-        let mut res = DVector::from_element(n, Dual64::from(0.0));
-        let mut s = DMatrix::zeros(free.len(), free.len());
-        for (c, &k) in free.iter().enumerate() {
-            q[k].eps = bp;
-            v[k].eps = gp;
-            acc[k].eps = 1.0;
-            model.residual_into(&q, &v, &acc, fd, &mut work, &mut res);
-            for (r, &i) in free.iter().enumerate() {
-                s[(r, c)] = res[i].eps;
-            }
-            q[k].eps = 0.0;
-            v[k].eps = 0.0;
-            acc[k].eps = 0.0;
-        }
-        s
+        let full = match &mut self.full {
+            Some(f) if f.nrows() == n => f,
+            slot => slot.insert(DMatrix::zeros(n, n)),
+        };
+        let w = JacobianWeights {
+            q: bp,
+            v: gp,
+            a: 1.0,
+        };
+        model.residual_jacobian(&st.q, &st.v, &st.acc, w, full);
+        DMatrix::from_fn(free.len(), free.len(), |r, c| full[(free[r], free[c])])
     }
 }
 
@@ -152,10 +158,21 @@ impl Stepper for GeneralizedAlpha {
         out.t = t1;
         out.apply_fixed(&(ctx.fixed)(t1));
         let mut acc1 = out.acc.clone();
-        // Predictor: linear extrapolation of Q̈ from the last two steps when they are this
-        // stepper's own (same free set, continuing), else Q̈_{n+1} = Q̈_n.
-        match &self.history {
-            Some((tn, prev, hp)) if *tn == s.t && prev.len() == n => {
+        // Predictor: the solution of an earlier step over the same interval (a repeated trial,
+        // as the inverse solvers make them: nearly the same answer); else linear extrapolation
+        // of Q̈ from the last two steps when they are this stepper's own (continuing); else
+        // Q̈_{n+1} = Q̈_n. Only the starting guess: Newton converges to the same tolerance.
+        let warm = self
+            .solved
+            .iter()
+            .find(|(t, hh, a)| *t == s.t && *hh == h && a.len() == n);
+        match (warm, &self.history) {
+            (Some((_, _, a)), _) => {
+                for &i in ctx.free {
+                    acc1[i] = a[i];
+                }
+            }
+            (None, Some((tn, prev, hp))) if *tn == s.t && prev.len() == n => {
                 let r = h / hp;
                 for &i in ctx.free {
                     acc1[i] = s.acc[i] + r * (s.acc[i] - prev[i]);
@@ -167,10 +184,11 @@ impl Stepper for GeneralizedAlpha {
                 }
             }
         }
-        let (mut work, mut res) = match self.work.take() {
-            Some((w, r)) if r.len() == n => (w, r),
-            _ => (Evaluation::zeros(n), DVector::zeros(n)),
+        let (mut work, mut res, mut delta) = match self.work.take() {
+            Some((w, r, d)) if r.len() == n => (w, r, d),
+            _ => (Evaluation::zeros(n), DVector::zeros(n), DVector::zeros(n)),
         };
+        self.joint_rows = None;
         let mut refreshes = 0;
         let mut last = f64::INFINITY;
         let mut iterations = 0;
@@ -183,7 +201,7 @@ impl Stepper for GeneralizedAlpha {
                 None => true,
             };
             if stale {
-                let m = self.newton_matrix(model, &out, f, ctx.free, bp, gp);
+                let m = self.newton_matrix(model, &out, ctx.free, bp, gp);
                 self.counters.jacobians += 1;
                 refreshes += 1;
                 self.cache = Some(Cache {
@@ -193,23 +211,26 @@ impl Stepper for GeneralizedAlpha {
                 });
             }
             model.residual_into(&out.q, &out.v, &out.acc, f, &mut work, &mut res);
-            let rhs = DVector::from_fn(ctx.free.len(), |r, _| -res[ctx.free[r]]);
+            delta.resize_vertically_mut(ctx.free.len(), 0.0);
+            for (r, &i) in ctx.free.iter().enumerate() {
+                delta[r] = -res[i];
+            }
             let cache = self.cache.as_ref().expect("formed above when stale");
-            let Some(delta) = cache.lu.solve(&rhs) else {
+            if !cache.lu.solve_mut(&mut delta) {
                 return Err(StepError::SingularMass { t: t1 });
-            };
+            }
             iterations += 1;
             self.counters.iterations += 1;
             let size = bp * delta.amax();
-            for (r, &i) in ctx.free.iter().enumerate() {
-                acc1[i] += delta[r];
-            }
             if !size.is_finite() {
                 return Err(StepError::Newton {
                     t: t1,
                     iterations,
                     correction: size,
                 });
+            }
+            for (r, &i) in ctx.free.iter().enumerate() {
+                acc1[i] += delta[r];
             }
             if size <= tol {
                 break;
@@ -221,7 +242,7 @@ impl Stepper for GeneralizedAlpha {
                     correction: size,
                 });
             }
-            if (size > POOR_CONTRACTION * last || iterations >= SLOW_ITERATIONS)
+            if (size > POOR_CONTRACTION * last || iterations == SLOW_ITERATIONS)
                 && refreshes < MAX_REFRESHES
             {
                 self.cache = None; // re-form S at the current iterate (full Newton)
@@ -229,9 +250,23 @@ impl Stepper for GeneralizedAlpha {
             last = size;
         }
         self.update(s, h, &acc1, ctx.free, &mut out);
+        // The joint rows at the returned state: those evaluated at the last iterate plus the
+        // first-order change S·Δ of its (sub-tolerance) correction.
+        let full = self.full.as_ref().expect("formed with the cache");
+        let mut rows = [res[0] + f[0], res[1] + f[1]];
+        for (k, row) in rows.iter_mut().enumerate() {
+            for (r, &i) in ctx.free.iter().enumerate() {
+                *row += full[(k, i)] * delta[r];
+            }
+        }
+        self.joint_rows = Some(rows);
         self.counters.steps += 1;
         self.history = Some((t1, s.acc.clone(), h));
-        self.work = Some((work, res));
+        if self.solved.len() >= WARM_STARTS {
+            self.solved.remove(0);
+        }
+        self.solved.push((s.t, h, acc1));
+        self.work = Some((work, res, delta));
         check_finite(&out)?;
         Ok(out)
     }
@@ -239,6 +274,10 @@ impl Stepper for GeneralizedAlpha {
     fn reset(&mut self) {
         self.cache = None;
         self.history = None;
+    }
+
+    fn joint_rows(&self) -> Option<[f64; 2]> {
+        self.joint_rows
     }
 
     fn counters(&self) -> Counters {

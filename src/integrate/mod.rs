@@ -130,6 +130,12 @@ pub trait Stepper {
     ) -> Result<State, StepError>;
     /// Forgets cached matrices (after a change of the free set).
     fn reset(&mut self);
+    /// Rows 0 and 1 of M·Q̈ + C·Q̇ + D·Q̇ + K·Q − G at the state the last successful
+    /// [`Stepper::step`] returned, if the stepper evaluated them there (the joint forces a
+    /// prescribed motion needs); `None` otherwise.
+    fn joint_rows(&self) -> Option<[f64; 2]> {
+        None
+    }
     /// Work done so far.
     fn counters(&self) -> Counters;
     /// A short name for reports.

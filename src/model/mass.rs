@@ -20,6 +20,7 @@
 use super::Model;
 use crate::ad::{Real, constant, partial, seed};
 use crate::beam::shape::deflection;
+use crate::kinematics::Frame;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use num_dual::{Dual2, DualSVec};
 
@@ -46,6 +47,18 @@ impl<T: Real> Evaluation<T> {
             gravity: DVector::from_element(dofs, z),
         }
     }
+}
+
+/// The frame of link 2 as the element kernels need it ([`Model::frames`]).
+pub(crate) struct Frames<T: Real> {
+    /// Frame with J seeds on the local joint columns.
+    pub jac: Frame<DualSVec<T, 6>>,
+    /// q2 seeded on local column 1.
+    pub q2j: DualSVec<T, 6>,
+    /// Frame as second-order duals along Q̇.
+    pub acc: Frame<Dual2<T>>,
+    /// q2 along q̇2.
+    pub q2a: Dual2<T>,
 }
 
 /// One quadrature point's contribution μ·(JᵀJ, Jᵀa, Jᵀg) to an element's local blocks.
@@ -93,21 +106,25 @@ pub(crate) fn for_each_in_pattern(n: usize, mut f: impl FnMut(usize, usize)) {
 impl Model {
     /// Link 1, a rigid uniform rod of mass m1 from the joint-1 axis to O1: its μ·JᵀJ, μ·Jᵀa_c
     /// and μ·Jᵀg on q1 (2-point Gauss, exact). `q1a` is q1 as a second-order dual along Q̇.
-    fn add_link1<T: Real>(&self, q1: T, q1a: Dual2<T>, gv: [f64; 2], out: &mut Evaluation<T>) {
+    pub(crate) fn link1_terms<T: Real>(&self, q1: T, q1a: Dual2<T>) -> (T, T, T) {
+        let zero = T::from(0.0);
+        let (mut m, mut c, mut g) = (zero, zero, zero);
         if self.m1 <= 0.0 {
-            return;
+            return (m, c, g);
         }
         let geo = &self.geometry;
+        let gv = self.gravity.unwrap_or([0.0, 0.0]);
         let q1s = seed::<1, _>(q1, 0);
         for &(sigma, w) in &self.quad1 {
             let mu = self.m1 / geo.l1 * w;
             let r = geo.link1_point(q1s, sigma);
             let ra = geo.link1_point(q1a, sigma);
             let (jx, jy) = (partial(&r[0], 0), partial(&r[1], 0));
-            out.mass[(0, 0)] += (jx * jx + jy * jy) * mu;
-            out.coriolis[0] += (jx * ra[0].v2 + jy * ra[1].v2) * mu;
-            out.gravity[0] += (jx * gv[0] + jy * gv[1]) * mu;
+            m += (jx * jx + jy * jy) * mu;
+            c += (jx * ra[0].v2 + jy * ra[1].v2) * mu;
+            g += (jx * gv[0] + jy * gv[1]) * mu;
         }
+        (m, c, g)
     }
 
     /// Calls `f(i, k)` for every entry of M that can be nonzero: the banded pattern of
@@ -224,7 +241,10 @@ impl Model {
             }
             grad_end = o + 4;
         }
-        self.add_link1(q[0], q1a, gv, out);
+        let (m, c, g) = self.link1_terms(q[0], q1a);
+        out.mass[(0, 0)] += m;
+        out.coriolis[0] += c;
+        out.gravity[0] += g;
     }
 
     /// M(Q), C·Q̇ and G at state (`q`, `qd`) of length [`Model::dofs`], into `out`.
@@ -244,43 +264,17 @@ impl Model {
         for_each_in_pattern(out.mass.nrows(), |i, k| out.mass[(i, k)] = zero);
         out.coriolis.fill(zero);
         out.gravity.fill(zero);
-        let geo = &self.geometry;
         let elastic = self.elements > 0;
-        let gv = self.gravity.unwrap_or([0.0, 0.0]);
-        let le = self.element_length();
-
-        // Frame of link 2: depends on (q1, q2) only, shared by every element.
-        let (q1j, q2j) = (seed::<6, _>(q[0], 0), seed::<6, _>(q[1], 1));
-        let frame_j = geo.link2_frame(q1j, q2j);
-        let (q1a, q2a) = (Dual2::new(q[0], qd[0], zero), Dual2::new(q[1], qd[1], zero));
-        let frame_a = geo.link2_frame(q1a, q2a);
-
-        let segments = self.elements.max(1);
-        for j in 1..=segments {
-            let (uj, ua): ([DualSVec<T, 6>; 4], [Dual2<T>; 4]) = if elastic {
+        let frames = self.frames([q[0], q[1]], [qd[0], qd[1]]);
+        for j in 1..=self.elements.max(1) {
+            let local = elastic.then(|| {
                 let o = 2 * j;
                 (
                     std::array::from_fn(|k| seed::<6, _>(q[o + k], 2 + k)),
                     std::array::from_fn(|k| Dual2::new(q[o + k], qd[o + k], zero)),
                 )
-            } else {
-                ([constant::<6, _>(zero); 4], [Dual2::from_re(zero); 4])
-            };
-            let mut m6 = SMatrix::<T, 6, 6>::from_element(zero);
-            let mut c6 = SVector::<T, 6>::from_element(zero);
-            let mut g6 = SVector::<T, 6>::from_element(zero);
-            let mut point = |s: f64, nn: &[f64; 4], mu: f64| {
-                let rj = geo.link2_point(&frame_j, q2j, s, deflection(nn, &uj));
-                // (the Dual2 along Q̇ gives a_c in its second-derivative part)
-                let ra = geo.link2_point(&frame_a, q2a, s, deflection(nn, &ua));
-                add_point(&rj, [ra[0].v2, ra[1].v2], mu, gv, &mut m6, &mut c6, &mut g6);
-            };
-            for (x, w, nn) in &self.quad2 {
-                point((j - 1) as f64 * le + x, nn, self.m2 * w);
-            }
-            if let (Some(mt), true) = (self.payload, j == segments) {
-                point(geo.l2, &[0.0, 0.0, 1.0, 0.0], mt);
-            }
+            });
+            let (m6, c6, g6) = self.element_blocks(j, &frames, local);
             let idx = [0, 1, 2 * j, 2 * j + 1, 2 * j + 2, 2 * j + 3];
             let k = if elastic { 6 } else { 2 };
             for c in 0..k {
@@ -295,8 +289,128 @@ impl Model {
                 out.gravity[idx[c]] += g6[c];
             }
         }
+        let (m, c, g) = self.link1_terms(q[0], Dual2::new(q[0], qd[0], zero));
+        out.mass[(0, 0)] += m;
+        out.coriolis[0] += c;
+        out.gravity[0] += g;
+    }
 
-        self.add_link1(q[0], q1a, gv, out);
+    /// The frame of link 2 twice: with dual vectors seeded on the local joint columns 0 and 1
+    /// (for J) and as second-order duals along (q̇1, q̇2) (for a_c). Shared by every element.
+    pub(crate) fn frames<T: Real>(&self, q: [T; 2], qd: [T; 2]) -> Frames<T> {
+        let zero = T::from(0.0);
+        let geo = &self.geometry;
+        let (q1j, q2j) = (seed::<6, _>(q[0], 0), seed::<6, _>(q[1], 1));
+        let (q1a, q2a) = (Dual2::new(q[0], qd[0], zero), Dual2::new(q[1], qd[1], zero));
+        Frames {
+            jac: geo.link2_frame(q1j, q2j),
+            q2j,
+            acc: geo.link2_frame(q1a, q2a),
+            q2a,
+        }
+    }
+
+    /// Element j's local blocks over Q_jg = (q1, q2, u_{2j−1}, …, u_{2j+2}): μ·JᵀJ (lower
+    /// triangle, \[kg…\]), μ·Jᵀa_c and μ·Jᵀg, payload included on the last element. `local`:
+    /// the element's nodal values seeded on local columns 2–5 and as second-order duals along
+    /// their rates; `None` for the rigid robot (one segment, no elastic coordinates).
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn element_blocks<T: Real>(
+        &self,
+        j: usize,
+        fr: &Frames<T>,
+        local: Option<([DualSVec<T, 6>; 4], [Dual2<T>; 4])>,
+    ) -> (SMatrix<T, 6, 6>, SVector<T, 6>, SVector<T, 6>) {
+        let zero = T::from(0.0);
+        let geo = &self.geometry;
+        let gv = self.gravity.unwrap_or([0.0, 0.0]);
+        let le = self.element_length();
+        let (uj, ua) =
+            local.unwrap_or_else(|| ([constant::<6, _>(zero); 4], [Dual2::from_re(zero); 4]));
+        let mut m6 = SMatrix::<T, 6, 6>::from_element(zero);
+        let mut c6 = SVector::<T, 6>::from_element(zero);
+        let mut g6 = SVector::<T, 6>::from_element(zero);
+        let mut point = |s: f64, nn: &[f64; 4], mu: f64| {
+            let rj = geo.link2_point(&fr.jac, fr.q2j, s, deflection(nn, &uj));
+            // (the Dual2 along Q̇ gives a_c in its second-derivative part)
+            let ra = geo.link2_point(&fr.acc, fr.q2a, s, deflection(nn, &ua));
+            add_point(&rj, [ra[0].v2, ra[1].v2], mu, gv, &mut m6, &mut c6, &mut g6);
+        };
+        for (x, w, nn) in &self.quad2 {
+            point((j - 1) as f64 * le + x, nn, self.m2 * w);
+        }
+        if let (Some(mt), true) = (self.payload, j == self.elements.max(1)) {
+            point(geo.l2, &[0.0, 0.0, 1.0, 0.0], mt);
+        }
+        (m6, c6, g6)
+    }
+
+    /// (T, T_e) \[J\]: the kinetic energy ½Σμ|ṙ|² at (`q`, `qd`) over the quadrature points of
+    /// M, and the same with the joint rates set to zero (the part α·M damps when
+    /// `damping.joints = false`). Velocities are num-dual derivatives of the positions along the
+    /// two rate vectors in one pass: about a tenth of the cost of M, and ½Q̇ᵀMQ̇ = T to
+    /// rounding (tested). For the energy bookkeeping of the forward runs.
+    pub fn kinetic_energies(&self, q: &[f64], qd: &[f64]) -> (f64, f64) {
+        type D2 = DualSVec<f64, 2>;
+        let geo = &self.geometry;
+        let lift = |i: usize| {
+            let e = SVector::<f64, 2>::new(qd[i], if i >= 2 { qd[i] } else { 0.0 });
+            D2::new(q[i], num_dual::Derivative::some(e))
+        };
+        let (mut t, mut te) = (0.0, 0.0);
+        let mut add = |r: [D2; 2], mu: f64| {
+            let (a, b) = (&r[0].eps.0, &r[1].eps.0);
+            let d = |v: &Option<SVector<f64, 2>>, k: usize| v.as_ref().map_or(0.0, |v| v[k]);
+            t += 0.5 * mu * (d(a, 0).powi(2) + d(b, 0).powi(2));
+            te += 0.5 * mu * (d(a, 1).powi(2) + d(b, 1).powi(2));
+        };
+        let q1 = lift(0);
+        if self.m1 > 0.0 {
+            for &(sigma, w) in &self.quad1 {
+                add(geo.link1_point(q1, sigma), self.m1 / geo.l1 * w);
+            }
+        }
+        let q2 = lift(1);
+        let frame = geo.link2_frame(q1, q2);
+        let le = self.element_length();
+        let n = self.elements;
+        let mut shortening = D2::from(0.0); // G_{j−1}
+        for j in 1..=n.max(1) {
+            let u: [D2; 4] = if n > 0 {
+                std::array::from_fn(|k| lift(2 * j + k))
+            } else {
+                [D2::from(0.0); 4]
+            };
+            let s0 = (j - 1) as f64 * le;
+            match &self.stiffening {
+                None => {
+                    for (x, w, nn) in &self.quad2 {
+                        add(
+                            geo.link2_point(&frame, q2, s0 + x, deflection(nn, &u)),
+                            self.m2 * w,
+                        );
+                    }
+                    if let (Some(mt), true) = (self.payload, j == n.max(1)) {
+                        add(geo.link2_point(&frame, q2, geo.l2, u[2]), mt);
+                    }
+                }
+                Some(fs) => {
+                    use super::stiffening::half_quadratic;
+                    for (x, w, nn, h) in &fs.points {
+                        let xa = geo.abscissa(q2, s0 + x) - shortening - half_quadratic(h, &u);
+                        add(frame.to_base(xa, deflection(nn, &u)), self.m2 * w);
+                    }
+                    shortening += half_quadratic(&fs.element_h, &u);
+                    if let (Some(mt), true) = (self.payload, j == n) {
+                        add(
+                            frame.to_base(geo.abscissa(q2, geo.l2) - shortening, u[2]),
+                            mt,
+                        );
+                    }
+                }
+            }
+        }
+        (t, te)
     }
 
     /// The element mass matrix M_j (paper eqs. 8–10): the contribution of link-2 element `j`

@@ -174,8 +174,11 @@ pub struct Simulation<'a> {
     /// Clamped nodes (0..clamped) right now.
     clamped: usize,
     hub: bool,
-    /// (E, Q̇ᵀDQ̇) at the current state (cached between steps).
-    power: Option<(f64, f64)>,
+    /// (E, Q̇ᵀDQ̇, joint forces) at the current state (cached between steps).
+    power: Option<(f64, f64, [f64; 2])>,
+    /// Whether steps book work, dissipation and energy (off inside [`Simulation::trial`],
+    /// whose bookkeeping nobody reads).
+    booking: bool,
 }
 
 impl<'a> Simulation<'a> {
@@ -188,6 +191,7 @@ impl<'a> Simulation<'a> {
             clamped: 1,
             hub,
             power: None,
+            booking: true,
         }
     }
 
@@ -255,7 +259,7 @@ impl<'a> Simulation<'a> {
             w_tip: w,
             slope_tip: sl,
             energy: match self.power {
-                Some((e, _)) => e,
+                Some((e, _, _)) => e,
                 None => self.model.total_energy(&s.q, &s.v),
             },
         }
@@ -349,7 +353,10 @@ impl<'a> Simulation<'a> {
                     return out;
                 }
             }
-            let f = self.joint_forces(&s, force(tb));
+            let f = match self.power {
+                Some((_, _, f)) if self.prescribed() => f,
+                _ => self.joint_forces(&s, force(tb)),
+            };
             out.rows.push(self.row(&s, f));
             if self.hub {
                 least_d2 = least_d2.min(s.q[1]);
@@ -413,6 +420,7 @@ impl<'a> Simulation<'a> {
         f: [f64; 2],
     ) -> Result<Trial, SimError> {
         let (clamped0, power0) = (self.clamped, self.power);
+        self.booking = false;
         let mut scratch = Outcome::starting_at(s.clone());
         let mut st = s.clone();
         let force = move |_t: f64| f;
@@ -437,6 +445,7 @@ impl<'a> Simulation<'a> {
         };
         self.clamped = clamped0;
         self.power = power0;
+        self.booking = true;
         r.map(|_| trial)
     }
 
@@ -514,7 +523,7 @@ impl<'a> Simulation<'a> {
                 }
             }
             let Some((target, capture)) = event else {
-                self.book(s, &trial, force, out);
+                self.book(s, &trial, force, stepper.joint_rows(), out);
                 *s = trial;
                 continue;
             };
@@ -553,7 +562,7 @@ impl<'a> Simulation<'a> {
                     side = 1;
                 }
             }
-            self.book(s, &best, force, out);
+            self.book(s, &best, force, stepper.joint_rows(), out);
             *s = best;
             stepper.reset();
             let e_before = self.model.total_energy(&s.q, &s.v);
@@ -585,13 +594,33 @@ impl<'a> Simulation<'a> {
         Ok(())
     }
 
-    fn book(&mut self, a: &State, b: &State, force: &dyn Fn(f64) -> [f64; 2], out: &mut Outcome) {
+    /// Books the step from `a` to `b`: work, dissipation, and the cache of (E, Q̇ᵀDQ̇, joint
+    /// forces) at `b`; `jb`: the stepper's joint rows at `b` if it has them.
+    fn book(
+        &mut self,
+        a: &State,
+        b: &State,
+        force: &dyn Fn(f64) -> [f64; 2],
+        jb: Option<[f64; 2]>,
+        out: &mut Outcome,
+    ) {
+        if !self.booking {
+            return;
+        }
         let h = b.t - a.t;
+        let here = |sim: &Self, s: &State, j: Option<[f64; 2]>| {
+            let (e, p) = sim.model.energy_and_damping_power(&s.q, &s.v);
+            let f = match (sim.prescribed(), j) {
+                (true, Some(f)) => f,
+                (true, None) => sim.joint_forces(s, [0.0; 2]),
+                _ => [0.0; 2],
+            };
+            (e, p, f)
+        };
+        let pa = self.power.unwrap_or_else(|| here(self, a, None));
+        let pb = here(self, b, jb);
         if self.prescribed() {
-            let (fa, fb) = (
-                self.joint_forces(a, [0.0; 2]),
-                self.joint_forces(b, [0.0; 2]),
-            );
+            let (fa, fb) = (pa.2, pb.2);
             out.work +=
                 0.5 * h * (fa[0] * a.v[0] + fa[1] * a.v[1] + fb[0] * b.v[0] + fb[1] * b.v[1]);
         } else {
@@ -602,12 +631,7 @@ impl<'a> Simulation<'a> {
             };
             out.work += f[0] * (b.q[0] - a.q[0]) + f[1] * (b.q[1] - a.q[1]);
         }
-        let pa = self
-            .power
-            .unwrap_or_else(|| self.model.energy_and_damping_power(&a.q, &a.v))
-            .1;
-        let eb = self.model.energy_and_damping_power(&b.q, &b.v);
-        out.dissipation += 0.5 * h * (pa + eb.1);
-        self.power = Some(eb);
+        out.dissipation += 0.5 * h * (pa.1 + pb.1);
+        self.power = Some(pb);
     }
 }
