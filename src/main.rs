@@ -260,10 +260,10 @@ fn inverse(scene: &Path, output: Option<&Path>, plots: Option<&Path>) -> Result<
         branch: s.joints.branch,
         substeps: substeps_for(sv, &m, traj_start(&s, &m)),
     };
-    let mut stepper = flexlink::integrate::Method::from_solver(sv).stepper();
     let bar = progress_bar(sv.steps);
     let start = std::time::Instant::now();
-    let o = solve(&m, traj, settings, stepper.as_mut(), &mut |i| {
+    let method = flexlink::integrate::Method::from_solver(sv);
+    let o = solve(&m, traj, settings, method, &mut |i| {
         bar.set_position(i as u64)
     });
     let wall = start.elapsed().as_secs_f64();

@@ -106,13 +106,17 @@ fn cpr_diverges_honestly_and_replays() {
         .output()
         .unwrap();
     let (_, sim) = read_csv(&replay);
-    // The replayed tip stays within the run's own reported tip error of the desired path, to
-    // 1e-3 of the path's size (the integrator re-runs the steps from a different Newton
-    // history, and this arm's first steps are at the edge of what a 5 ms substep resolves).
+    // The replay re-runs exactly the integrations the run accepted (same stepper history,
+    // same substep times, same held forces): its tip is the run's tip to the last bits, and so
+    // within the run's own reported tip error of the path (the criterion, 1e-3 of the
+    // path's size, holds with room to spare).
     let scale = 0.3; // the path's radius [m]
+    assert_eq!(sim.len(), rows.len());
     for (a, b) in rows.iter().zip(&sim) {
         assert!((a[0] - b[0]).abs() < 1e-12);
         let t = a[0];
+        let d = (a[9] - b[7]).hypot(a[10] - b[8]);
+        assert!(d <= 1e-12, "t = {t}: replayed tip {d} m from the run's");
         let chi = [0.5 + 0.3 * t.cos(), 0.3 * t.sin()];
         let off = (b[7] - chi[0]).hypot(b[8] - chi[1]);
         assert!(

@@ -27,7 +27,7 @@
 //!   (the same to first order; differs for large Δχ, and fails where χ^C leaves the workspace).
 
 use super::{InverseError, InverseOutcome, InverseRow};
-use crate::integrate::{State, Stepper};
+use crate::integrate::{Method, State, Stepper};
 use crate::model::Model;
 use crate::rigid::{RigidRow, inverse_kinematics, rigid_trajectory};
 use crate::scene::Branch;
@@ -86,14 +86,26 @@ pub fn delta(dchi: [f64; 2], chid: [f64; 2]) -> f64 {
     }
 }
 
-/// Runs the paper's algorithm on `model` along `trajectory`. `progress(i)` after each step.
+/// Runs the paper's algorithm on `model` along `trajectory` with the integrator `method`.
+/// `progress(i)` after each step.
+///
+/// The bisection's trials run on one stepper (its Newton matrices and warm starts shared
+/// across the trials of a step); the accepted force of each step is then integrated once more
+/// on a second stepper that sees only the accepted steps, as a replay through `simulate` does.
+/// The row reports that state, so the written forces replay to the last bit. Where a step's
+/// implicit equations have more than one root (a wild trial force on a coarse substep) the two
+/// may differ: the step's δ is that of the replayed state, and a step whose replayed δ is not
+/// below ε is counted as failed.
 pub fn solve(
     model: &Model,
     trajectory: &Trajectory,
     settings: Settings,
-    stepper: &mut dyn Stepper,
+    method: Method,
     progress: &mut dyn FnMut(usize),
 ) -> InverseOutcome {
+    let mut trials = method.stepper();
+    let mut accepted = method.stepper();
+    let stepper = trials.as_mut();
     let mut out = InverseOutcome {
         rows: vec![],
         failed_steps: 0,
@@ -138,11 +150,16 @@ pub fn solve(
             trajectory,
             &settings,
         ) {
-            Ok((trial, f, iterations, integrations, failed)) => {
-                out.forward_integrations += integrations;
-                if failed {
-                    out.failed_steps += 1;
-                }
+            Ok((_, f, iterations, integrations, _)) => {
+                out.forward_integrations += integrations + 1;
+                let trial = match sim.trial(accepted.as_mut(), &s, rows[i].t, settings.substeps, f)
+                {
+                    Ok(t) => t,
+                    Err(e) => {
+                        out.failure = Some(e.into());
+                        return out;
+                    }
+                };
                 sim.commit(&trial);
                 s = trial.state;
                 out.rows.push(row(
@@ -152,8 +169,11 @@ pub fn solve(
                     f,
                     trajectory,
                     iterations,
-                    integrations,
+                    integrations + 1,
                 ));
+                if out.rows.last().is_some_and(|r| r.delta >= settings.epsilon) {
+                    out.failed_steps += 1;
+                }
                 let wmax = (2..n).step_by(2).map(|k| s.q[k].abs()).fold(0.0, f64::max);
                 if !wmax.is_finite() || wmax > model.geometry.l2 {
                     out.failure = Some(InverseError::Diverged {

@@ -73,7 +73,8 @@ pub enum InverseError {
 pub struct InverseOutcome {
     /// Rows t_0 … (SPEC §4).
     pub rows: Vec<InverseRow>,
-    /// Steps whose bisection hit the iteration cap without δ < ε.
+    /// Steps whose accepted (replayed) state misses δ < ε: the bisection hit its cap, or the
+    /// replay of its force landed elsewhere ([`bisection::solve`]).
     pub failed_steps: usize,
     /// Forward integrations in all.
     pub forward_integrations: usize,

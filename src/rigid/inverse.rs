@@ -50,7 +50,12 @@ pub fn rigid_trajectory(
 ) -> Result<Vec<RigidRow>, IkError> {
     let mut rows: Vec<RigidRow> = Vec::with_capacity(steps + 1);
     for i in 0..=steps {
-        let t = duration * i as f64 / steps as f64;
+        // (the same grid as `simulate::Grid::time`: the last point exactly T)
+        let t = if i == steps {
+            duration
+        } else {
+            duration * i as f64 / steps as f64
+        };
         let (p, v, a) = trajectory.derivatives(t);
         let mut state = joint_state(&rigid.geometry, branch, t, [p, v, a])?;
         if let Some(prev) = rows.last() {

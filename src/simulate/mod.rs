@@ -426,13 +426,12 @@ impl<'a> Simulation<'a> {
         let force = move |_t: f64| f;
         let t0 = s.t;
         let k = substeps.max(1);
+        // The substep times of `run_from`, to the last bit, so that a replay re-runs the same
+        // steps.
+        let h = (t_end - t0) / k as f64;
         let mut r = Ok(());
         for i in 1..=k {
-            let ti = if i == k {
-                t_end
-            } else {
-                t0 + (t_end - t0) * i as f64 / k as f64
-            };
+            let ti = if i == k { t_end } else { t0 + i as f64 * h };
             r = self.advance(stepper, &mut st, ti, &force, &mut scratch);
             if r.is_err() {
                 break;
