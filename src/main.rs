@@ -84,6 +84,37 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Error against run time: one row per solver setting, as CSV (SPEC §4), and a log–log plot.
+    Sweep {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Output CSV (default: stdout).
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+        /// Write the log–log plot (error against wall time, SVG) to FILE.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Run only the K-th of N parts of the setting list (1 <= K <= N), e.g. for a job array.
+        #[arg(long)]
+        shard: Option<String>,
+    },
+    /// Join sweep CSVs (shards) into OUT.csv, sorted by setting; headers must match.
+    Merge {
+        /// The merged CSV to write.
+        output: PathBuf,
+        /// The shard CSVs.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Also write the log–log plot of the merged sweep (SVG) to FILE.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// The stability suite: run every scene of DIR as fits it and print the table.
+    Suite {
+        /// The directory of scenes (default golden/scenes/extreme).
+        #[arg(default_value = "golden/scenes/extreme")]
+        dir: PathBuf,
+    },
     /// Rigid inverse kinematics and inverse dynamics on the solver grid, as CSV.
     Rigid {
         /// The scene file (TOML).
@@ -336,6 +367,71 @@ fn inverse(scene: &Path, output: Option<&Path>, plots: Option<&Path>) -> Result<
     Ok(())
 }
 
+fn sweep(
+    scene: &Path,
+    output: Option<&Path>,
+    plot: Option<&Path>,
+    shard: Option<&str>,
+) -> Result<()> {
+    use flexlink::sweep;
+    let s = Scene::from_file(scene)?;
+    let shard = match shard {
+        Some(t) => sweep::parse_shard(t)?,
+        None => (1, 1),
+    };
+    let plan = sweep::default_plan(&s)?;
+    let rows = sweep::sweep(&s, &plan, shard, &mut |done, total, r| {
+        eprintln!(
+            "flexlink: sweep {done}/{total}: {} m = {} n = {}: {:.3} s{}",
+            r.setting.method.name(),
+            r.setting.steps,
+            r.setting.elements,
+            r.wall_s,
+            if r.stop.is_empty() {
+                String::new()
+            } else {
+                format!(", stopped at t = {} s ({})", r.t_stop, r.stop)
+            }
+        )
+    })?;
+    let csv = sweep::to_csv(&rows);
+    write_out(output, &csv)?;
+    if let Some(p) = plot {
+        sweep::plot::write(&sweep::plot::points(&csv), &s.source, p)?;
+    }
+    Ok(())
+}
+
+fn merge(output: &Path, inputs: &[PathBuf], plot: Option<&Path>) -> Result<()> {
+    let mut texts = vec![];
+    for p in inputs {
+        let t =
+            std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+        texts.push((p.display().to_string(), t));
+    }
+    let csv = flexlink::sweep::merge(&texts)?;
+    write_out(Some(output), &csv)?;
+    if let Some(p) = plot {
+        let title = output.display().to_string();
+        flexlink::sweep::plot::write(&flexlink::sweep::plot::points(&csv), &title, p)?;
+    }
+    Ok(())
+}
+
+fn suite(dir: &Path) -> Result<()> {
+    let cases = flexlink::suite::cases(dir)
+        .with_context(|| format!("cannot read the suite directory {}", dir.display()))?;
+    if cases.is_empty() {
+        return Err(anyhow!("{}: no scene files (*.toml)", dir.display()));
+    }
+    let mut all = vec![];
+    for c in &cases {
+        all.extend(flexlink::suite::run_case(c));
+    }
+    print!("{}", flexlink::suite::table(&all));
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { scene, json } => {
@@ -402,6 +498,18 @@ fn run(cli: Cli) -> Result<()> {
                 print!("{}", flexlink::paper::report_text(&entries));
             }
         }
+        Command::Sweep {
+            scene,
+            output,
+            plot,
+            shard,
+        } => sweep(&scene, output.as_deref(), plot.as_deref(), shard.as_deref())?,
+        Command::Merge {
+            output,
+            inputs,
+            plot,
+        } => merge(&output, &inputs, plot.as_deref())?,
+        Command::Suite { dir } => suite(&dir)?,
         Command::Rigid { scene, output } => {
             let (s, m) = load(&scene)?;
             let traj = s.trajectory.as_ref().ok_or_else(|| {
