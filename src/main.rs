@@ -253,7 +253,7 @@ fn simulate(
         return Err(anyhow!(
             "{}: {e} ({} of {} steps written)",
             s.source,
-            outcome.rows.len() - 1,
+            outcome.rows.len().saturating_sub(1),
             grid.steps
         ));
     }
@@ -360,7 +360,7 @@ fn inverse(scene: &Path, output: Option<&Path>, plots: Option<&Path>) -> Result<
         return Err(anyhow!(
             "{}: {e} ({} of {} steps written)",
             s.source,
-            o.rows.len() - 1,
+            o.rows.len().saturating_sub(1),
             sv.steps
         ));
     }

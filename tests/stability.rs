@@ -1,0 +1,203 @@
+//! The stability suite (issue 7): each scene of `golden/scenes/extreme/` either completes with
+//! finite output or stops with the diagnostic of its expected kind, naming the time; none
+//! panics, none writes NaN. Each case is run through the library ([`flexlink::suite`]) and
+//! through the binary (`flexlink inverse` for a trajectory, `flexlink simulate` for a drive),
+//! whose exit code must agree with the library's outcome and whose CSV must be finite.
+//!
+//! The expected kinds are physical, not digits: where the paper's algorithm diverges, either
+//! of its two stop tests (deflection beyond L2, tip farther from the path than the reach) may
+//! fire first, so both are accepted.
+
+use flexlink::suite::{CaseOutcome, CaseResult, run_case};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The paper's algorithm ran away: either stop test.
+const RAN_AWAY: &[&str] = &["diverged", "lost-path"];
+
+fn case(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("golden/scenes/extreme")
+        .join(format!("{name}.toml"))
+}
+
+/// `None`: must complete; `Some(kinds)`: must stop with one of them.
+type Expect = Option<&'static [&'static str]>;
+
+fn assert_outcome(r: &CaseResult, expect: Expect) {
+    assert!(r.finite, "{} {}: non-finite output", r.case, r.run);
+    assert!(r.max_error.is_finite(), "{} {}", r.case, r.run);
+    match (&r.outcome, expect) {
+        (CaseOutcome::Ok, None) => {}
+        (CaseOutcome::Stopped { kind, message }, Some(kinds)) => {
+            assert!(
+                kinds.contains(&kind.as_str()),
+                "{} {}: stopped with `{kind}` ({message}), expected one of {kinds:?}",
+                r.case,
+                r.run
+            );
+            assert!(message.contains("t = "), "names the time: {message}");
+            assert!(!message.contains('\n'), "one line: {message}");
+            assert!(!message.contains("NaN"), "{message}");
+        }
+        (o, e) => panic!("{} {}: outcome {o:?}, expected {e:?}", r.case, r.run),
+    }
+}
+
+/// Runs the binary on the case and checks exit code, stderr and CSV.
+fn binary(name: &str, run: &str, ok: bool) {
+    let dir = std::env::temp_dir().join(format!("flexlink-stability-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join(format!("{name}-{run}.csv"));
+    let out = Command::new(env!("CARGO_BIN_EXE_flexlink"))
+        .arg(run)
+        .arg(case(name))
+        .arg("-o")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{name}: {err}");
+    assert_eq!(
+        out.status.success(),
+        ok,
+        "{name} {run}: exit code; stderr {err}"
+    );
+    if !ok {
+        let errors: Vec<&str> = err.lines().filter(|l| l.contains("error")).collect();
+        assert_eq!(errors.len(), 1, "{name}: one error line: {err}");
+        assert!(errors[0].contains("t = "), "{name}: names the time: {err}");
+    }
+    if let Ok(text) = std::fs::read_to_string(&csv) {
+        let mut lines = text.lines();
+        let header = lines.next().unwrap_or("");
+        assert!(header.starts_with("t,q1,q2"), "{name}: header {header}");
+        for l in lines {
+            for cell in l.split(',') {
+                let x: f64 = cell
+                    .parse()
+                    .unwrap_or_else(|_| panic!("{name}: cell {cell}"));
+                assert!(x.is_finite(), "{name}: non-finite {cell} in {l}");
+            }
+        }
+    } else {
+        // Only a run that stops before its first row (the IK at setup) writes no file.
+        assert!(!ok, "{name}: no CSV written");
+    }
+}
+
+/// Library and binary; `inverse`, `simulate`: the expected outcome of each run the suite makes.
+fn check(name: &str, inverse: Option<Expect>, simulate: Expect) {
+    let results = run_case(&case(name));
+    let mut runs = results.iter();
+    if let Some(expect) = inverse {
+        let r = runs.next().unwrap();
+        assert_eq!(r.run, "inverse");
+        assert_outcome(r, expect);
+        binary(name, "inverse", expect.is_none());
+    }
+    let r = runs.next().unwrap();
+    assert_eq!(r.run, "simulate");
+    assert_outcome(r, simulate);
+    if inverse.is_none() {
+        binary(name, "simulate", simulate.is_none());
+    }
+    assert!(runs.next().is_none());
+}
+
+#[test]
+fn stiff_completes() {
+    check("stiff", Some(None), None);
+}
+
+#[test]
+fn very_flexible() {
+    check("flexible", Some(Some(RAN_AWAY)), None);
+}
+
+#[test]
+fn heavy_payload() {
+    check("heavy_payload", Some(Some(RAN_AWAY)), None);
+}
+
+#[test]
+fn no_payload() {
+    check("no_payload", Some(Some(RAN_AWAY)), None);
+}
+
+#[test]
+fn no_damping() {
+    check("no_damping", Some(Some(RAN_AWAY)), None);
+}
+
+#[test]
+fn fast() {
+    check("fast", Some(Some(RAN_AWAY)), None);
+}
+
+#[test]
+fn d2_reaching_zero() {
+    check("d2_zero", Some(Some(RAN_AWAY)), None);
+}
+
+#[test]
+fn d2_reaching_l2_on_the_path() {
+    // The flexible tip overshoots the path's d2 = L2 start: the hub runs out of link.
+    check("d2_full", Some(Some(&["out-of-link"])), None);
+}
+
+#[test]
+fn d2_pushed_past_l2() {
+    check("d2_push", None, Some(&["out-of-link"]));
+}
+
+#[test]
+fn rr_near_stretched_pose() {
+    check("rr_stretched", Some(Some(RAN_AWAY)), None);
+}
+
+#[test]
+fn point_outside_the_workspace() {
+    check("outside", Some(Some(&["ik"])), Some(&["ik"]));
+    // The message names the time the path leaves the workspace: asin(1/3) = 0.3398 s, the
+    // first grid time after it 0.34 s.
+    let r = &run_case(&case("outside"))[0];
+    let CaseOutcome::Stopped { message, .. } = &r.outcome else {
+        panic!("stops")
+    };
+    assert!(message.contains("t = 0.34 s") && message.contains("outside the workspace"));
+}
+
+#[test]
+fn suite_command_survives_a_bad_scene() {
+    let dir = std::env::temp_dir().join(format!("flexlink-suite-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(case("d2_push"), dir.join("a_push.toml")).unwrap();
+    std::fs::write(dir.join("b_bad.toml"), "configuration = \"XX\"\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_flexlink"))
+        .arg("suite")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let table = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        table.contains(
+            "| a_push | simulate | stopped (out-of-link): the hub ran out of link at t = "
+        )
+    );
+    assert!(
+        table.contains("| b_bad | load | stopped (scene): "),
+        "{table}"
+    );
+    assert!(!table.contains("NaN"));
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_flexlink"))
+        .arg("suite")
+        .arg(&empty)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert_eq!(String::from_utf8_lossy(&out.stderr).lines().count(), 1);
+}
