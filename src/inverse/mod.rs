@@ -98,7 +98,8 @@ impl InverseOutcome {
             .iter()
             .map(|r| r.tip_error * r.tip_error)
             .sum::<f64>()
-            / n)
+            / n
+            + 0.0) // an empty sum is −0.0
             .sqrt()
     }
 }
