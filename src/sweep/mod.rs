@@ -525,12 +525,15 @@ pub fn sweep(
     for (done, (index, s)) in mine.iter().enumerate() {
         let r = reference_of(scene, s)?;
         let key = (r.method, r.elements);
-        if !refs.contains_key(&key) {
-            let tips = run_setting(scene, &r, false)?.tips;
-            refs.insert(key, tips);
-        }
+        let reference = match refs.entry(key) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                e.insert(run_setting(scene, &r, false)?.tips)
+            }
+        };
+        let ref_t_stop = reference.last().map_or(0.0, |x| x.0);
         let res = run_setting(scene, s, true)?;
-        let (max, rms) = compare(&res.tips, &refs[&key]);
+        let (max, rms) = compare(&res.tips, reference);
         let row = SweepRow {
             setting: **s,
             index: *index,
@@ -545,7 +548,7 @@ pub fn sweep(
             stop: res.stop,
             path_max_error: res.path.map(|p| p.0),
             path_rms_error: res.path.map(|p| p.1),
-            ref_t_stop: refs[&key].last().map_or(0.0, |x| x.0),
+            ref_t_stop,
         };
         progress(done + 1, mine.len(), &row);
         out.push(row);
