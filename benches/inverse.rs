@@ -1,6 +1,8 @@
 //! Criterion benchmark of the paper's inverse algorithm's unit of work: one forward
 //! integration of one grid step of C_PR (n = 5, Δt = 10 ms, the automatic 2 substeps), from
-//! the state the first step of the algorithm starts from, as the bisection calls it.
+//! the state the first step of the algorithm starts from, as the bisection calls it; and the
+//! whole solve of C_PR with the paper's algorithm, as `flexlink inverse` runs it (it diverges
+//! at t = 0.05 s, so this is the cost of those five steps, 305 forward integrations).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use flexlink::integrate::{Method, State, auto_substeps};
@@ -36,6 +38,15 @@ fn inverse(c: &mut Criterion) {
     c.bench_function("forward_integration_cpr_one_grid_step", |b| {
         b.iter(|| sim.trial(stepper.as_mut(), &st, rows[1].t, k, f).unwrap())
     });
+
+    let mut g = c.benchmark_group("inverse_solve");
+    g.sample_size(10);
+    for &solver in flexlink::run::InverseSolver::ALL {
+        g.bench_function(format!("cpr_{}", solver.name()), |b| {
+            b.iter(|| flexlink::run::inverse(&s, &m, solver, sv.steps, sv.epsilon).unwrap())
+        });
+    }
+    g.finish();
 }
 
 criterion_group!(benches, inverse);
