@@ -133,7 +133,7 @@ fn inverse_case(case: &str, scene: &Scene, model: &Model) -> CaseResult {
                 rows: o.rows.len(),
                 t_last: o.rows.last().map_or(0.0, |r| r.t),
                 max_error: o.max_tip_error(),
-                error_of: "tip vs path [m]",
+                error_of: "tip vs path (m)",
                 wall,
                 finite,
             }
@@ -177,7 +177,7 @@ fn forward_case(case: &str, scene: &Scene, model: &Model) -> CaseResult {
                 rows: o.rows.len(),
                 t_last: o.rows.last().map_or(0.0, |r| r.t),
                 max_error: if balance.is_finite() { balance } else { 0.0 },
-                error_of: "energy balance [J]",
+                error_of: "energy balance (J)",
                 wall,
                 finite: finite && balance.is_finite(),
             }
@@ -198,7 +198,7 @@ pub fn cases(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
 /// The suite's table as Markdown: case, run, outcome, max error, wall time.
 pub fn table(results: &[CaseResult]) -> String {
     let mut s = String::from(
-        "| case | run | outcome | max error | error of | wall [s] |\n|---|---|---|---|---|---|\n",
+        "| case | run | outcome | max error | error of | wall (s) |\n|---|---|---|---|---|---|\n",
     );
     for r in results {
         let outcome = match &r.outcome {
