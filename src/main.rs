@@ -380,7 +380,12 @@ fn sweep(
         None => (1, 1),
     };
     let plan = sweep::default_plan(&s)?;
+    // Progress lines only on a terminal (SPEC §4: progress hides itself otherwise).
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let rows = sweep::sweep(&s, &plan, shard, &mut |done, total, r| {
+        if !tty {
+            return;
+        }
         eprintln!(
             "flexlink: sweep {done}/{total}: {} m = {} n = {}: {:.3} s{}",
             r.setting.method.name(),
@@ -397,7 +402,8 @@ fn sweep(
     let csv = sweep::to_csv(&rows);
     write_out(output, &csv)?;
     if let Some(p) = plot {
-        sweep::plot::write(&sweep::plot::points(&csv), &s.source, p)?;
+        let title = format!("error against run time: {}", s.source);
+        sweep::plot::write(&sweep::plot::points(&csv), &title, p)?;
     }
     Ok(())
 }
@@ -412,7 +418,7 @@ fn merge(output: &Path, inputs: &[PathBuf], plot: Option<&Path>) -> Result<()> {
     let csv = flexlink::sweep::merge(&texts)?;
     write_out(Some(output), &csv)?;
     if let Some(p) = plot {
-        let title = output.display().to_string();
+        let title = format!("error against run time: {}", output.display());
         flexlink::sweep::plot::write(&flexlink::sweep::plot::points(&csv), &title, p)?;
     }
     Ok(())
