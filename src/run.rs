@@ -154,12 +154,11 @@ pub fn inverse(
 ) -> Result<(InverseOutcome, f64), RunError> {
     let traj = trajectory(scene, "an inverse run")?;
     let sv = solver(scene, "an inverse run")?;
-    let mut stepper = Method::from_solver(sv).stepper();
     match solver_kind {
         InverseSolver::Bisection => {
             let settings = bisection_settings(scene, model, steps, epsilon)?;
             let start = Instant::now();
-            let o = bisection::solve(model, traj, settings, stepper.as_mut(), &mut |_| {});
+            let o = bisection::solve(model, traj, settings, Method::from_solver(sv), &mut |_| {});
             Ok((o, start.elapsed().as_secs_f64()))
         }
     }
