@@ -46,7 +46,7 @@ pub struct Frame<D> {
 
 impl<D: Real> Frame<D> {
     /// Base coordinates \[m\] of the point with frame-2 coordinates `(x, y)` \[m\] (paper eq. 7).
-    #[inline]
+    #[inline(always)]
     pub fn to_base(&self, x: D, y: D) -> [D; 2] {
         [
             self.origin[0] + self.cos * x - self.sin * y,
@@ -81,7 +81,7 @@ impl Geometry {
 
     /// The frame-2 abscissa \[m\] of material coordinate `s` \[m\] of link 2 (paper eq. 5):
     /// `s` for an R joint 2, `s − L2 + d2` for a P joint 2 (`q2` = d2).
-    #[inline]
+    #[inline(always)]
     pub fn abscissa<D: Real>(&self, q2: D, s: f64) -> D {
         match self.configuration.joint2() {
             JointKind::Revolute => D::from(s),
@@ -90,7 +90,7 @@ impl Geometry {
     }
 
     /// Base coordinates \[m\] of material point `s` \[m\] of link 2 with flexural displacement `w` \[m\].
-    #[inline]
+    #[inline(always)]
     pub fn link2_point<D: Real>(&self, frame: &Frame<D>, q2: D, s: f64, w: D) -> [D; 2] {
         frame.to_base(self.abscissa(q2, s), w)
     }

@@ -26,7 +26,7 @@ pub fn hermite<D: Real>(x: D, le: f64) -> [D; 4] {
 }
 
 /// w(x) = Σ N_k(x) u_k for the element's nodal values `u` = (w, w′, w, w′) \[m, rad, m, rad\].
-#[inline]
+#[inline(always)]
 pub fn deflection<D: Real>(n: &[f64; 4], u: &[D; 4]) -> D {
     u[0] * n[0] + u[1] * n[1] + u[2] * n[2] + u[3] * n[3]
 }

@@ -66,7 +66,7 @@ pub struct GeneralizedAlpha {
     /// Rows 0 and 1 of r + F at the state last returned.
     joint_rows: Option<[f64; 2]>,
     /// (t_n, h, Q̈_{n+1}) of the last [`WARM_STARTS`] steps: predictors for repeated steps.
-    solved: Vec<(f64, f64, Vec<f64>)>,
+    solved: std::collections::VecDeque<(f64, f64, Vec<f64>)>,
     /// Scratch of the full iteration matrix.
     full: Option<DMatrix<f64>>,
     counters: Counters,
@@ -96,7 +96,7 @@ impl GeneralizedAlpha {
             work: None,
             full: None,
             joint_rows: None,
-            solved: Vec::new(),
+            solved: std::collections::VecDeque::new(),
             counters: Counters::default(),
         }
     }
@@ -263,9 +263,9 @@ impl Stepper for GeneralizedAlpha {
         self.counters.steps += 1;
         self.history = Some((t1, s.acc.clone(), h));
         if self.solved.len() >= WARM_STARTS {
-            self.solved.remove(0);
+            self.solved.pop_front();
         }
-        self.solved.push((s.t, h, acc1));
+        self.solved.push_back((s.t, h, acc1));
         self.work = Some((work, res, delta));
         check_finite(&out)?;
         Ok(out)

@@ -61,8 +61,9 @@ pub(crate) struct Frames<T: Real> {
     pub q2a: Dual2<T>,
 }
 
-/// One quadrature point's contribution μ·(JᵀJ, Jᵀa, Jᵀg) to an element's local blocks.
-#[inline]
+/// One quadrature point's contribution μ·(JᵀJ, Jᵀa, Jᵀg) to an element's local blocks
+/// (Jᵀg skipped when `g` is zero: no gravity).
+#[inline(always)]
 fn add_point<T: Real>(
     r: &[DualSVec<T, 6>; 2],
     a: [T; 2],
@@ -80,7 +81,9 @@ fn add_point<T: Real>(
             m6[(b, c)] += xc * jx[b] + yc * jy[b];
         }
         c6[c] += xc * a[0] + yc * a[1];
-        g6[c] += xc * g[0] + yc * g[1];
+        if g != [0.0, 0.0] {
+            g6[c] += xc * g[0] + yc * g[1];
+        }
     }
 }
 
