@@ -1,8 +1,8 @@
-//! Criterion benchmark of the paper's inverse algorithm's unit of work: one forward
-//! integration of one grid step of C_PR (n = 5, Δt = 10 ms, the automatic 2 substeps), from
-//! the state the first step of the algorithm starts from, as the bisection calls it; and the
+//! Criterion benchmarks of the paper's inverse algorithm: its unit of work, forward
+//! integrations of one grid step of C_PR (n = 5, Δt = 10 ms, the automatic 3 substeps) from
+//! the state the first step of the algorithm starts from, as the bisection calls them; and the
 //! whole solve of C_PR with the paper's algorithm, as `flexlink inverse` runs it (it diverges
-//! at t = 0.05 s, so this is the cost of those five steps, 305 forward integrations).
+//! at t = 0.05 s: the cost of those five steps, 310 forward integrations).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use flexlink::integrate::{Method, State, auto_substeps};
@@ -34,9 +34,23 @@ fn inverse(c: &mut Criterion) {
     sim.start(&mut st, rows[0].f).unwrap();
     let k = auto_substeps(&m, rows[0].state.q, sv.duration / sv.steps as f64);
     let mut stepper = Method::from_solver(sv).stepper();
+    // The bisection's pattern: successive trials from the same accepted state under forces
+    // that differ (a bracket halving around F^r): eight per iteration, so the figure is eight
+    // forward integrations. (Repeating one force would let the warm start make every trial
+    // one Newton iteration.)
     let f = rows[1].f;
-    c.bench_function("forward_integration_cpr_one_grid_step", |b| {
-        b.iter(|| sim.trial(stepper.as_mut(), &st, rows[1].t, k, f).unwrap())
+    let forces: Vec<[f64; 2]> = (0..8)
+        .map(|i| {
+            let s = 1.0 + 0.5f64.powi(i) * if i % 2 == 0 { 1.0 } else { -1.0 };
+            [f[0] * s, f[1] * s]
+        })
+        .collect();
+    c.bench_function("forward_integration_cpr_one_grid_step_x8", |b| {
+        b.iter(|| {
+            for &fi in &forces {
+                sim.trial(stepper.as_mut(), &st, rows[1].t, k, fi).unwrap();
+            }
+        })
     });
 
     let mut g = c.benchmark_group("inverse_solve");
