@@ -39,7 +39,7 @@ def main():
     ap.add_argument("--flexlink", default="target/release/flexlink")
     args = ap.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    print("| scene | variant | stopped at t [s] | max \\|w_tip\\| [m] | max \\|slope\\| [rad] | max \\|Δq\\| | failed | integrations | wall [s] | cause |")
+    print("| scene | variant | stopped at t \\[s\\] | max \\|w_tip\\| \\[m\\] | max \\|slope\\| \\[rad\\] | max \\|Δq\\| | failed | integrations | wall \\[s\\] | cause |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for name, file, label, edits in VARIANTS:

@@ -12,10 +12,18 @@
 //! second order, unconditionally stable, high-frequency damping set by ρ∞ (1: none).
 //!
 //! Newton on Q̈_{n+1}: the iteration matrix S = ∂r/∂Q̈ + γ′·∂r/∂Q̇ + β′·∂r/∂Q with
-//! β′ = h²β(1−α_f)/(1−α_m), γ′ = hγ(1−α_f)/(1−α_m) is formed column by column by num-dual
-//! (one dual residual per free coordinate, seeded along (β′, γ′, 1)), factored by LU, and
-//! reused across steps (modified Newton) while it converges well; it is re-formed when the
-//! step size or the free set changes, or when an iteration contracts poorly.
+//! β′ = h²β(1−α_f)/(1−α_m), γ′ = hγ(1−α_f)/(1−α_m) is formed by num-dual
+//! ([`Model::residual_jacobian`]: element by element on nested duals, or one dual residual per
+//! column for the dense M of geometric stiffening), factored by LU, and reused across steps
+//! (modified Newton) while it converges well; it is re-formed when the step size or the free
+//! set changes, when an iteration contracts by less than half, or once when a step reaches
+//! [`SLOW_ITERATIONS`] iterations.
+//!
+//! Predictor: a step over an interval this stepper has solved before (the inverse solvers'
+//! repeated trials from one accepted state) starts from that solution — interpolated linearly
+//! in the joint force between the last two such solutions — and with the Newton matrix that
+//! step ended with; else linear extrapolation of Q̈ from the last two steps of a continuing
+//! run; else Q̈_n. The predictor is only the starting guess.
 //!
 //! Convergence test: the scaled displacement correction β′·max_k|ΔQ̈_k| ≤
 //! tol·max(1, L1 + L2) \[m or rad\] with tol = [`NEWTON_TOLERANCE`]·(h/1 ms)³, clamped to
@@ -44,10 +52,11 @@ pub const MAX_ITERATIONS: usize = 30;
 /// An iteration whose correction shrinks by less than this factor (0.5: modified Newton no
 /// longer gains a digit in ~3 iterations) triggers a fresh matrix.
 const POOR_CONTRACTION: f64 = 0.5;
-/// Reaching this many iterations in a step also triggers a fresh matrix (once).
-const SLOW_ITERATIONS: usize = 6;
-/// Steps remembered as predictors for a repeated step over the same interval (a trial of the
-/// inverse solvers runs a few substeps; 16 covers them).
+/// Reaching this many iterations in a step also triggers a fresh matrix (once): 10, since a
+/// matrix costs about ten modified-Newton iterations.
+pub const SLOW_ITERATIONS: usize = 10;
+/// Steps remembered (solution and final Newton matrix) as predictors for a repeated step over
+/// the same interval (a trial of the inverse solvers runs a few substeps; 16 covers them).
 const WARM_STARTS: usize = 16;
 /// Newton matrices formed at most per step.
 const MAX_REFRESHES: usize = 8;
@@ -66,16 +75,32 @@ pub struct GeneralizedAlpha {
     /// Rows 0 and 1 of r + F at the state last returned.
     joint_rows: Option<[f64; 2]>,
     /// (t_n, h, Q̈_{n+1}) of the last [`WARM_STARTS`] steps: predictors for repeated steps.
-    solved: std::collections::VecDeque<(f64, f64, Vec<f64>)>,
+    solved: std::collections::VecDeque<Solved>,
     /// Scratch of the full iteration matrix.
     full: Option<DMatrix<f64>>,
     counters: Counters,
 }
 
+/// A step remembered as a predictor for a repeated step over the same interval.
+struct Solved {
+    /// t_n \[s\] and h \[s\]: the interval.
+    t: f64,
+    h: f64,
+    /// The joint forces it ran under.
+    f: [f64; 2],
+    /// Its Q̈_{n+1}.
+    acc: Vec<f64>,
+    /// The Newton matrix it ended with.
+    cache: Cache,
+}
+
+#[derive(Clone)]
 struct Cache {
     h: f64,
     free: Vec<usize>,
     lu: LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    /// Rows 0 and 1 of the full S (all columns), for the joint rows at the returned state.
+    joint: DMatrix<f64>,
 }
 
 impl GeneralizedAlpha {
@@ -162,15 +187,37 @@ impl Stepper for GeneralizedAlpha {
         // as the inverse solvers make them: nearly the same answer); else linear extrapolation
         // of Q̈ from the last two steps when they are this stepper's own (continuing); else
         // Q̈_{n+1} = Q̈_n. Only the starting guess: Newton converges to the same tolerance.
-        let warm = self
+        // Earlier solutions over this interval, newest last; with two under different joint
+        // forces, the answer is interpolated linearly in the force along the line through
+        // them (the bisection's trial forces all lie on one segment F^r–F^U).
+        let mut same = self
             .solved
             .iter()
-            .find(|(t, hh, a)| *t == s.t && *hh == h && a.len() == n);
-        match (warm, &self.history) {
-            (Some((_, _, a)), _) => {
-                for &i in ctx.free {
-                    acc1[i] = a[i];
+            .filter(|e| e.t == s.t && e.h == h && e.acc.len() == n);
+        let newest = same.next_back();
+        let before = same.next_back();
+        let warm = newest.map(|b| {
+            let lambda = before.map_or(0.0, |a| {
+                let d = [b.f[0] - a.f[0], b.f[1] - a.f[1]];
+                let dd = d[0] * d[0] + d[1] * d[1];
+                if dd > 0.0 {
+                    ((f[0] - b.f[0]) * d[0] + (f[1] - b.f[1]) * d[1]) / dd
+                } else {
+                    0.0
                 }
+            });
+            (b, before, lambda)
+        });
+        match (warm, &self.history) {
+            (Some((b, a, lambda)), _) => {
+                for &i in ctx.free {
+                    acc1[i] = match a {
+                        Some(a) if lambda != 0.0 => b.acc[i] + lambda * (b.acc[i] - a.acc[i]),
+                        _ => b.acc[i],
+                    };
+                }
+                // and the Newton matrix that step ended with, formed near this answer
+                self.cache = Some(b.cache.clone());
             }
             (None, Some((tn, prev, hp))) if *tn == s.t && prev.len() == n => {
                 let r = h / hp;
@@ -204,10 +251,12 @@ impl Stepper for GeneralizedAlpha {
                 let m = self.newton_matrix(model, &out, ctx.free, bp, gp);
                 self.counters.jacobians += 1;
                 refreshes += 1;
+                let full = self.full.as_ref().expect("formed by newton_matrix");
                 self.cache = Some(Cache {
                     h,
                     free: ctx.free.to_vec(),
                     lu: m.lu(),
+                    joint: full.rows(0, 2).into_owned(),
                 });
             }
             model.residual_into(&out.q, &out.v, &out.acc, f, &mut work, &mut res);
@@ -252,7 +301,8 @@ impl Stepper for GeneralizedAlpha {
         self.update(s, h, &acc1, ctx.free, &mut out);
         // The joint rows at the returned state: those evaluated at the last iterate plus the
         // first-order change S·Δ of its (sub-tolerance) correction.
-        let full = self.full.as_ref().expect("formed with the cache");
+        let cache = self.cache.as_ref().expect("formed in the loop");
+        let full = &cache.joint;
         let mut rows = [res[0] + f[0], res[1] + f[1]];
         for (k, row) in rows.iter_mut().enumerate() {
             for (r, &i) in ctx.free.iter().enumerate() {
@@ -265,7 +315,13 @@ impl Stepper for GeneralizedAlpha {
         if self.solved.len() >= WARM_STARTS {
             self.solved.pop_front();
         }
-        self.solved.push_back((s.t, h, acc1));
+        self.solved.push_back(Solved {
+            t: s.t,
+            h,
+            f,
+            acc: acc1,
+            cache: cache.clone(),
+        });
         self.work = Some((work, res, delta));
         check_finite(&out)?;
         Ok(out)
