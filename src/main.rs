@@ -74,9 +74,14 @@ enum Command {
         /// Write the paper's figures 4–9 for this scene (SVG) into DIR.
         #[arg(long)]
         plots: Option<PathBuf>,
-        /// The inverse solver.
-        #[arg(long, default_value = "bisection", value_parser = ["bisection"])]
+        /// The inverse solver: `bisection` (the paper's causal algorithm) or `horizon` (the
+        /// whole-horizon least-squares inverse).
+        #[arg(long, default_value = "bisection", value_parser = ["bisection", "horizon"])]
         solver: String,
+        /// `--solver horizon` with `solver.pre_actuation`: write the pre-actuation forces
+        /// (t,f1,f2; row j held over (t_j − Δt, t_j], t ≤ 0) to this CSV.
+        #[arg(long)]
+        pre: Option<PathBuf>,
     },
     /// Every printed formula of the paper (eqs. 11–15) against the AD-derived element matrix.
     PaperCheck {
@@ -229,7 +234,13 @@ fn simulate(
     Ok(())
 }
 
-fn inverse(scene: &Path, output: Option<&Path>, plots: Option<&Path>) -> Result<()> {
+fn inverse(
+    scene: &Path,
+    output: Option<&Path>,
+    plots: Option<&Path>,
+    solver: &str,
+    pre: Option<&Path>,
+) -> Result<()> {
     use flexlink::inverse::bisection::{Settings, Step4, solve};
     let (s, m) = load(scene)?;
     let traj = s.trajectory.as_ref().ok_or_else(|| {
@@ -249,6 +260,15 @@ fn inverse(scene: &Path, output: Option<&Path>, plots: Option<&Path>) -> Result<
             sv.step4
         )
     })?;
+    let substeps = substeps_for(sv, &m, traj_start(&s, &m));
+    if solver != "horizon" && pre.is_some() {
+        return Err(anyhow!("--pre needs --solver horizon"));
+    }
+    let start = std::time::Instant::now();
+    let (o, extra) = if solver == "horizon" {
+        let (o, extra) = horizon(&s, &m, traj, sv, substeps, pre)?;
+        (o, Some(extra))
+    } else {
     let settings = Settings {
         duration: sv.duration,
         steps: sv.steps,
@@ -257,16 +277,17 @@ fn inverse(scene: &Path, output: Option<&Path>, plots: Option<&Path>) -> Result<
         max_iterations: sv.max_iterations,
         step4,
         branch: s.joints.branch,
-        substeps: substeps_for(sv, &m, traj_start(&s, &m)),
+        substeps,
     };
     let mut stepper = flexlink::integrate::Method::from_solver(sv).stepper();
     let bar = progress_bar(sv.steps);
-    let start = std::time::Instant::now();
     let o = solve(&m, traj, settings, stepper.as_mut(), &mut |i| {
         bar.set_position(i as u64)
     });
-    let wall = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
+        (o, None)
+    };
+    let wall = start.elapsed().as_secs_f64();
     let mut csv = String::from(
         "t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,tip_y,w_tip,slope_tip,delta,tip_error,iterations\n",
     );
@@ -292,7 +313,7 @@ fn inverse(scene: &Path, output: Option<&Path>, plots: Option<&Path>) -> Result<
         ));
     }
     write_out(output, &csv)?;
-    let summary = format!(
+    let mut summary = format!(
         "summary: steps {}/{}, max delta {:e} m, max tip error {:e} m, rms tip error {:e} m, failed steps {}, forward integrations {}, wall {:.3} s",
         o.rows.len().saturating_sub(1),
         sv.steps,
@@ -303,6 +324,9 @@ fn inverse(scene: &Path, output: Option<&Path>, plots: Option<&Path>) -> Result<
         o.forward_integrations,
         wall
     );
+    if let Some(extra) = &extra {
+        summary.push_str(extra);
+    }
     if output.is_some() {
         println!("{summary}");
     } else {
@@ -334,6 +358,127 @@ fn inverse(scene: &Path, output: Option<&Path>, plots: Option<&Path>) -> Result<
         ));
     }
     Ok(())
+}
+
+/// `--solver horizon`: the whole-horizon inverse; returns its rows and the summary's extra
+/// fields, writes `--pre`, and warns on stderr when the refined replay disagrees.
+fn horizon(
+    s: &Scene,
+    m: &Model,
+    traj: &flexlink::trajectory::Trajectory,
+    sv: &flexlink::scene::Solver,
+    substeps: usize,
+    pre: Option<&Path>,
+) -> Result<(flexlink::inverse::InverseOutcome, String)> {
+    use flexlink::inverse::horizon::{self, Regularization, Settings};
+    if let Some(name) = sv.integrator.as_deref() {
+        if name != "generalized-alpha" {
+            return Err(anyhow!(
+                "{}: key `solver.integrator`: `--solver horizon` linearizes the generalized-alpha step; `{name}` is not supported",
+                s.source
+            ));
+        }
+    }
+    let regularization = match sv.horizon_regularization.as_deref() {
+        Some(name) => Regularization::from_name(name).ok_or_else(|| {
+            anyhow!(
+                "{}: key `solver.horizon_regularization`: unknown reference `{name}`",
+                s.source
+            )
+        })?,
+        None => Regularization::Rigid,
+    };
+    let settings = Settings {
+        duration: sv.duration,
+        steps: sv.steps,
+        branch: s.joints.branch,
+        substeps,
+        rho_inf: sv.rho_inf,
+        lambda: sv.horizon_lambda.unwrap_or(horizon::DEFAULT_LAMBDA),
+        regularization,
+        pre_actuation: sv.pre_actuation.unwrap_or(0.0),
+        max_iterations: sv
+            .horizon_max_iterations
+            .unwrap_or(horizon::DEFAULT_MAX_ITERATIONS),
+    };
+    let cap = settings.max_iterations;
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(cap as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} iterations {elapsed} {msg}",
+    ) {
+        bar.set_style(style);
+    }
+    let h = horizon::solve(m, traj, settings, &mut |k, cost| {
+        bar.set_position(k as u64);
+        bar.set_message(format!("cost {cost:.3e} m^2"));
+    });
+    bar.finish_and_clear();
+    let reach = m.geometry.l1 + m.geometry.l2;
+    let after = h
+        .inverse
+        .rows
+        .iter()
+        .filter(|r| r.t >= 0.5)
+        .map(|r| r.tip_error)
+        .fold(0.0, f64::max);
+    let wmax = h
+        .inverse
+        .rows
+        .iter()
+        .map(|r| r.w_tip.abs())
+        .fold(0.0, f64::max);
+    let refined = match h.refined_difference {
+        Some(d) => {
+            if d > horizon::SELF_CHECK_WARNING * reach {
+                eprintln!(
+                    "flexlink: warning: {}: the refined replay (substeps x{}) differs from the solver's run by {d:e} m at the tip: the forces rely on integration error; raise solver.substeps",
+                    s.source,
+                    horizon::REFINE
+                );
+            }
+            format!("{d:e} m")
+        }
+        None => {
+            eprintln!(
+                "flexlink: warning: {}: the refined replay (substeps x{}) failed",
+                s.source,
+                horizon::REFINE
+            );
+            "failed".to_string()
+        }
+    };
+    let mut extra = format!(
+        ", solver horizon: {} ({} iterations, {} runs), cost {:e} -> {:e} m^2, max tip error after 0.5 s {:e} m, max |w_tip| {:e} m, refined replay difference {}",
+        h.stop.name(),
+        h.iterations,
+        h.rollouts,
+        h.costs.first().copied().unwrap_or(f64::NAN),
+        h.costs.last().copied().unwrap_or(f64::NAN),
+        after,
+        wmax,
+        refined
+    );
+    if !h.pre.is_empty() {
+        let fmax = |k: usize| h.pre.iter().map(|(_, f)| f[k].abs()).fold(0.0, f64::max);
+        extra.push_str(&format!(
+            ", pre-actuation {} steps from t = {} s (max |f1| {:e}, max |f2| {:e})",
+            h.pre.len(),
+            h.pre[0].0 - sv.duration / sv.steps as f64,
+            fmax(0),
+            fmax(1)
+        ));
+    }
+    if let Some(p) = pre {
+        let mut csv = String::from("t,f1,f2\n");
+        for (t, f) in &h.pre {
+            csv.push_str(&format!("{t},{},{}\n", f[0], f[1]));
+        }
+        std::fs::write(p, csv).with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    Ok((h.inverse, extra))
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -390,9 +535,16 @@ fn run(cli: Cli) -> Result<()> {
             scene,
             output,
             plots,
-            solver: _,
+            solver,
+            pre,
         } => {
-            inverse(&scene, output.as_deref(), plots.as_deref())?;
+            inverse(
+                &scene,
+                output.as_deref(),
+                plots.as_deref(),
+                &solver,
+                pre.as_deref(),
+            )?;
         }
         Command::PaperCheck { json } => {
             let entries = flexlink::paper::paper_check()?;

@@ -249,3 +249,12 @@ impl Stepper for GeneralizedAlpha {
         "generalized-alpha"
     }
 }
+
+/// Read-only access for the linearized step map of the whole-horizon inverse
+/// (`crate::inverse::horizon`).
+impl GeneralizedAlpha {
+    /// The method's coefficients (α_m, α_f, γ, β) of the update formulas above \[1\].
+    pub fn coefficients(&self) -> [f64; 4] {
+        [self.am, self.af, self.gamma, self.beta]
+    }
+}

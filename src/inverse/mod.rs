@@ -1,9 +1,11 @@
 //! Inverse dynamics of the flexible robot: the joint forces that make the tip follow χ(t).
 //!
 //! [`bisection`] is the paper's causal, step-by-step algorithm (My & Bien 2020, §"Inverse
-//! dynamics analysis", steps 1–6; SPEC §2).
+//! dynamics analysis", steps 1–6; SPEC §2). [`horizon`] is the whole-horizon least-squares
+//! inverse (issue 8): all the held forces at once, by Levenberg–Marquardt.
 
 pub mod bisection;
+pub mod horizon;
 
 /// One row of `flexlink inverse` (SPEC §4).
 #[derive(Clone, Copy, Debug, PartialEq)]

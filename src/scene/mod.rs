@@ -24,6 +24,10 @@
 //! | `solver.substeps` | 1 |
 //! | `solver.rho_inf` | 0.9 |
 //! | `solver.step4` | `"rigid-delta"` |
+//! | `solver.horizon_lambda` | λ = 1e-6 (`--solver horizon`: weight of the force penalty, relative to the reach and the RMS rigid force; see `crate::inverse::horizon`) |
+//! | `solver.horizon_regularization` | `"rigid"` (penalty on F − F^r; `"smooth"`: on F_j − F_{j−1}) |
+//! | `solver.horizon_max_iterations` | 30 (Levenberg–Marquardt iterations of `--solver horizon`) |
+//! | `solver.pre_actuation` | 0 s (T_pre: forces act from −T_pre, rounded up to whole steps; `--solver horizon` only) |
 //! | `initial.qd` | [0, 0] |
 //!
 //! `solver.duration` and `solver.steps` are required whenever `[solver]` is present.
@@ -251,6 +255,9 @@ pub struct Solver {
     pub horizon_lambda: Option<f64>,
     /// iteration cap of a horizon inverse solver, 1 ≤ cap ≤ 10⁵; default none
     pub horizon_max_iterations: Option<usize>,
+    /// reference of the horizon solver's force penalty, one of
+    /// [`Solver::HORIZON_REGULARIZATIONS`]; default none (the solver's default, `"rigid"`)
+    pub horizon_regularization: Option<String>,
     /// relative tolerance of the explicit integrator (`dopri5`), > 0; default 1e-10
     pub rtol: f64,
     /// absolute tolerance of the explicit integrators, > 0; default 1e-12
@@ -264,6 +271,8 @@ impl Solver {
     pub const INTEGRATORS: &'static [&'static str] = &["generalized-alpha", "dopri5"];
     /// The readings of the paper's step 4 a scene may name in `solver.step4`.
     pub const STEP4_READINGS: &'static [&'static str] = &["rigid-delta", "rigid-ik"];
+    /// The references of the horizon solver's force penalty (`solver.horizon_regularization`).
+    pub const HORIZON_REGULARIZATIONS: &'static [&'static str] = &["rigid", "smooth"];
     /// Default ε \[m\].
     pub const DEFAULT_EPSILON: f64 = 1e-6;
     /// Default κ.
@@ -290,6 +299,7 @@ impl Solver {
             step4: Solver::DEFAULT_STEP4.to_string(),
             horizon_lambda: None,
             horizon_max_iterations: None,
+            horizon_regularization: None,
             pre_actuation: None,
             rtol: 1e-10,
             atol: 1e-12,

@@ -250,6 +250,7 @@ fn solver(s: &Section) -> Result<Solver> {
         "step4",
         "horizon_lambda",
         "horizon_max_iterations",
+        "horizon_regularization",
         "pre_actuation",
         "rtol",
         "atol",
@@ -282,6 +283,13 @@ fn solver(s: &Section) -> Result<Solver> {
     }
     solver.horizon_lambda = s.real("horizon_lambda", Bound::NonNegative)?;
     solver.horizon_max_iterations = s.count("horizon_max_iterations", 1, MAX_ITERATIONS)?;
+    solver.horizon_regularization = s
+        .choice(
+            "horizon_regularization",
+            "horizon regularization",
+            Solver::HORIZON_REGULARIZATIONS,
+        )?
+        .map(str::to_string);
     solver.pre_actuation = s.real("pre_actuation", Bound::NonNegative)?;
     if let Some(v) = s.real("rtol", Bound::Positive)? {
         solver.rtol = v;

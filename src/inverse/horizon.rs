@@ -1,0 +1,632 @@
+//! The whole-horizon least-squares inverse (`flexlink inverse --solver horizon`, issue 8).
+//!
+//! The paper's causal step-by-step inversion ([`super::bisection`]) tracks the tip exactly at
+//! each step and so inverts the non-minimum-phase tip dynamics; its elastic response grows
+//! without bound. This solver is noncausal: it finds all the held joint forces at once.
+//!
+//! # Problem
+//! Unknowns: the zero-order-hold forces F_j \[N or N·m\] held over (t_{j−1}, t_j], j = 1…P,
+//! on the solver grid Δt = T/m (P = m, or m + n_pre with pre-actuation). The start is the
+//! inverse solve's fixed start of SPEC §1 (rigid IK of χ(0), χ̇(0), elastic coordinates at rest
+//! at zero; consistent accelerations under F^r(0)), the same as the bisection's. The forward
+//! model is the real simulator ([`Simulation::trial`]: generalized-α with the scene's substeps,
+//! hub events located exactly). The cost is
+//!
+//! C(F) = Σ_i |χ(t_i) − χ^C(t_i)|² + λ·ℓ²·Σ_j Σ_k ((F_jk − R_jk)/s_k)²,
+//!
+//! over the rows i = 1…m (i = 0…m with pre-actuation, where the start tip depends on the
+//! forces), with ℓ = L1 + L2 \[m\] the reach, s_k the RMS over the grid of the rigid force
+//! component k (a force scale; floored at 1e-3 of the other's) and the reference R:
+//! - [`Regularization::Rigid`] (`"rigid"`, default): R_j = F^r(t_j), the rigid inverse
+//!   dynamics — λ = 1 weighs a force deviation of one RMS rigid force like a tip error of one
+//!   reach;
+//! - [`Regularization::Smooth`] (`"smooth"`): R_j = F_{j−1} (F_0 the start force), a penalty on
+//!   the force increments per step.
+//!
+//! # Pre-actuation
+//! With `solver.pre_actuation = T_pre` > 0 the arm waits at rest at the start pose (rigid IK
+//! of χ(0), q̇ = 0, elastic coordinates zero, held by the static force of the rigid model) at
+//! t = −n_pre·Δt, n_pre = ⌈T_pre/Δt⌉, and n_pre extra held forces act before t = 0 (reference:
+//! that static force). The tip is measured from t_0 = 0 on, t_0 included. The output rows stay
+//! t_0 … t_m (row 0's force is F^r(0) as SPEC §4 fixes it); the pre-actuation forces are
+//! reported in [`HorizonOutcome::pre`].
+//!
+//! # Jacobian
+//! Not finite differences of whole runs: each grid step's linearized map
+//! dx_j = A_j·dx_{j−1} + B_j·dF_j is the product of the linearized generalized-α substeps (and
+//! hub events) that the simulator took ([`linearize`]). Forward sensitivities Φ_j = ∂x_j/∂F
+//! (4u × 2P, u the free coordinates; only the 2j columns of F_1…F_j are non-zero — the causal
+//! block-lower-triangular structure) give the tip Jacobian row blocks ∂χ^C(t_i)/∂F =
+//! (∂χ/∂Q)·Φ_i, and the dense normal equations (2P × 2P) are solved by Cholesky.
+//!
+//! # Iteration and stopping rule
+//! Levenberg–Marquardt from F = F^r: (JᵀJ + WᵀW + μ·diag)·δ = −g; a step is accepted only if
+//! the simulator's cost decreases (so the accepted costs decrease monotonically), then
+//! μ ← μ/3, else μ ← 4μ and retry. It stops when an accepted step lowers the cost by less than
+//! [`COST_TOLERANCE`] relative (converged), when μ exceeds [`MU_MAX`] (no descent left at the
+//! accuracy of the Jacobian: stalled), or at the iteration cap (`solver.horizon_max_iterations`,
+//! default [`DEFAULT_MAX_ITERATIONS`]); each iteration is one Jacobian.
+//!
+//! # Self-check
+//! The forces found are replayed with [`REFINE`]× the substeps; the largest tip difference from
+//! the solver's own run is [`HorizonOutcome::refined_difference`], so that a solution that lives
+//! on integration error cannot pass silently.
+
+pub mod linearize;
+
+use super::bisection::delta;
+use super::{InverseOutcome, InverseRow};
+use crate::integrate::{State, Stepper};
+use crate::integrate::generalized_alpha::GeneralizedAlpha;
+use crate::model::Model;
+use crate::rigid::{JointState, RigidRow, rigid_force, rigid_trajectory};
+use crate::scene::Branch;
+use crate::simulate::{JointDrive, SimError, Simulation, forces::ForceInput};
+use crate::trajectory::Trajectory;
+use linearize::{Call, Recorder, Space, grid_step_map, tip_jacobian};
+use nalgebra::DMatrix;
+
+/// Default λ \[1\] (see the module docs): 1e-6 — a force deviation of one RMS rigid force costs
+/// as much as a tip error of 1e-3 reach (1 mm on the 1 m arms of Table 2).
+pub const DEFAULT_LAMBDA: f64 = 1e-6;
+/// Default iteration cap: 30.
+pub const DEFAULT_MAX_ITERATIONS: usize = 30;
+/// An accepted step that lowers the cost by less than this fraction (1e-6: the tip errors then
+/// change by less than 5e-7 of themselves) ends the iteration as converged.
+pub const COST_TOLERANCE: f64 = 1e-6;
+/// Initial Marquardt damping μ (relative to diag(JᵀJ + WᵀW)).
+pub const MU_INITIAL: f64 = 1e-4;
+/// Smallest μ kept (below it the step is Gauss–Newton to rounding).
+pub const MU_MIN: f64 = 1e-10;
+/// μ beyond which no descent is left (stalled).
+pub const MU_MAX: f64 = 1e8;
+/// The self-check's refinement of the substeps: 2 (the step halved).
+pub const REFINE: usize = 2;
+/// A refined-replay tip difference above this fraction of the reach (1e-3: 1 mm on the 1 m
+/// arms of Table 2, half the issue's 2 mm target) is worth a warning: the solution then
+/// relies on integration error.
+pub const SELF_CHECK_WARNING: f64 = 1e-3;
+
+/// The reference of the force penalty.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Regularization {
+    /// |F_j − F^r(t_j)|².
+    Rigid,
+    /// |F_j − F_{j−1}|².
+    Smooth,
+}
+
+impl Regularization {
+    /// The names a scene may give `solver.horizon_regularization`.
+    pub const NAMES: &'static [&'static str] = &["rigid", "smooth"];
+    /// From the scene's `solver.horizon_regularization`.
+    pub fn from_name(name: &str) -> Option<Regularization> {
+        match name {
+            "rigid" => Some(Regularization::Rigid),
+            "smooth" => Some(Regularization::Smooth),
+            _ => None,
+        }
+    }
+}
+
+/// Settings of the solver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// T \[s\].
+    pub duration: f64,
+    /// m.
+    pub steps: usize,
+    /// IK branch.
+    pub branch: Branch,
+    /// Generalized-α substeps per grid step.
+    pub substeps: usize,
+    /// ρ∞ of generalized-α.
+    pub rho_inf: f64,
+    /// λ \[1\].
+    pub lambda: f64,
+    /// The force penalty's reference.
+    pub regularization: Regularization,
+    /// T_pre \[s\], ≥ 0 (rounded up to whole grid steps).
+    pub pre_actuation: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+}
+
+/// Why the iteration ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stop {
+    /// The relative cost decrease fell below [`COST_TOLERANCE`].
+    Converged,
+    /// μ exceeded [`MU_MAX`] without a decrease.
+    Stalled,
+    /// The iteration cap.
+    IterationCap,
+    /// The first forward run failed (see the outcome's failure).
+    Failed,
+}
+
+impl Stop {
+    /// A short name for the summary.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stop::Converged => "converged",
+            Stop::Stalled => "stalled",
+            Stop::IterationCap => "iteration cap",
+            Stop::Failed => "failed",
+        }
+    }
+}
+
+/// The result: the rows in the paper's algorithm's form, and the solver's own figures.
+#[derive(Clone, Debug)]
+pub struct HorizonOutcome {
+    /// Rows t_0 … t_m (`iterations`: the LM iterations, 0 on row 0; `integrations`: the
+    /// forward integrations of that grid step).
+    pub inverse: InverseOutcome,
+    /// Levenberg–Marquardt iterations (Jacobians formed).
+    pub iterations: usize,
+    /// The accepted costs, the first at the rigid forces \[m²\].
+    pub costs: Vec<f64>,
+    /// Why it stopped.
+    pub stop: Stop,
+    /// The pre-actuation forces (t_j, F_j), t_j = −(n_pre − j)·Δt, j = 1…n_pre (each held
+    /// over (t_j − Δt, t_j]); empty without pre-actuation.
+    pub pre: Vec<(f64, [f64; 2])>,
+    /// max_i |χ^C(t_i) − χ^refined(t_i)| \[m\]: the tip of the solver's run against a replay
+    /// of its forces with [`REFINE`]× the substeps; `None` if that replay failed.
+    pub refined_difference: Option<f64>,
+    /// Forward runs of the whole horizon (the last is the self-check).
+    pub rollouts: usize,
+}
+
+/// One forward run: the states at the grid points and, when recorded, the steps taken.
+struct Run {
+    states: Vec<State>,
+    calls: Vec<Vec<Call>>,
+    clamped: Vec<usize>,
+}
+
+/// The fixed parts of the problem.
+struct Problem<'a> {
+    model: &'a Model,
+    start: State,
+    start_force: [f64; 2],
+    /// Grid times, index 0 the start, 1…P the ends of the held steps.
+    times: Vec<f64>,
+    /// (χ, χ̇) at each measured state index.
+    measured: Vec<(usize, [f64; 2], [f64; 2])>,
+    reference: Vec<[f64; 2]>,
+    weights: [f64; 2],
+    regularization: Regularization,
+    substeps: usize,
+}
+
+impl Problem<'_> {
+    fn unknowns(&self) -> usize {
+        self.times.len() - 1
+    }
+
+    fn rollout(
+        &self,
+        stepper: &mut GeneralizedAlpha,
+        forces: &[[f64; 2]],
+        substeps: usize,
+        record: bool,
+    ) -> (Run, Option<SimError>) {
+        let drive = JointDrive::Forces(ForceInput::Zero);
+        let mut sim = Simulation::new(self.model, &drive);
+        stepper.reset();
+        let mut rec = Recorder {
+            inner: stepper,
+            calls: vec![],
+            on: record,
+        };
+        let mut s = self.start.clone();
+        let mut run = Run {
+            states: vec![],
+            calls: vec![vec![]],
+            clamped: vec![0],
+        };
+        if let Err(e) = sim.start(&mut s, self.start_force) {
+            return (run, Some(e));
+        }
+        run.states.push(s.clone());
+        for (j, f) in forces.iter().enumerate() {
+            match sim.trial(&mut rec, &s, self.times[j + 1], substeps, *f) {
+                Ok(trial) => {
+                    sim.commit(&trial);
+                    run.calls.push(std::mem::take(&mut rec.calls));
+                    run.clamped.push(trial.clamped);
+                    s = trial.state;
+                    run.states.push(s.clone());
+                }
+                Err(e) => return (run, Some(e)),
+            }
+        }
+        (run, None)
+    }
+
+    /// The residual vector r = (χ − χ^C at the measured rows; the weighted force penalty).
+    fn residual(&self, run: &Run, forces: &[[f64; 2]]) -> Vec<f64> {
+        let mut r = Vec::with_capacity(2 * self.measured.len() + 2 * forces.len());
+        for &(k, chi, _) in &self.measured {
+            let tip = self.model.tip(&run.states[k].q);
+            r.push(chi[0] - tip[0]);
+            r.push(chi[1] - tip[1]);
+        }
+        for (j, f) in forces.iter().enumerate() {
+            let refv = match self.regularization {
+                Regularization::Rigid => self.reference[j],
+                Regularization::Smooth if j == 0 => self.start_force,
+                Regularization::Smooth => forces[j - 1],
+            };
+            for k in 0..2 {
+                r.push(self.weights[k] * (f[k] - refv[k]));
+            }
+        }
+        r
+    }
+
+    fn free_after(&self, clamped: usize) -> Vec<usize> {
+        let mut f = vec![0, 1];
+        if self.model.elements > 0 {
+            f.extend(2 + 2 * clamped..self.model.dofs());
+        }
+        f
+    }
+
+    /// The tip Jacobian ∂χ^C/∂F (2·measured × 2P) of a recorded run; `None` if a step's
+    /// matrix is singular.
+    fn jacobian(&self, run: &Run, coefficients: [f64; 4]) -> Option<DMatrix<f64>> {
+        let model = self.model;
+        let n = model.dofs();
+        let p = self.unknowns();
+        let mut union = vec![false; n];
+        for calls in &run.calls {
+            for c in calls {
+                for &i in &c.free {
+                    union[i] = true;
+                }
+            }
+        }
+        for &c in &run.clamped[1..] {
+            for i in self.free_after(c) {
+                union[i] = true;
+            }
+        }
+        let space = Space::new((0..n).filter(|&i| union[i]).collect(), n);
+        let (u, d) = (space.len(), space.dim());
+        let nv = 2 * p;
+        let mut phi = DMatrix::<f64>::zeros(d, nv);
+        let mut tmp = DMatrix::<f64>::zeros(d, nv);
+        let mut jac = DMatrix::<f64>::zeros(2 * self.measured.len(), nv);
+        let mut next_measured = 0;
+        for j in 1..=p {
+            let (ag, bg) = grid_step_map(
+                model,
+                coefficients,
+                &space,
+                &run.states[j - 1],
+                &run.calls[j],
+                &run.states[j],
+                &self.free_after(run.clamped[j]),
+            )?;
+            let active = 2 * (j - 1);
+            if active > 0 {
+                tmp.columns_mut(0, active)
+                    .gemm(1.0, &ag, &phi.columns(0, active), 0.0);
+                phi.columns_mut(0, active)
+                    .copy_from(&tmp.columns(0, active));
+            }
+            phi.columns_mut(active, 2).copy_from(&bg);
+            while next_measured < self.measured.len() && self.measured[next_measured].0 == j {
+                let t = tip_jacobian(model, &run.states[j].q, &space);
+                jac.view_mut((2 * next_measured, 0), (2, 2 * j)).gemm(
+                    1.0,
+                    &t,
+                    &phi.view((0, 0), (u, 2 * j)),
+                    0.0,
+                );
+                next_measured += 1;
+            }
+        }
+        Some(jac)
+    }
+
+    /// WᵀW of the force penalty (2P × 2P).
+    fn penalty_hessian(&self) -> DMatrix<f64> {
+        let nv = 2 * self.unknowns();
+        let mut h = DMatrix::zeros(nv, nv);
+        let p = self.unknowns();
+        for j in 0..p {
+            for k in 0..2 {
+                let w2 = self.weights[k] * self.weights[k];
+                let i = 2 * j + k;
+                match self.regularization {
+                    Regularization::Rigid => h[(i, i)] += w2,
+                    Regularization::Smooth => {
+                        h[(i, i)] += w2;
+                        if j > 0 {
+                            let i0 = i - 2;
+                            h[(i0, i0)] += w2;
+                            h[(i0, i)] -= w2;
+                            h[(i, i0)] -= w2;
+                        }
+                    }
+                }
+            }
+        }
+        h
+    }
+
+    /// Wᵀρ: the penalty's part of the gradient from the penalty residuals ρ.
+    fn penalty_gradient(&self, rho: &[f64]) -> Vec<f64> {
+        let p = self.unknowns();
+        let mut g = vec![0.0; 2 * p];
+        for j in 0..p {
+            for k in 0..2 {
+                let i = 2 * j + k;
+                let w = self.weights[k];
+                g[i] += w * rho[i];
+                if self.regularization == Regularization::Smooth && j + 1 < p {
+                    g[i] -= w * rho[i + 2];
+                }
+            }
+        }
+        g
+    }
+}
+
+fn norm2(r: &[f64]) -> f64 {
+    r.iter().map(|x| x * x).sum()
+}
+
+/// Solves the whole-horizon problem on `model` along `trajectory`. `progress(k, cost)` after
+/// each iteration k.
+pub fn solve(
+    model: &Model,
+    trajectory: &Trajectory,
+    settings: Settings,
+    progress: &mut dyn FnMut(usize, f64),
+) -> HorizonOutcome {
+    let mut out = HorizonOutcome {
+        inverse: InverseOutcome {
+            rows: vec![],
+            failed_steps: 0,
+            forward_integrations: 0,
+            failure: None,
+        },
+        iterations: 0,
+        costs: vec![],
+        stop: Stop::Failed,
+        pre: vec![],
+        refined_difference: None,
+        rollouts: 0,
+    };
+    let rigid = model.rigid();
+    let m = settings.steps;
+    let rows = match rigid_trajectory(
+        &rigid,
+        trajectory,
+        settings.branch,
+        settings.duration,
+        settings.steps,
+    ) {
+        Ok(r) => r,
+        Err(e) => {
+            out.inverse.failure = Some(e.into());
+            return out;
+        }
+    };
+    let dt = settings.duration / m as f64;
+    let n_pre = if settings.pre_actuation > 0.0 {
+        ((settings.pre_actuation / dt) * (1.0 - 1e-12)).ceil().max(1.0) as usize
+    } else {
+        0
+    };
+    let n = model.dofs();
+    let r0 = &rows[0];
+    let mut start = State::zeros(n);
+    start.q[..2].copy_from_slice(&r0.state.q);
+    let start_force = if n_pre > 0 {
+        start.t = -(n_pre as f64) * dt;
+        rigid_force(
+            &rigid,
+            &JointState {
+                q: r0.state.q,
+                qd: [0.0; 2],
+                qdd: [0.0; 2],
+            },
+        )
+    } else {
+        start.v[..2].copy_from_slice(&r0.state.qd);
+        r0.f
+    };
+    let grid = |i: usize| {
+        if i == m {
+            settings.duration
+        } else {
+            settings.duration * i as f64 / m as f64
+        }
+    };
+    let mut times: Vec<f64> = (0..n_pre)
+        .map(|j| -((n_pre - j) as f64) * dt)
+        .collect();
+    times.extend((0..=m).map(grid));
+    let first = if n_pre > 0 { 0 } else { 1 };
+    let measured = (first..=m)
+        .map(|i| {
+            let (chi, chid, _) = trajectory.derivatives(rows[i].t);
+            (n_pre + i, chi, chid)
+        })
+        .collect();
+    let mut reference = vec![start_force; n_pre];
+    reference.extend(rows[1..].iter().map(|r| r.f));
+    let rms = |k: usize| (rows.iter().map(|r| r.f[k] * r.f[k]).sum::<f64>() / rows.len() as f64).sqrt();
+    let (s0, s1) = (rms(0), rms(1));
+    let scale = [
+        s0.max(1e-3 * s1).max(f64::MIN_POSITIVE),
+        s1.max(1e-3 * s0).max(f64::MIN_POSITIVE),
+    ];
+    let reach = model.geometry.l1 + model.geometry.l2;
+    let lw = settings.lambda.sqrt() * reach;
+    let problem = Problem {
+        model,
+        start,
+        start_force,
+        times,
+        measured,
+        reference: reference.clone(),
+        weights: [lw / scale[0], lw / scale[1]],
+        regularization: settings.regularization,
+        substeps: settings.substeps.max(1),
+    };
+    let p = problem.unknowns();
+    let mut stepper = GeneralizedAlpha::new(settings.rho_inf);
+    let coefficients = stepper.coefficients();
+    let mut forces = reference;
+    let (mut run, failure) = problem.rollout(&mut stepper, &forces, problem.substeps, true);
+    out.rollouts += 1;
+    if let Some(e) = failure {
+        out.inverse.failure = Some(e.into());
+        out.inverse.forward_integrations = run.states.len().saturating_sub(1);
+        out.inverse.rows = rows_of(model, trajectory, &rows, &run, &forces, n_pre, 0, 1);
+        return out;
+    }
+    let mut r = problem.residual(&run, &forces);
+    let mut cost = norm2(&r);
+    out.costs.push(cost);
+    let pen = problem.penalty_hessian();
+    let mut mu = MU_INITIAL;
+    let ntip = 2 * problem.measured.len();
+    out.stop = Stop::IterationCap;
+    'outer: while out.iterations < settings.max_iterations {
+        let Some(jac) = problem.jacobian(&run, coefficients) else {
+            out.stop = Stop::Stalled;
+            break;
+        };
+        out.iterations += 1;
+        // Normal equations: N = JᵀJ + WᵀW, g = −Jᵀe + Wᵀρ.
+        let nmat = jac.tr_mul(&jac) + &pen;
+        let e = nalgebra::DVector::from_column_slice(&r[..ntip]);
+        let mut g = -(jac.tr_mul(&e));
+        for (gi, wi) in g.iter_mut().zip(problem.penalty_gradient(&r[ntip..])) {
+            *gi += wi;
+        }
+        let dmax = nmat.diagonal().max().max(f64::MIN_POSITIVE);
+        loop {
+            let mut a = nmat.clone();
+            for i in 0..2 * p {
+                a[(i, i)] += mu * (nmat[(i, i)] + 1e-12 * dmax);
+            }
+            let step = a.cholesky().map(|c| c.solve(&(-&g)));
+            let accepted = step.and_then(|delta| {
+                let trial: Vec<[f64; 2]> = forces
+                    .iter()
+                    .enumerate()
+                    .map(|(j, f)| [f[0] + delta[2 * j], f[1] + delta[2 * j + 1]])
+                    .collect();
+                let (tr, fail) = problem.rollout(&mut stepper, &trial, problem.substeps, true);
+                out.rollouts += 1;
+                if fail.is_some() {
+                    return None;
+                }
+                let rt = problem.residual(&tr, &trial);
+                let ct = norm2(&rt);
+                (ct.is_finite() && ct < cost).then_some((trial, tr, rt, ct))
+            });
+            match accepted {
+                Some((trial, tr, rt, ct)) => {
+                    let rel = (cost - ct) / cost;
+                    forces = trial;
+                    run = tr;
+                    r = rt;
+                    cost = ct;
+                    out.costs.push(cost);
+                    mu = (mu / 3.0).max(MU_MIN);
+                    progress(out.iterations, cost);
+                    if rel < COST_TOLERANCE {
+                        out.stop = Stop::Converged;
+                        break 'outer;
+                    }
+                    break;
+                }
+                None => {
+                    mu *= 4.0;
+                    if mu > MU_MAX {
+                        out.stop = Stop::Stalled;
+                        progress(out.iterations, cost);
+                        break 'outer;
+                    }
+                }
+            }
+        }
+    }
+    // Self-check: the same forces with the substeps refined.
+    let mut fine = GeneralizedAlpha::new(settings.rho_inf);
+    let (refined, fail) = problem.rollout(&mut fine, &forces, problem.substeps * REFINE, false);
+    out.rollouts += 1;
+    if fail.is_none() {
+        out.refined_difference = Some(
+            (n_pre..=n_pre + m)
+                .map(|k| {
+                    let a = model.tip(&run.states[k].q);
+                    let b = model.tip(&refined.states[k].q);
+                    (a[0] - b[0]).hypot(a[1] - b[1])
+                })
+                .fold(0.0, f64::max),
+        );
+    }
+    out.pre = (0..n_pre).map(|j| (problem.times[j + 1], forces[j])).collect();
+    out.inverse.forward_integrations = out.rollouts * p;
+    out.inverse.rows = rows_of(
+        model,
+        trajectory,
+        &rows,
+        &run,
+        &forces,
+        n_pre,
+        out.iterations,
+        out.rollouts,
+    );
+    out
+}
+
+/// The output rows t_0 … of a run (SPEC §4).
+#[allow(clippy::too_many_arguments)]
+fn rows_of(
+    model: &Model,
+    trajectory: &Trajectory,
+    rigid: &[RigidRow],
+    run: &Run,
+    forces: &[[f64; 2]],
+    n_pre: usize,
+    iterations: usize,
+    integrations: usize,
+) -> Vec<InverseRow> {
+    let mut out = vec![];
+    for (i, r) in rigid.iter().enumerate() {
+        let Some(s) = run.states.get(n_pre + i) else {
+            break;
+        };
+        let (chi, chid, _) = trajectory.derivatives(r.t);
+        let tip = model.tip(&s.q);
+        let d = [chi[0] - tip[0], chi[1] - tip[1]];
+        let (w, sl) = model.tip_deflection(&s.q);
+        out.push(InverseRow {
+            t: r.t,
+            q: [s.q[0], s.q[1]],
+            q_rigid: r.state.q,
+            f: if i == 0 { r.f } else { forces[n_pre + i - 1] },
+            f_rigid: r.f,
+            tip,
+            w_tip: w,
+            slope_tip: sl,
+            delta: delta(d, chid),
+            tip_error: d[0].hypot(d[1]),
+            iterations: if i == 0 { 0 } else { iterations },
+            integrations: if i == 0 { 0 } else { integrations },
+        });
+    }
+    out
+}

@@ -1,0 +1,370 @@
+//! The linearized one-step maps of the forward simulator, for the whole-horizon inverse.
+//!
+//! The forward evaluation is the real simulator ([`crate::simulate::Simulation::trial`]): a
+//! [`Recorder`] wraps the generalized-α stepper and keeps, for every integrator step the
+//! simulator accepted, its input state, step h, free set and force. Calls from the same input
+//! state (step halving, the Illinois search of a hub event) replace each other, so the last one
+//! — the one the simulator kept — remains.
+//!
+//! # One generalized-α step
+//! With x = (Q, Q̇, Q̈, a) on the free coordinates, c = (1 − α_f)/(1 − α_m),
+//! β′ = h²βc, γ′ = hγc, the step's update formulas (see
+//! [`crate::integrate::generalized_alpha`]) are linear:
+//!
+//! Q_{n+1} = P_Q·x_n + β′·Q̈_{n+1}, Q̇_{n+1} = P_V·x_n + γ′·Q̈_{n+1},
+//! a_{n+1} = c·Q̈_{n+1} + (α_f·Q̈_n − α_m·a_n)/(1 − α_m),
+//!
+//! and Q̈_{n+1} solves r(Q_{n+1}, Q̇_{n+1}, Q̈_{n+1}, F) = 0 on the free rows (paper eq. 2).
+//! By the implicit-function theorem at the converged step,
+//!
+//! S·dQ̈_{n+1} = −(R_Q·P_Q + R_V·P_V)·dx_n + E·dF, S = M + γ′·R_V + β′·R_Q,
+//!
+//! with R_Q = ∂r/∂Q, R_V = ∂r/∂Q̇ by num-dual on [`Model::residual_into`], ∂r/∂Q̈ = M(Q) and
+//! E the joint rows (r = … − F). This gives the step's transition matrix A and input matrix B,
+//! dx_{n+1} = A·dx_n + B·dF.
+//!
+//! # Hub events (P joint 2)
+//! A capture or release between two accepted steps (the recorded input differs from the last
+//! output) is linearized as: Q, Q̇ of the coordinates free after the event pass through, the
+//! others are zero; Q̈ = a are the restart's consistent accelerations, M·dQ̈ = −R_Q·dQ − R_V·dQ̇
+//! + E·dF. The sensitivity of the event *time* to the state is neglected (the Jacobian is then
+//! inexact and the Gauss–Newton iteration an inexact Newton; the cost is always that of the
+//! real simulator).
+
+use crate::integrate::generalized_alpha::GeneralizedAlpha;
+use crate::integrate::{Counters, State, StepContext, StepError, Stepper};
+use crate::model::Model;
+use crate::model::mass::Evaluation;
+use nalgebra::{DMatrix, DVector};
+use num_dual::Dual64;
+
+/// One integrator step the simulator accepted.
+#[derive(Clone, Debug)]
+pub struct Call {
+    /// The state it started from.
+    pub input: State,
+    /// The state it reached.
+    pub output: State,
+    /// Its step \[s\].
+    pub h: f64,
+    /// Its free coordinates (0-based, ascending).
+    pub free: Vec<usize>,
+    /// The joint force it held \[N or N·m\].
+    pub f: [f64; 2],
+}
+
+/// A generalized-α stepper that records the steps the simulator keeps.
+pub struct Recorder<'a> {
+    /// The stepper.
+    pub inner: &'a mut GeneralizedAlpha,
+    /// The accepted steps so far (drained by the caller).
+    pub calls: Vec<Call>,
+    /// Whether to record.
+    pub on: bool,
+}
+
+impl Stepper for Recorder<'_> {
+    fn step(
+        &mut self,
+        model: &Model,
+        s: &State,
+        h: f64,
+        ctx: &StepContext,
+    ) -> Result<State, StepError> {
+        let out = self.inner.step(model, s, h, ctx)?;
+        if self.on {
+            let call = Call {
+                input: s.clone(),
+                output: out.clone(),
+                h,
+                free: ctx.free.to_vec(),
+                f: (ctx.force)(s.t + h),
+            };
+            match self.calls.last_mut() {
+                Some(last) if last.input == *s => *last = call,
+                _ => self.calls.push(call),
+            }
+        }
+        Ok(out)
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+    fn counters(&self) -> Counters {
+        self.inner.counters()
+    }
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+}
+
+/// The coordinates the sensitivity state carries (the union of the free sets of a run) and
+/// where each sits: the state vector is (Q, Q̇, Q̈, a) on them, of size 4·u.
+#[derive(Clone, Debug)]
+pub struct Space {
+    /// Global 0-based indices, ascending.
+    pub coords: Vec<usize>,
+    /// Global index → local position.
+    pub pos: Vec<Option<usize>>,
+}
+
+impl Space {
+    /// The space of `coords` among `n` coordinates.
+    pub fn new(coords: Vec<usize>, n: usize) -> Space {
+        let mut pos = vec![None; n];
+        for (p, &c) in coords.iter().enumerate() {
+            pos[c] = Some(p);
+        }
+        Space { coords, pos }
+    }
+    /// u.
+    pub fn len(&self) -> usize {
+        self.coords.len()
+    }
+    /// Whether it has no coordinate.
+    pub fn is_empty(&self) -> bool {
+        self.coords.is_empty()
+    }
+    /// Size of the state vector, 4·u.
+    pub fn dim(&self) -> usize {
+        4 * self.coords.len()
+    }
+}
+
+/// M, R_Q = ∂r/∂Q and R_V = ∂r/∂Q̇ on the free rows and columns at `st` under `f`.
+fn derivatives(
+    model: &Model,
+    st: &State,
+    f: [f64; 2],
+    free: &[usize],
+) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let n = model.dofs();
+    let lift = |x: &[f64]| x.iter().map(|&y| Dual64::from(y)).collect::<Vec<_>>();
+    let (mut q, mut v, acc) = (lift(&st.q), lift(&st.v), lift(&st.acc));
+    let fd = [Dual64::from(f[0]), Dual64::from(f[1])];
+    let mut work = Evaluation::<Dual64>::zeros(n);
+    let mut res = DVector::from_element(n, Dual64::from(0.0));
+    let nf = free.len();
+    let (mut rq, mut rv) = (DMatrix::zeros(nf, nf), DMatrix::zeros(nf, nf));
+    let mut m = DMatrix::zeros(nf, nf);
+    for (c, &k) in free.iter().enumerate() {
+        q[k].eps = 1.0;
+        model.residual_into(&q, &v, &acc, fd, &mut work, &mut res);
+        for (r, &i) in free.iter().enumerate() {
+            rq[(r, c)] = res[i].eps;
+        }
+        if c == 0 {
+            for (r, &i) in free.iter().enumerate() {
+                for (cc, &j) in free.iter().enumerate() {
+                    m[(r, cc)] = work.mass[(i, j)].re;
+                }
+            }
+        }
+        q[k].eps = 0.0;
+        v[k].eps = 1.0;
+        model.residual_into(&q, &v, &acc, fd, &mut work, &mut res);
+        for (r, &i) in free.iter().enumerate() {
+            rv[(r, c)] = res[i].eps;
+        }
+        v[k].eps = 0.0;
+    }
+    (m, rq, rv)
+}
+
+/// The force columns E: 1 on the free joint rows.
+fn force_columns(rhs: &mut DMatrix<f64>, free: &[usize], col0: usize) {
+    for k in 0..2 {
+        if let Some(r) = free.iter().position(|&i| i == k) {
+            rhs[(r, col0 + k)] = 1.0;
+        }
+    }
+}
+
+/// (A, B) of one accepted generalized-α step, A: 4u×4u, B: 4u×2 (see the module docs).
+/// `None` if S is singular.
+pub fn step_map(
+    model: &Model,
+    coefficients: [f64; 4],
+    call: &Call,
+    space: &Space,
+) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    let [am, af, g, b] = coefficients;
+    let h = call.h;
+    let u = space.len();
+    let c = (1.0 - af) / (1.0 - am);
+    let (bp, gp) = (h * h * b * c, h * g * c);
+    let kq_acc = h * h * b * af / (1.0 - am);
+    let kv_acc = h * g * af / (1.0 - am);
+    let kq_a = h * h * (0.5 - b) - h * h * b * am / (1.0 - am);
+    let kv_a = h * (1.0 - g) - h * g * am / (1.0 - am);
+    let free = &call.free;
+    let (m, rq, rv) = derivatives(model, &call.output, call.f, free);
+    let s = &m + &rv * gp + &rq * bp;
+    let nf = free.len();
+    let mut rhs = DMatrix::zeros(nf, 4 * u + 2);
+    for (cj, &j) in free.iter().enumerate() {
+        let pj = space.pos[j]?;
+        for r in 0..nf {
+            let (x, y) = (rq[(r, cj)], rv[(r, cj)]);
+            rhs[(r, pj)] = -x;
+            rhs[(r, u + pj)] = -(h * x + y);
+            rhs[(r, 2 * u + pj)] = -(kq_acc * x + kv_acc * y);
+            rhs[(r, 3 * u + pj)] = -(kq_a * x + kv_a * y);
+        }
+    }
+    force_columns(&mut rhs, free, 4 * u);
+    let gm = s.lu().solve(&rhs)?;
+    let mut a = DMatrix::zeros(4 * u, 4 * u);
+    let mut bm = DMatrix::zeros(4 * u, 2);
+    for (ri, &i) in free.iter().enumerate() {
+        let pi = space.pos[i]?;
+        let rows = [pi, u + pi, 2 * u + pi, 3 * u + pi];
+        let scale = [bp, gp, 1.0, c];
+        for (row, sc) in rows.into_iter().zip(scale) {
+            for col in 0..4 * u {
+                a[(row, col)] = sc * gm[(ri, col)];
+            }
+            for k in 0..2 {
+                bm[(row, k)] = sc * gm[(ri, 4 * u + k)];
+            }
+        }
+        a[(pi, pi)] += 1.0;
+        a[(pi, u + pi)] += h;
+        a[(pi, 2 * u + pi)] += kq_acc;
+        a[(pi, 3 * u + pi)] += kq_a;
+        a[(u + pi, u + pi)] += 1.0;
+        a[(u + pi, 2 * u + pi)] += kv_acc;
+        a[(u + pi, 3 * u + pi)] += kv_a;
+        a[(3 * u + pi, 2 * u + pi)] += af / (1.0 - am);
+        a[(3 * u + pi, 3 * u + pi)] -= am / (1.0 - am);
+    }
+    Some((a, bm))
+}
+
+/// (A, B) of a hub event: the restart at the post-event state `post` with free set `free`
+/// under the held force `f` (see the module docs; the event time's sensitivity is neglected).
+pub fn event_map(
+    model: &Model,
+    post: &State,
+    free: &[usize],
+    f: [f64; 2],
+    space: &Space,
+) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    let u = space.len();
+    let (m, rq, rv) = derivatives(model, post, f, free);
+    let nf = free.len();
+    let mut rhs = DMatrix::zeros(nf, 4 * u + 2);
+    for (cj, &j) in free.iter().enumerate() {
+        let pj = space.pos[j]?;
+        for r in 0..nf {
+            rhs[(r, pj)] = -rq[(r, cj)];
+            rhs[(r, u + pj)] = -rv[(r, cj)];
+        }
+    }
+    force_columns(&mut rhs, free, 4 * u);
+    let hm = m.lu().solve(&rhs)?;
+    let mut a = DMatrix::zeros(4 * u, 4 * u);
+    let mut bm = DMatrix::zeros(4 * u, 2);
+    for (ri, &i) in free.iter().enumerate() {
+        let pi = space.pos[i]?;
+        a[(pi, pi)] = 1.0;
+        a[(u + pi, u + pi)] = 1.0;
+        for row in [2 * u + pi, 3 * u + pi] {
+            for col in 0..4 * u {
+                a[(row, col)] = hm[(ri, col)];
+            }
+            for k in 0..2 {
+                bm[(row, k)] = hm[(ri, 4 * u + k)];
+            }
+        }
+    }
+    Some((a, bm))
+}
+
+/// ∂χ/∂Q on the space's coordinates, 2×u: num-dual through the kinematics for q1, q2 and
+/// the tip deflection u_{2n+1} (exact: χ is linear in it); with geometric stiffening the
+/// columns of the elastic coordinates (on which the foreshortening depends) come from central
+/// differences of [`Model::tip`] instead (an algebraic function; step [`TIP_FD_STEP`]).
+pub fn tip_jacobian(model: &Model, q: &[f64], space: &Space) -> DMatrix<f64> {
+    use crate::ad::{partial, seed};
+    let g = &model.geometry;
+    let u = space.len();
+    let mut out = DMatrix::zeros(2, u);
+    let ne = model.elements;
+    let wi = 2 * ne + 2;
+    let w0 = if ne == 0 { 0.0 } else { q[wi] };
+    let q1 = seed::<3, f64>(q[0], 0);
+    let q2 = seed::<3, f64>(q[1], 1);
+    let w = seed::<3, f64>(w0, 2);
+    let f = g.link2_frame(q1, q2);
+    let short = model.foreshortening_at(q, ne, model.element_length());
+    let tip = f.to_base(g.abscissa(q2, g.l2) - short, w);
+    for r in 0..2 {
+        for (k, gi) in [(0, 0), (1, 1), (2, wi)] {
+            if k == 2 && ne == 0 {
+                continue;
+            }
+            if let Some(p) = space.pos[gi] {
+                out[(r, p)] = partial(&tip[r], k);
+            }
+        }
+    }
+    if model.geometric_stiffening() && ne > 0 {
+        let mut qq = q.to_vec();
+        for j in 2..model.dofs() {
+            let Some(p) = space.pos[j] else { continue };
+            let x = qq[j];
+            qq[j] = x + TIP_FD_STEP;
+            let a = model.tip(&qq);
+            qq[j] = x - TIP_FD_STEP;
+            let b = model.tip(&qq);
+            qq[j] = x;
+            for r in 0..2 {
+                out[(r, p)] = (a[r] - b[r]) / (2.0 * TIP_FD_STEP);
+            }
+        }
+    }
+    out
+}
+
+/// Central-difference step for the foreshortening part of the tip Jacobian \[rad\]: 1e-6,
+/// about ε^(1/3) for a term quadratic in the slopes (error ~1e-12 relative).
+pub const TIP_FD_STEP: f64 = 1e-6;
+
+/// The linearized map (A, B) of one grid step under a held force: the recorded steps `calls`
+/// from `x0` to `end` chained, with an event map wherever a recorded input differs from the
+/// state reached before it, and at the end if `end` differs from the last output (`end_free`:
+/// the free set after it). `None` if a step's matrix is singular.
+pub fn grid_step_map(
+    model: &Model,
+    coefficients: [f64; 4],
+    space: &Space,
+    x0: &State,
+    calls: &[Call],
+    end: &State,
+    end_free: &[usize],
+) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    let d = space.dim();
+    let mut ag = DMatrix::<f64>::identity(d, d);
+    let mut bg = DMatrix::<f64>::zeros(d, 2);
+    let compose = |ag: &mut DMatrix<f64>, bg: &mut DMatrix<f64>, a: &DMatrix<f64>, b| {
+        *ag = a * &*ag;
+        *bg = a * &*bg + b;
+    };
+    let mut current = x0;
+    for call in calls {
+        if call.input != *current {
+            let (a, b) = event_map(model, &call.input, &call.free, call.f, space)?;
+            compose(&mut ag, &mut bg, &a, b);
+        }
+        let (a, b) = step_map(model, coefficients, call, space)?;
+        compose(&mut ag, &mut bg, &a, b);
+        current = &call.output;
+    }
+    if *end != *current {
+        let f = calls.last().map_or([0.0; 2], |c| c.f);
+        let (a, b) = event_map(model, end, end_free, f, space)?;
+        compose(&mut ag, &mut bg, &a, b);
+    }
+    Some((ag, bg))
+}
