@@ -193,3 +193,245 @@ fn step_map_matches_central_differences_cpr() {
     check_step_map("cpr.toml", 0);
     check_step_map("cpr.toml", 30);
 }
+
+fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexlink-horizon-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn col(header: &[String], name: &str) -> usize {
+    header.iter().position(|h| h == name).unwrap()
+}
+
+/// C_PR shortened to T = 1 s, m = 100 (Δt = 10 ms as in Table 2), with `extra` solver keys;
+/// the substeps are set (2, the automatic choice) so that `simulate` uses the same.
+fn short_cpr(name: &str, extra: &str) -> PathBuf {
+    let text = std::fs::read_to_string(golden("cpr.toml"))
+        .unwrap()
+        .replace("duration = 4.0", "duration = 1.0")
+        .replace("steps = 400", "steps = 100");
+    let p = tmp(name);
+    std::fs::write(&p, format!("{text}substeps = 2\n{extra}\n")).unwrap();
+    p
+}
+
+const HEADER: &str = "t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,tip_y,w_tip,slope_tip,delta,tip_error,iterations";
+
+/// Largest tip error of a run written by `simulate` against the path of the short C_PR.
+fn open_loop_error(scene: &Path, forces: &Path) -> (Vec<[f64; 2]>, f64) {
+    let out = tmp(&format!(
+        "replay-{}.csv",
+        forces.file_name().unwrap().to_string_lossy()
+    ));
+    let o = bin()
+        .arg("simulate")
+        .arg(scene)
+        .arg("--forces")
+        .arg(forces)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (h, rows) = read_csv(&out);
+    let (t, x, y) = (col(&h, "t"), col(&h, "tip_x"), col(&h, "tip_y"));
+    let s = Scene::from_file(scene).unwrap();
+    let traj = s.trajectory.unwrap();
+    let tips: Vec<[f64; 2]> = rows.iter().map(|r| [r[x], r[y]]).collect();
+    let err = rows
+        .iter()
+        .map(|r| {
+            let (p, _, _) = traj.derivatives(r[t]);
+            (p[0] - r[x]).hypot(p[1] - r[y])
+        })
+        .fold(0.0, f64::max);
+    (tips, err)
+}
+
+/// Replay agreement of `simulate --forces` with the inverse's own tip: the same simulator, the
+/// same grid and substeps; only the intermediate substep times are computed differently
+/// (rounding), and the written forces round-trip exactly: 1e-9 m.
+const REPLAY_TOL: f64 = 1e-9;
+
+/// On C_PR over 1 s (m = 100) the horizon solver writes SPEC's CSV; its forces, replayed
+/// through `flexlink simulate --forces`, reproduce its tip to 1e-9 m; its tip error is below
+/// 2 cm and a fifth of the rigid forces' open-loop error; the summary has the paper's fields
+/// and the self-check, and the cost history (the LM iterations) decreases.
+#[test]
+fn short_cpr_tracks_and_replays() {
+    let scene = short_cpr("short.toml", "");
+    let out = tmp("short_h.csv");
+    let o = bin()
+        .arg("inverse")
+        .arg(&scene)
+        .arg("--solver")
+        .arg("horizon")
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    for f in [
+        "max delta",
+        "max tip error",
+        "failed steps 0",
+        "forward integrations",
+        "wall",
+        "refined replay difference",
+        "after 0.5 s",
+    ] {
+        assert!(stdout.contains(f), "{f} missing: {stdout}");
+    }
+    let (header, rows) = read_csv(&out);
+    assert_eq!(header.join(","), HEADER);
+    assert_eq!(rows.len(), 101);
+    assert!(rows.iter().flatten().all(|x| x.is_finite()));
+    let e = col(&header, "tip_error");
+    let max_err = rows.iter().map(|r| r[e]).fold(0.0, f64::max);
+    let (tips, replay_err) = open_loop_error(&scene, &out);
+    let (x, y) = (col(&header, "tip_x"), col(&header, "tip_y"));
+    for (r, tip) in rows.iter().zip(&tips) {
+        assert!(
+            (r[x] - tip[0]).hypot(r[y] - tip[1]) <= REPLAY_TOL,
+            "replay differs at t = {}",
+            r[0]
+        );
+    }
+    assert!((replay_err - max_err).abs() <= REPLAY_TOL);
+    // The rigid forces open-loop.
+    let rigid = tmp("short_rigid.csv");
+    let o = bin()
+        .arg("rigid")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&rigid)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let (_, rigid_err) = open_loop_error(&scene, &rigid);
+    assert!(max_err < 0.02, "max tip error {max_err} m");
+    assert!(
+        max_err < 0.2 * rigid_err,
+        "horizon {max_err} m against rigid open-loop {rigid_err} m"
+    );
+}
+
+/// Levenberg–Marquardt accepts only steps that lower the simulator's cost: the accepted costs
+/// decrease strictly, and the last is far below the rigid forces' cost.
+#[test]
+fn cost_decreases_monotonically() {
+    use flexlink::inverse::horizon::{Regularization, Settings, solve};
+    let scene = short_cpr("mono.toml", "");
+    let s = Scene::from_file(&scene).unwrap();
+    let m = Model::from_scene(&s).unwrap();
+    let sv = s.solver.as_ref().unwrap();
+    let settings = Settings {
+        duration: sv.duration,
+        steps: 50,
+        branch: s.joints.branch,
+        substeps: 2,
+        rho_inf: sv.rho_inf,
+        lambda: 1e-6,
+        regularization: Regularization::Rigid,
+        pre_actuation: 0.0,
+        max_iterations: 8,
+    };
+    let h = solve(&m, s.trajectory.as_ref().unwrap(), settings, &mut |_, _| {});
+    assert!(h.inverse.failure.is_none());
+    assert!(h.costs.len() >= 3, "{:?}", h.costs);
+    for w in h.costs.windows(2) {
+        assert!(w[1] < w[0], "cost rose: {:?}", h.costs);
+        assert!(w[1].is_finite());
+    }
+    assert!(h.costs.last().unwrap() < &(0.1 * h.costs[0]), "{:?}", h.costs);
+}
+
+/// Pre-actuation (0.2 s before t = 0): 20 extra held forces written by `--pre` at
+/// t = −0.19 … 0 s, the output rows still t_0 … t_m, finite, with the start tip no longer pinned
+/// to the path (it depends on the pre-actuation forces and is part of the cost), and the
+/// cost of the rows t_1 … t_m not worse than twice that without pre-actuation.
+/// (It does not, on this scene, lower the early error: see README.)
+#[test]
+fn pre_actuation_runs_and_reports() {
+    let solve = |extra: &str, name: &str| {
+        let scene = short_cpr(&format!("{name}.toml"), extra);
+        let out = tmp(&format!("{name}.csv"));
+        let pre = tmp(&format!("{name}_pre.csv"));
+        let o = bin()
+            .arg("inverse")
+            .arg(&scene)
+            .arg("--solver")
+            .arg("horizon")
+            .arg("-o")
+            .arg(&out)
+            .arg("--pre")
+            .arg(&pre)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let stdout = String::from_utf8(o.stdout).unwrap();
+        let (h, rows) = read_csv(&out);
+        let (ph, pre_rows) = read_csv(&pre);
+        assert_eq!(ph.join(","), "t,f1,f2");
+        assert!(rows.iter().chain(&pre_rows).flatten().all(|x| x.is_finite()));
+        (h, rows, pre_rows, stdout)
+    };
+    let (h, rows0, pre0, _) = solve("", "nopre");
+    let (_, rows1, pre1, stdout) = solve("pre_actuation = 0.2", "pre");
+    assert!(pre0.is_empty());
+    assert_eq!(pre1.len(), 20);
+    assert!((pre1[0][0] + 0.19).abs() < 1e-12 && pre1[19][0].abs() < 1e-12);
+    assert!(stdout.contains("pre-actuation 20 steps"), "{stdout}");
+    assert_eq!(rows1.len(), 101);
+    assert_eq!(rows1[0][0], 0.0);
+    let e = col(&h, "tip_error");
+    assert!(rows0[0][e] < 1e-12);
+    let cost = |rows: &[Vec<f64>]| rows[1..].iter().map(|r| r[e] * r[e]).sum::<f64>();
+    assert!(cost(&rows1) < 2.0 * cost(&rows0));
+}
+
+/// Bad horizon keys are one-line errors naming the key and the file.
+#[test]
+fn bad_keys_name_key_and_file() {
+    for (extra, key) in [
+        ("horizon_regularization = \"wiggly\"", "solver.horizon_regularization"),
+        ("horizon_lambda = -1", "solver.horizon_lambda"),
+        ("pre_actuation = -0.1", "solver.pre_actuation"),
+        ("horizon_max_iterations = 0", "solver.horizon_max_iterations"),
+        ("integrator = \"dopri5\"", "solver.integrator"),
+    ] {
+        let scene = short_cpr("bad.toml", extra);
+        let o = bin()
+            .arg("inverse")
+            .arg(&scene)
+            .arg("--solver")
+            .arg("horizon")
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{extra}");
+        let err = String::from_utf8(o.stderr).unwrap();
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains(key) && err.contains("bad.toml"), "{extra}: {err}");
+    }
+}
