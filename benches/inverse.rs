@@ -38,5 +38,43 @@ fn inverse(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, inverse);
+/// The whole-horizon inverse on C_PR at its own settings (m = 400, T = 4 s, λ and the
+/// iteration cap at their defaults, the automatic 2 substeps): one complete solve, with the
+/// refined-replay self-check.
+fn horizon(c: &mut Criterion) {
+    use flexlink::inverse::horizon::{
+        DEFAULT_LAMBDA, DEFAULT_MAX_ITERATIONS, Regularization, Settings, solve,
+    };
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/cpr.toml");
+    let s = Scene::from_file(&p).unwrap();
+    let m = Model::from_scene(&s).unwrap();
+    let sv = s.solver.as_ref().unwrap();
+    let traj = s.trajectory.as_ref().unwrap();
+    let q0 = flexlink::rigid::inverse_kinematics(
+        &m.geometry,
+        s.joints.branch,
+        0.0,
+        traj.derivatives(0.0).0,
+    )
+    .unwrap();
+    let settings = Settings {
+        duration: sv.duration,
+        steps: sv.steps,
+        branch: s.joints.branch,
+        substeps: auto_substeps(&m, q0, sv.duration / sv.steps as f64),
+        rho_inf: sv.rho_inf,
+        lambda: DEFAULT_LAMBDA,
+        regularization: Regularization::Rigid,
+        pre_actuation: 0.0,
+        max_iterations: DEFAULT_MAX_ITERATIONS,
+    };
+    let mut g = c.benchmark_group("horizon");
+    g.sample_size(10);
+    g.bench_function("horizon_cpr_m400", |b| {
+        b.iter(|| solve(&m, traj, settings, &mut |_, _| {}))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, inverse, horizon);
 criterion_main!(benches);

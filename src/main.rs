@@ -269,22 +269,22 @@ fn inverse(
         let (o, extra) = horizon(&s, &m, traj, sv, substeps, pre)?;
         (o, Some(extra))
     } else {
-    let settings = Settings {
-        duration: sv.duration,
-        steps: sv.steps,
-        epsilon: sv.epsilon,
-        kappa: sv.kappa,
-        max_iterations: sv.max_iterations,
-        step4,
-        branch: s.joints.branch,
-        substeps,
-    };
-    let mut stepper = flexlink::integrate::Method::from_solver(sv).stepper();
-    let bar = progress_bar(sv.steps);
-    let o = solve(&m, traj, settings, stepper.as_mut(), &mut |i| {
-        bar.set_position(i as u64)
-    });
-    bar.finish_and_clear();
+        let settings = Settings {
+            duration: sv.duration,
+            steps: sv.steps,
+            epsilon: sv.epsilon,
+            kappa: sv.kappa,
+            max_iterations: sv.max_iterations,
+            step4,
+            branch: s.joints.branch,
+            substeps,
+        };
+        let mut stepper = flexlink::integrate::Method::from_solver(sv).stepper();
+        let bar = progress_bar(sv.steps);
+        let o = solve(&m, traj, settings, stepper.as_mut(), &mut |i| {
+            bar.set_position(i as u64)
+        });
+        bar.finish_and_clear();
         (o, None)
     };
     let wall = start.elapsed().as_secs_f64();
@@ -406,9 +406,9 @@ fn horizon(
         Some(cap as u64),
         indicatif::ProgressDrawTarget::stderr(),
     );
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{bar:40} {pos}/{len} iterations {elapsed} {msg}",
-    ) {
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} iterations {elapsed} {msg}")
+    {
         bar.set_style(style);
     }
     let h = horizon::solve(m, traj, settings, &mut |k, cost| {

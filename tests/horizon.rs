@@ -39,12 +39,18 @@ fn state_after(scene: &str, k: usize) -> (Model, State, [f64; 2], f64, usize) {
     let mut sim = Simulation::new(&m, &drive);
     sim.start(&mut st, rows[0].f).unwrap();
     let mut ga = GeneralizedAlpha::new(sv.rho_inf);
-    for i in 1..=k {
-        let tr = sim.trial(&mut ga, &st, rows[i].t, 2, rows[i].f).unwrap();
+    for r in &rows[1..=k] {
+        let tr = sim.trial(&mut ga, &st, r.t, 2, r.f).unwrap();
         sim.commit(&tr);
         st = tr.state;
     }
-    (m, st, rows[k + 1].f, sv.duration / sv.steps as f64, sv.steps)
+    (
+        m,
+        st,
+        rows[k + 1].f,
+        sv.duration / sv.steps as f64,
+        sv.steps,
+    )
 }
 
 /// One grid step of the simulator from `s` under `f`, with a fresh stepper (full Newton from
@@ -142,9 +148,21 @@ fn check_step_map(scene: &str, k: usize) {
         let (mut fp, mut fm) = (f, f);
         fp[c] += hf;
         fm[c] -= hf;
-        let (xp, xm) = (pack(&sim_step(&m, &s, fp, dt, rho)), pack(&sim_step(&m, &s, fm, dt, rho)));
-        let fd: Vec<f64> = xp.iter().zip(&xm).map(|(p, q)| (p - q) / (2.0 * hf)).collect();
-        check(b.column(c).as_slice(), &fd, format!("dx/dF{}", c + 1), JAC_TOL);
+        let (xp, xm) = (
+            pack(&sim_step(&m, &s, fp, dt, rho)),
+            pack(&sim_step(&m, &s, fm, dt, rho)),
+        );
+        let fd: Vec<f64> = xp
+            .iter()
+            .zip(&xm)
+            .map(|(p, q)| (p - q) / (2.0 * hf))
+            .collect();
+        check(
+            b.column(c).as_slice(),
+            &fd,
+            format!("dx/dF{}", c + 1),
+            JAC_TOL,
+        );
     }
     // State columns: Q, Q̇, Q̈, a of each free coordinate of the step.
     let x0 = pack(&s);
@@ -159,7 +177,11 @@ fn check_step_map(scene: &str, k: usize) {
             // Displacements of the stiff beam are perturbed on their own scale (a perturbation
             // of the joints' size makes Newton halve the step on one side only); rates and
             // accelerations on their block's.
-            let own = if blk == 0 { x0[p].abs().max(1e-2 * block) } else { block };
+            let own = if blk == 0 {
+                x0[p].abs().max(1e-2 * block)
+            } else {
+                block
+            };
             let hx = if blk == 0 { FD_STEP } else { FD_STEP_RATE } * own.max(1e-9);
             let shift = |d: f64| {
                 let mut st = s.clone();
@@ -173,7 +195,11 @@ fn check_step_map(scene: &str, k: usize) {
                 pack(&sim_step(&m, &st, f, dt, rho))
             };
             let (xp, xm) = (shift(hx), shift(-hx));
-            let fd: Vec<f64> = xp.iter().zip(&xm).map(|(p, q)| (p - q) / (2.0 * hx)).collect();
+            let fd: Vec<f64> = xp
+                .iter()
+                .zip(&xm)
+                .map(|(p, q)| (p - q) / (2.0 * hx))
+                .collect();
             let tol = if blk == 0 { JAC_TOL } else { RATE_TOL };
             check(
                 a.column(blk * u + p).as_slice(),
@@ -364,7 +390,11 @@ fn cost_decreases_monotonically() {
         assert!(w[1] < w[0], "cost rose: {:?}", h.costs);
         assert!(w[1].is_finite());
     }
-    assert!(h.costs.last().unwrap() < &(0.1 * h.costs[0]), "{:?}", h.costs);
+    assert!(
+        h.costs.last().unwrap() < &(0.1 * h.costs[0]),
+        "{:?}",
+        h.costs
+    );
 }
 
 /// Pre-actuation (0.2 s before t = 0): 20 extra held forces written by `--pre` at
@@ -394,7 +424,12 @@ fn pre_actuation_runs_and_reports() {
         let (h, rows) = read_csv(&out);
         let (ph, pre_rows) = read_csv(&pre);
         assert_eq!(ph.join(","), "t,f1,f2");
-        assert!(rows.iter().chain(&pre_rows).flatten().all(|x| x.is_finite()));
+        assert!(
+            rows.iter()
+                .chain(&pre_rows)
+                .flatten()
+                .all(|x| x.is_finite())
+        );
         (h, rows, pre_rows, stdout)
     };
     let (h, rows0, pre0, _) = solve("", "nopre");
@@ -416,10 +451,16 @@ fn pre_actuation_runs_and_reports() {
 #[test]
 fn bad_keys_name_key_and_file() {
     for (extra, key) in [
-        ("horizon_regularization = \"wiggly\"", "solver.horizon_regularization"),
+        (
+            "horizon_regularization = \"wiggly\"",
+            "solver.horizon_regularization",
+        ),
         ("horizon_lambda = -1", "solver.horizon_lambda"),
         ("pre_actuation = -0.1", "solver.pre_actuation"),
-        ("horizon_max_iterations = 0", "solver.horizon_max_iterations"),
+        (
+            "horizon_max_iterations = 0",
+            "solver.horizon_max_iterations",
+        ),
         ("integrator = \"dopri5\"", "solver.integrator"),
     ] {
         let scene = short_cpr("bad.toml", extra);
@@ -433,6 +474,9 @@ fn bad_keys_name_key_and_file() {
         assert!(!o.status.success(), "{extra}");
         let err = String::from_utf8(o.stderr).unwrap();
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-        assert!(err.contains(key) && err.contains("bad.toml"), "{extra}: {err}");
+        assert!(
+            err.contains(key) && err.contains("bad.toml"),
+            "{extra}: {err}"
+        );
     }
 }

@@ -56,8 +56,8 @@ pub mod linearize;
 
 use super::bisection::delta;
 use super::{InverseOutcome, InverseRow};
-use crate::integrate::{State, Stepper};
 use crate::integrate::generalized_alpha::GeneralizedAlpha;
+use crate::integrate::{State, Stepper};
 use crate::model::Model;
 use crate::rigid::{JointState, RigidRow, rigid_force, rigid_trajectory};
 use crate::scene::Branch;
@@ -420,7 +420,9 @@ pub fn solve(
     };
     let dt = settings.duration / m as f64;
     let n_pre = if settings.pre_actuation > 0.0 {
-        ((settings.pre_actuation / dt) * (1.0 - 1e-12)).ceil().max(1.0) as usize
+        ((settings.pre_actuation / dt) * (1.0 - 1e-12))
+            .ceil()
+            .max(1.0) as usize
     } else {
         0
     };
@@ -449,9 +451,7 @@ pub fn solve(
             settings.duration * i as f64 / m as f64
         }
     };
-    let mut times: Vec<f64> = (0..n_pre)
-        .map(|j| -((n_pre - j) as f64) * dt)
-        .collect();
+    let mut times: Vec<f64> = (0..n_pre).map(|j| -((n_pre - j) as f64) * dt).collect();
     times.extend((0..=m).map(grid));
     let first = if n_pre > 0 { 0 } else { 1 };
     let measured = (first..=m)
@@ -462,7 +462,8 @@ pub fn solve(
         .collect();
     let mut reference = vec![start_force; n_pre];
     reference.extend(rows[1..].iter().map(|r| r.f));
-    let rms = |k: usize| (rows.iter().map(|r| r.f[k] * r.f[k]).sum::<f64>() / rows.len() as f64).sqrt();
+    let rms =
+        |k: usize| (rows.iter().map(|r| r.f[k] * r.f[k]).sum::<f64>() / rows.len() as f64).sqrt();
     let (s0, s1) = (rms(0), rms(1));
     let scale = [
         s0.max(1e-3 * s1).max(f64::MIN_POSITIVE),
@@ -577,7 +578,9 @@ pub fn solve(
                 .fold(0.0, f64::max),
         );
     }
-    out.pre = (0..n_pre).map(|j| (problem.times[j + 1], forces[j])).collect();
+    out.pre = (0..n_pre)
+        .map(|j| (problem.times[j + 1], forces[j]))
+        .collect();
     out.inverse.forward_integrations = out.rollouts * p;
     out.inverse.rows = rows_of(
         model,

@@ -26,8 +26,8 @@
 //! # Hub events (P joint 2)
 //! A capture or release between two accepted steps (the recorded input differs from the last
 //! output) is linearized as: Q, Q̇ of the coordinates free after the event pass through, the
-//! others are zero; Q̈ = a are the restart's consistent accelerations, M·dQ̈ = −R_Q·dQ − R_V·dQ̇
-//! + E·dF. The sensitivity of the event *time* to the state is neglected (the Jacobian is then
+//! others are zero; Q̈ = a are the restart's consistent accelerations,
+//! M·dQ̈ = E·dF − R_Q·dQ − R_V·dQ̇. The sensitivity of the event *time* to the state is neglected (the Jacobian is then
 //! inexact and the Gauss–Newton iteration an inexact Newton; the cost is always that of the
 //! real simulator).
 
