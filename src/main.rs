@@ -190,10 +190,11 @@ fn simulate(
         }
         (None, None) => ([0.0; 2], [0.0; 2]),
     };
+    // The same substeps as `inverse` picks, so that an inverse output replays as it ran.
     let grid = Grid {
         duration: solver.duration,
         steps: solver.steps,
-        substeps: solver.substeps,
+        substeps: substeps_for(solver, &m, q0),
     };
     let mut stepper = flexlink::integrate::Method::from_solver(solver).stepper();
     let bar = progress_bar(grid.steps);
@@ -279,9 +280,9 @@ fn inverse(
             branch: s.joints.branch,
             substeps,
         };
-        let mut stepper = flexlink::integrate::Method::from_solver(sv).stepper();
+        let method = flexlink::integrate::Method::from_solver(sv);
         let bar = progress_bar(sv.steps);
-        let o = solve(&m, traj, settings, stepper.as_mut(), &mut |i| {
+        let o = solve(&m, traj, settings, method, &mut |i| {
             bar.set_position(i as u64)
         });
         bar.finish_and_clear();
