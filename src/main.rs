@@ -60,6 +60,11 @@ enum Command {
         /// How to read --forces between rows: `hold` (row i over (t_{i-1}, t_i], default) or `linear`.
         #[arg(long, default_value = "hold", value_parser = ["hold", "linear"])]
         interp: String,
+        /// Integrator substeps per grid step, overriding the scene's `solver.substeps` (and the
+        /// automatic choice); replay `inverse --solver horizon` forces with the substeps its
+        /// summary names (`solver.horizon_substeps`).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        substeps: Option<u64>,
         /// Output CSV (default: stdout).
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
@@ -159,6 +164,7 @@ fn simulate(
     scene: &Path,
     forces: Option<&Path>,
     linear: bool,
+    substeps: Option<u64>,
     output: Option<&Path>,
 ) -> Result<()> {
     use flexlink::simulate::{Grid, JointDrive, Simulation, forces::ForceInput};
@@ -190,11 +196,12 @@ fn simulate(
         }
         (None, None) => ([0.0; 2], [0.0; 2]),
     };
-    // The same substeps as `inverse` picks, so that an inverse output replays as it ran.
+    // The same substeps as `inverse` picks, so that an inverse output replays as it ran
+    // (`--substeps` for the horizon solver's own, finer integration).
     let grid = Grid {
         duration: solver.duration,
         steps: solver.steps,
-        substeps: substeps_for(solver, &m, q0),
+        substeps: substeps.map_or_else(|| substeps_for(solver, &m, q0), |k| k as usize),
     };
     let mut stepper = flexlink::integrate::Method::from_solver(solver).stepper();
     let bar = progress_bar(grid.steps);
@@ -267,7 +274,11 @@ fn inverse(
     }
     let start = std::time::Instant::now();
     let (o, extra) = if solver == "horizon" {
-        let (o, extra) = horizon(&s, &m, traj, sv, substeps, pre)?;
+        let dt = sv.duration / sv.steps as f64;
+        let k = sv
+            .horizon_substeps
+            .unwrap_or_else(|| flexlink::inverse::horizon::default_substeps(substeps, dt));
+        let (o, extra) = horizon(&s, &m, traj, sv, k, pre)?;
         (o, Some(extra))
     } else {
         let settings = Settings {
@@ -435,7 +446,7 @@ fn horizon(
         Some(d) => {
             if d > horizon::SELF_CHECK_WARNING * reach {
                 eprintln!(
-                    "flexlink: warning: {}: the refined replay (substeps x{}) differs from the solver's run by {d:e} m at the tip: the forces rely on integration error; raise solver.substeps",
+                    "flexlink: warning: {}: the refined replay (substeps x{}) differs from the solver's run by {d:e} m at the tip: the forces rely on integration error; raise solver.horizon_substeps",
                     s.source,
                     horizon::REFINE
                 );
@@ -452,7 +463,7 @@ fn horizon(
         }
     };
     let mut extra = format!(
-        ", solver horizon: {} ({} iterations, {} runs), cost {:e} -> {:e} m^2, max tip error after 0.5 s {:e} m, max |w_tip| {:e} m, refined replay difference {}",
+        ", solver horizon: {} ({} iterations, {} runs), forces computed with {substeps} substeps per grid step (replay: flexlink simulate SCENE --forces OUT.csv --substeps {substeps}), cost {:e} -> {:e} m^2, max tip error after 0.5 s {:e} m, max |w_tip| {:e} m, refined replay difference (substeps x{}) {}",
         h.stop.name(),
         h.iterations,
         h.rollouts,
@@ -460,6 +471,7 @@ fn horizon(
         h.costs.last().copied().unwrap_or(f64::NAN),
         after,
         wmax,
+        horizon::REFINE,
         refined
     );
     if !h.pre.is_empty() {
@@ -523,12 +535,14 @@ fn run(cli: Cli) -> Result<()> {
             scene,
             forces,
             interp,
+            substeps,
             output,
         } => {
             simulate(
                 &scene,
                 forces.as_deref(),
                 interp == "linear",
+                substeps,
                 output.as_deref(),
             )?;
         }

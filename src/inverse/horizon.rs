@@ -69,6 +69,24 @@ use nalgebra::DMatrix;
 /// Default λ \[1\] (see the module docs): 1e-6 — a force deviation of one RMS rigid force costs
 /// as much as a tip error of 1e-3 reach (1 mm on the 1 m arms of Table 2).
 pub const DEFAULT_LAMBDA: f64 = 1e-6;
+/// The largest integration substep the default [`default_substeps`] allows \[s\]: 0.5 ms
+/// (the convergence study of the README: on C_PR the replay at twice the substeps then
+/// agrees to below 1 mm).
+pub const MAX_SUBSTEP: f64 = 5e-4;
+
+/// The default generalized-α substeps per grid step Δt \[s\] of the horizon solver
+/// (`solver.horizon_substeps`): the larger of `automatic` (the forward simulator's choice
+/// from the highest vibration frequency, or the scene's `solver.substeps`) and
+/// ⌈Δt / [`MAX_SUBSTEP`]⌉.
+pub fn default_substeps(automatic: usize, dt: f64) -> usize {
+    let fine = if dt.is_finite() && dt > 0.0 {
+        ((dt / MAX_SUBSTEP) * (1.0 - 1e-12)).ceil().clamp(1.0, 1e5) as usize
+    } else {
+        1
+    };
+    automatic.max(fine)
+}
+
 /// Default iteration cap: 30.
 pub const DEFAULT_MAX_ITERATIONS: usize = 30;
 /// An accepted step that lowers the cost by less than this fraction (1e-6: the tip errors then
@@ -508,7 +526,8 @@ pub fn solve(
         };
         out.iterations += 1;
         // Normal equations: N = JᵀJ + WᵀW, g = −Jᵀe + Wᵀρ.
-        let nmat = jac.tr_mul(&jac) + &pen;
+        let jt = jac.transpose();
+        let nmat = &jt * &jac + &pen;
         let e = nalgebra::DVector::from_column_slice(&r[..ntip]);
         let mut g = -(jac.tr_mul(&e));
         for (gi, wi) in g.iter_mut().zip(problem.penalty_gradient(&r[ntip..])) {

@@ -26,6 +26,7 @@
 //! | `solver.step4` | `"rigid-delta"` |
 //! | `solver.horizon_lambda` | λ = 1e-6 (`--solver horizon`: weight of the force penalty, relative to the reach and the RMS rigid force; see `crate::inverse::horizon`) |
 //! | `solver.horizon_regularization` | `"rigid"` (penalty on F − F^r; `"smooth"`: on F_j − F_{j−1}) |
+//! | `solver.horizon_substeps` | the larger of the automatic substeps and ⌈Δt / 0.5 ms⌉ (`--solver horizon`: the generalized-α substeps per grid step its forces are computed and self-checked with; replay them with `flexlink simulate --substeps K`) |
 //! | `solver.horizon_max_iterations` | 30 (Levenberg–Marquardt iterations of `--solver horizon`) |
 //! | `solver.pre_actuation` | 0 s (T_pre: forces act from −T_pre, rounded up to whole steps; `--solver horizon` only) |
 //! | `initial.qd` | [0, 0] |
@@ -258,6 +259,10 @@ pub struct Solver {
     /// reference of the horizon solver's force penalty, one of
     /// [`Solver::HORIZON_REGULARIZATIONS`]; default none (the solver's default, `"rigid"`)
     pub horizon_regularization: Option<String>,
+    /// generalized-α substeps per grid step of the horizon solver's own integration,
+    /// 1 ≤ substeps ≤ 10⁵; default none (the solver's default, see
+    /// `flexlink::inverse::horizon::default_substeps`)
+    pub horizon_substeps: Option<usize>,
     /// relative tolerance of the explicit integrator (`dopri5`), > 0; default 1e-10
     pub rtol: f64,
     /// absolute tolerance of the explicit integrators, > 0; default 1e-12
@@ -300,6 +305,7 @@ impl Solver {
             horizon_lambda: None,
             horizon_max_iterations: None,
             horizon_regularization: None,
+            horizon_substeps: None,
             pre_actuation: None,
             rtol: 1e-10,
             atol: 1e-12,

@@ -251,6 +251,7 @@ fn solver(s: &Section) -> Result<Solver> {
         "horizon_lambda",
         "horizon_max_iterations",
         "horizon_regularization",
+        "horizon_substeps",
         "pre_actuation",
         "rtol",
         "atol",
@@ -290,6 +291,7 @@ fn solver(s: &Section) -> Result<Solver> {
             Solver::HORIZON_REGULARIZATIONS,
         )?
         .map(str::to_string);
+    solver.horizon_substeps = s.count("horizon_substeps", 1, MAX_ITERATIONS)?;
     solver.pre_actuation = s.real("pre_actuation", Bound::NonNegative)?;
     if let Some(v) = s.real("rtol", Bound::Positive)? {
         solver.rtol = v;

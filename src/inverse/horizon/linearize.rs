@@ -31,12 +31,12 @@
 //! inexact and the Gauss–Newton iteration an inexact Newton; the cost is always that of the
 //! real simulator).
 
+use crate::dynamics::JacobianWeights;
 use crate::integrate::generalized_alpha::GeneralizedAlpha;
 use crate::integrate::{Counters, State, StepContext, StepError, Stepper};
 use crate::model::Model;
 use crate::model::mass::Evaluation;
-use nalgebra::{DMatrix, DVector};
-use num_dual::Dual64;
+use nalgebra::DMatrix;
 
 /// One integrator step the simulator accepted.
 #[derive(Clone, Debug)]
@@ -131,43 +131,27 @@ impl Space {
     }
 }
 
-/// M, R_Q = ∂r/∂Q and R_V = ∂r/∂Q̇ on the free rows and columns at `st` under `f`.
+/// M, R_Q = ∂r/∂Q and R_V = ∂r/∂Q̇ on the free rows and columns at `st` (the joint forces
+/// drop out of the derivatives): [`Model::residual_jacobian`] with the weights (1, 0, 0) and
+/// (0, 1, 0), and M(Q) from one evaluation.
 fn derivatives(
     model: &Model,
     st: &State,
-    f: [f64; 2],
     free: &[usize],
 ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
     let n = model.dofs();
-    let lift = |x: &[f64]| x.iter().map(|&y| Dual64::from(y)).collect::<Vec<_>>();
-    let (mut q, mut v, acc) = (lift(&st.q), lift(&st.v), lift(&st.acc));
-    let fd = [Dual64::from(f[0]), Dual64::from(f[1])];
-    let mut work = Evaluation::<Dual64>::zeros(n);
-    let mut res = DVector::from_element(n, Dual64::from(0.0));
+    let mut full = DMatrix::zeros(n, n);
     let nf = free.len();
-    let (mut rq, mut rv) = (DMatrix::zeros(nf, nf), DMatrix::zeros(nf, nf));
-    let mut m = DMatrix::zeros(nf, nf);
-    for (c, &k) in free.iter().enumerate() {
-        q[k].eps = 1.0;
-        model.residual_into(&q, &v, &acc, fd, &mut work, &mut res);
-        for (r, &i) in free.iter().enumerate() {
-            rq[(r, c)] = res[i].eps;
-        }
-        if c == 0 {
-            for (r, &i) in free.iter().enumerate() {
-                for (cc, &j) in free.iter().enumerate() {
-                    m[(r, cc)] = work.mass[(i, j)].re;
-                }
-            }
-        }
-        q[k].eps = 0.0;
-        v[k].eps = 1.0;
-        model.residual_into(&q, &v, &acc, fd, &mut work, &mut res);
-        for (r, &i) in free.iter().enumerate() {
-            rv[(r, c)] = res[i].eps;
-        }
-        v[k].eps = 0.0;
-    }
+    let pick = |full: &DMatrix<f64>| DMatrix::from_fn(nf, nf, |r, c| full[(free[r], free[c])]);
+    let w = |q, v, a| JacobianWeights { q, v, a };
+    model.residual_jacobian(&st.q, &st.v, &st.acc, w(1.0, 0.0, 0.0), &mut full);
+    let rq = pick(&full);
+    full.fill(0.0);
+    model.residual_jacobian(&st.q, &st.v, &st.acc, w(0.0, 1.0, 0.0), &mut full);
+    let rv = pick(&full);
+    let mut work = Evaluation::<f64>::zeros(n);
+    model.evaluate_into(&st.q, &st.v, &mut work);
+    let m = pick(&work.mass);
     (m, rq, rv)
 }
 
@@ -198,7 +182,7 @@ pub fn step_map(
     let kq_a = h * h * (0.5 - b) - h * h * b * am / (1.0 - am);
     let kv_a = h * (1.0 - g) - h * g * am / (1.0 - am);
     let free = &call.free;
-    let (m, rq, rv) = derivatives(model, &call.output, call.f, free);
+    let (m, rq, rv) = derivatives(model, &call.output, free);
     let s = &m + &rv * gp + &rq * bp;
     let nf = free.len();
     let mut rhs = DMatrix::zeros(nf, 4 * u + 2);
@@ -242,16 +226,15 @@ pub fn step_map(
 }
 
 /// (A, B) of a hub event: the restart at the post-event state `post` with free set `free`
-/// under the held force `f` (see the module docs; the event time's sensitivity is neglected).
+/// (see the module docs; the event time's sensitivity is neglected).
 pub fn event_map(
     model: &Model,
     post: &State,
     free: &[usize],
-    f: [f64; 2],
     space: &Space,
 ) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
     let u = space.len();
-    let (m, rq, rv) = derivatives(model, post, f, free);
+    let (m, rq, rv) = derivatives(model, post, free);
     let nf = free.len();
     let mut rhs = DMatrix::zeros(nf, 4 * u + 2);
     for (cj, &j) in free.iter().enumerate() {
@@ -331,10 +314,85 @@ pub fn tip_jacobian(model: &Model, q: &[f64], space: &Space) -> DMatrix<f64> {
 /// about ε^(1/3) for a term quadratic in the slopes (error ~1e-12 relative).
 pub const TIP_FD_STEP: f64 = 1e-6;
 
+/// Applies one accepted generalized-α step's linearization to the columns of
+/// X = \[A_g | B_g\] (4u × (4u + 2), the grid step's map so far; the last two columns carry
+/// the held force's input, which enters every substep through E), without forming the step's
+/// own 4u × 4u matrix: with the predictors P_Q·X = X_Q + h·X_V + k_qa·X_Q̈ + k_qα·X_a and
+/// P_V·X = X_V + k_va·X_Q̈ + k_vα·X_a on the free rows,
+///
+/// Z = S⁻¹·(E − R_Q·P_Q·X − R_V·P_V·X), X′_Q = P_Q·X + β′·Z, X′_V = P_V·X + γ′·Z, X′_Q̈ = Z,
+/// X′_a = c·Z + (α_f·X_Q̈ − α_m·X_a)/(1 − α_m),
+///
+/// and zero on the coordinates the step holds fixed. Cost O(u²·(4u + 2)) besides the two
+/// residual Jacobians. `None` if S is singular.
+pub fn apply_step(
+    model: &Model,
+    coefficients: [f64; 4],
+    call: &Call,
+    space: &Space,
+    x: &mut DMatrix<f64>,
+) -> Option<()> {
+    let [am, af, g, b] = coefficients;
+    let h = call.h;
+    let u = space.len();
+    let cols = x.ncols();
+    let c = (1.0 - af) / (1.0 - am);
+    let (bp, gp) = (h * h * b * c, h * g * c);
+    let kq_acc = h * h * b * af / (1.0 - am);
+    let kv_acc = h * g * af / (1.0 - am);
+    let kq_a = h * h * (0.5 - b) - h * h * b * am / (1.0 - am);
+    let kv_a = h * (1.0 - g) - h * g * am / (1.0 - am);
+    let free = &call.free;
+    let nf = free.len();
+    let (m, rq, rv) = derivatives(model, &call.output, free);
+    let s = &m + &rv * gp + &rq * bp;
+    let pos: Vec<usize> = free
+        .iter()
+        .map(|&i| space.pos[i])
+        .collect::<Option<Vec<_>>>()?;
+    let mut pq = DMatrix::zeros(nf, cols);
+    let mut pv = DMatrix::zeros(nf, cols);
+    let mut xa = DMatrix::zeros(nf, cols);
+    let mut xal = DMatrix::zeros(nf, cols);
+    for (r, &p) in pos.iter().enumerate() {
+        for col in 0..cols {
+            let (q0, v0, a0, al0) = (
+                x[(p, col)],
+                x[(u + p, col)],
+                x[(2 * u + p, col)],
+                x[(3 * u + p, col)],
+            );
+            pq[(r, col)] = q0 + h * v0 + kq_acc * a0 + kq_a * al0;
+            pv[(r, col)] = v0 + kv_acc * a0 + kv_a * al0;
+            xa[(r, col)] = a0;
+            xal[(r, col)] = al0;
+        }
+    }
+    let mut y = -(&rq * &pq) - &rv * &pv;
+    for k in 0..2 {
+        if let Some(r) = free.iter().position(|&i| i == k) {
+            y[(r, cols - 2 + k)] += 1.0;
+        }
+    }
+    let z = s.lu().solve(&y)?;
+    x.fill(0.0);
+    for (r, &p) in pos.iter().enumerate() {
+        for col in 0..cols {
+            let zz = z[(r, col)];
+            x[(p, col)] = pq[(r, col)] + bp * zz;
+            x[(u + p, col)] = pv[(r, col)] + gp * zz;
+            x[(2 * u + p, col)] = zz;
+            x[(3 * u + p, col)] = c * zz + (af * xa[(r, col)] - am * xal[(r, col)]) / (1.0 - am);
+        }
+    }
+    Some(())
+}
+
 /// The linearized map (A, B) of one grid step under a held force: the recorded steps `calls`
-/// from `x0` to `end` chained, with an event map wherever a recorded input differs from the
-/// state reached before it, and at the end if `end` differs from the last output (`end_free`:
-/// the free set after it). `None` if a step's matrix is singular.
+/// from `x0` to `end` chained ([`apply_step`] on \[A | B\], the identity and zero at the
+/// start), with an event map wherever a recorded input differs from the state reached before
+/// it, and at the end if `end` differs from the last output (`end_free`: the free set after
+/// it). `None` if a step's matrix is singular.
 pub fn grid_step_map(
     model: &Model,
     coefficients: [f64; 4],
@@ -345,26 +403,26 @@ pub fn grid_step_map(
     end_free: &[usize],
 ) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
     let d = space.dim();
-    let mut ag = DMatrix::<f64>::identity(d, d);
-    let mut bg = DMatrix::<f64>::zeros(d, 2);
-    let compose = |ag: &mut DMatrix<f64>, bg: &mut DMatrix<f64>, a: &DMatrix<f64>, b| {
-        *ag = a * &*ag;
-        *bg = a * &*bg + b;
+    let mut x = DMatrix::<f64>::zeros(d, d + 2);
+    x.view_mut((0, 0), (d, d)).fill_with_identity();
+    let event = |x: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>| {
+        let mut y = a * &*x;
+        let mut yb = y.columns_mut(d, 2);
+        yb += b;
+        *x = y;
     };
     let mut current = x0;
     for call in calls {
         if call.input != *current {
-            let (a, b) = event_map(model, &call.input, &call.free, call.f, space)?;
-            compose(&mut ag, &mut bg, &a, b);
+            let (a, b) = event_map(model, &call.input, &call.free, space)?;
+            event(&mut x, &a, &b);
         }
-        let (a, b) = step_map(model, coefficients, call, space)?;
-        compose(&mut ag, &mut bg, &a, b);
+        apply_step(model, coefficients, call, space, &mut x)?;
         current = &call.output;
     }
     if *end != *current {
-        let f = calls.last().map_or([0.0; 2], |c| c.f);
-        let (a, b) = event_map(model, end, end_free, f, space)?;
-        compose(&mut ag, &mut bg, &a, b);
+        let (a, b) = event_map(model, end, end_free, space)?;
+        event(&mut x, &a, &b);
     }
-    Some((ag, bg))
+    Some((x.columns(0, d).into_owned(), x.columns(d, 2).into_owned()))
 }
