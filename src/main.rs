@@ -398,7 +398,7 @@ fn horizon(
                 s.source
             )
         })?,
-        None => Regularization::Rigid,
+        None => Regularization::DEFAULT,
     };
     let settings = Settings {
         duration: sv.duration,

@@ -114,7 +114,7 @@ fn check_step_map(scene: &str, k: usize) {
     union.dedup();
     let space = Space::new(union.clone(), n);
     let u = space.len();
-    let (a, b) = grid_step_map(&m, coeffs, &space, &s, &calls, &tr.state, &free).unwrap();
+    let (a, b) = grid_step_map(&m, coeffs, &space, &s, &calls, &tr.state, &free, 1).unwrap();
     // The linearized map must be of the simulator's own step: the recorded end is its end.
     assert_eq!(calls.last().unwrap().output.q, tr.state.q);
     let pack = |st: &State| {
@@ -257,13 +257,23 @@ fn short_cpr(name: &str, extra: &str) -> PathBuf {
         .replace("duration = 4.0", "duration = 1.0")
         .replace("steps = 400", "steps = 100");
     let p = tmp(name);
-    std::fs::write(&p, format!("{text}substeps = 2\n{extra}\n")).unwrap();
+    let k = if extra.contains("horizon_substeps") {
+        String::new()
+    } else {
+        format!("horizon_substeps = {SHORT_K}\n")
+    };
+    std::fs::write(&p, format!("{text}substeps = 2\n{k}{extra}\n")).unwrap();
     p
 }
 
+/// The horizon substeps of the short C_PR (1 ms on its 10 ms grid: coarse, to keep the tests
+/// fast; the replays below use the same).
+const SHORT_K: usize = 10;
+
 const HEADER: &str = "t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,tip_y,w_tip,slope_tip,delta,tip_error,iterations";
 
-/// Largest tip error of a run written by `simulate` against the path of the short C_PR.
+/// Largest tip error of a run written by `simulate --substeps SHORT_K` against the path of
+/// the short C_PR.
 fn open_loop_error(scene: &Path, forces: &Path) -> (Vec<[f64; 2]>, f64) {
     let out = tmp(&format!(
         "replay-{}.csv",
@@ -274,6 +284,8 @@ fn open_loop_error(scene: &Path, forces: &Path) -> (Vec<[f64; 2]>, f64) {
         .arg(scene)
         .arg("--forces")
         .arg(forces)
+        .arg("--substeps")
+        .arg(SHORT_K.to_string())
         .arg("-o")
         .arg(&out)
         .output()
@@ -324,8 +336,10 @@ fn short_cpr_tracks_and_replays() {
         "failed steps 0",
         "forward integrations",
         "wall",
-        "refined replay difference",
+        "refined replay difference (substeps x2)",
         "after 0.5 s",
+        &format!("forces computed with {SHORT_K} substeps per grid step"),
+        &format!("--substeps {SHORT_K}"),
     ] {
         assert!(stdout.contains(f), "{f} missing: {stdout}");
     }
@@ -462,6 +476,8 @@ fn bad_keys_name_key_and_file() {
             "solver.horizon_max_iterations",
         ),
         ("integrator = \"dopri5\"", "solver.integrator"),
+        ("horizon_substeps = 0", "solver.horizon_substeps"),
+        ("horizon_substeps = 2.5", "solver.horizon_substeps"),
     ] {
         let scene = short_cpr("bad.toml", extra);
         let o = bin()
@@ -479,4 +495,53 @@ fn bad_keys_name_key_and_file() {
             "{extra}: {err}"
         );
     }
+}
+
+/// The default horizon substeps split the grid step to at most `MAX_SUBSTEP` and never go
+/// below the forward simulator's own choice; degenerate steps fall back to it.
+#[test]
+fn default_substeps_split_the_grid_step() {
+    use flexlink::inverse::horizon::{MAX_SUBSTEP, default_substeps};
+    assert_eq!(
+        default_substeps(2, 0.01),
+        (0.01 / MAX_SUBSTEP).round() as usize
+    );
+    assert_eq!(default_substeps(1000, 0.01), 1000);
+    assert!(0.01 / default_substeps(1, 0.01) as f64 <= MAX_SUBSTEP * (1.0 + 1e-12));
+    assert_eq!(default_substeps(3, f64::NAN), 3);
+    assert_eq!(default_substeps(3, 0.0), 3);
+}
+
+/// `simulate --substeps` rejects 0 and non-numbers with a one-line error, and changes the run
+/// (a finer integration of the same forces).
+#[test]
+fn simulate_substeps_option() {
+    let scene = short_cpr("simk.toml", "");
+    for bad in ["0", "x"] {
+        let o = bin()
+            .arg("simulate")
+            .arg(&scene)
+            .arg("--substeps")
+            .arg(bad)
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "--substeps {bad}");
+    }
+    let run = |k: &str| {
+        let out = tmp(&format!("simk{k}.csv"));
+        let o = bin()
+            .arg("simulate")
+            .arg(&scene)
+            .arg("--substeps")
+            .arg(k)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        read_csv(&out).1
+    };
+    let (a, b) = (run("1"), run("4"));
+    assert_eq!(a.len(), b.len());
+    assert!(a.iter().zip(&b).any(|(x, y)| x != y));
 }

@@ -9,19 +9,20 @@
 //! on the solver grid Δt = T/m (P = m, or m + n_pre with pre-actuation). The start is the
 //! inverse solve's fixed start of SPEC §1 (rigid IK of χ(0), χ̇(0), elastic coordinates at rest
 //! at zero; consistent accelerations under F^r(0)), the same as the bisection's. The forward
-//! model is the real simulator ([`Simulation::trial`]: generalized-α with the scene's substeps,
-//! hub events located exactly). The cost is
+//! model is the real simulator ([`Simulation::trial`]: generalized-α with the solver's own
+//! substeps [`Settings::substeps`] — `solver.horizon_substeps`, default [`default_substeps`],
+//! finer than the forward simulator's automatic choice because the optimizer would otherwise
+//! find forces that live on integration error — hub events located exactly). The cost is
 //!
 //! C(F) = Σ_i |χ(t_i) − χ^C(t_i)|² + λ·ℓ²·Σ_j Σ_k ((F_jk − R_jk)/s_k)²,
 //!
 //! over the rows i = 1…m (i = 0…m with pre-actuation, where the start tip depends on the
 //! forces), with ℓ = L1 + L2 \[m\] the reach, s_k the RMS over the grid of the rigid force
 //! component k (a force scale; floored at 1e-3 of the other's) and the reference R:
-//! - [`Regularization::Rigid`] (`"rigid"`, default): R_j = F^r(t_j), the rigid inverse
-//!   dynamics — λ = 1 weighs a force deviation of one RMS rigid force like a tip error of one
-//!   reach;
-//! - [`Regularization::Smooth`] (`"smooth"`): R_j = F_{j−1} (F_0 the start force), a penalty on
-//!   the force increments per step.
+//! - [`Regularization::Rigid`] (`"rigid"`): R_j = F^r(t_j), the rigid inverse dynamics —
+//!   λ = 1 weighs a force deviation of one RMS rigid force like a tip error of one reach;
+//! - [`Regularization::Smooth`] (`"smooth"`, default, [`Regularization::DEFAULT`]):
+//!   R_j = F_{j−1} (F_0 the start force), a penalty on the force increments per step.
 //!
 //! # Pre-actuation
 //! With `solver.pre_actuation = T_pre` > 0 the arm waits at rest at the start pose (rigid IK
@@ -42,7 +43,8 @@
 //! # Iteration and stopping rule
 //! Levenberg–Marquardt from F = F^r: (JᵀJ + WᵀW + μ·diag)·δ = −g; a step is accepted only if
 //! the simulator's cost decreases (so the accepted costs decrease monotonically), then
-//! μ ← μ/3, else μ ← 4μ and retry. It stops when an accepted step lowers the cost by less than
+//! μ ← μ·max(1/3, 1 − (2ρ − 1)³) with ρ the gain ratio (actual over the linear model's
+//! predicted decrease) and ν ← 2, else μ ← ν·μ, ν ← 2ν and retry (Nielsen's update). It stops when an accepted step lowers the cost by less than
 //! [`COST_TOLERANCE`] relative (converged), when μ exceeds [`MU_MAX`] (no descent left at the
 //! accuracy of the Jacobian: stalled), or at the iteration cap (`solver.horizon_max_iterations`,
 //! default [`DEFAULT_MAX_ITERATIONS`]); each iteration is one Jacobian.
@@ -66,13 +68,18 @@ use crate::trajectory::Trajectory;
 use linearize::{Call, Recorder, Space, grid_step_map, tip_jacobian};
 use nalgebra::DMatrix;
 
-/// Default λ \[1\] (see the module docs): 1e-6 — a force deviation of one RMS rigid force costs
-/// as much as a tip error of 1e-3 reach (1 mm on the 1 m arms of Table 2).
-pub const DEFAULT_LAMBDA: f64 = 1e-6;
-/// The largest integration substep the default [`default_substeps`] allows \[s\]: 0.5 ms
-/// (the convergence study of the README: on C_PR the replay at twice the substeps then
-/// agrees to below 1 mm).
-pub const MAX_SUBSTEP: f64 = 5e-4;
+/// Default λ \[1\] (see the module docs): 1e-5 — with the default smooth reference, a force
+/// increment of one RMS rigid force over one grid step costs as much as a tip error of
+/// √λ ≈ 3.2e-3 reach (3.2 mm on the 1 m arms of Table 2). Tuned on Table 2 at 40 substeps:
+/// on C_RP 1e-5 gives 0.72 mm max tip error (1e-3: 1.97 mm); on C_PR 1e-5 gives 33 mm, 1e-3
+/// 39 mm (README).
+pub const DEFAULT_LAMBDA: f64 = 1e-5;
+/// The largest integration substep the default [`default_substeps`] allows \[s\]: 0.25 ms,
+/// 40 substeps on the 10 ms grids of Table 2. From the README's convergence study on C_PR:
+/// for the same forces, the tip at K and 2K substeps differs by 8.2, 1.8, 0.68 and 0.30 mm at
+/// K = 10, 20, 40, 80 (1 ms … 0.125 ms), and the forces solved at K = 40 replay at 80 within
+/// 1 mm.
+pub const MAX_SUBSTEP: f64 = 2.5e-4;
 
 /// The default generalized-α substeps per grid step Δt \[s\] of the horizon solver
 /// (`solver.horizon_substeps`): the larger of `automatic` (the forward simulator's choice
@@ -86,6 +93,13 @@ pub fn default_substeps(automatic: usize, dt: f64) -> usize {
     };
     automatic.max(fine)
 }
+
+/// Evaluations of the residual Jacobians R_Q, R_V per grid step in the linearization
+/// ([`linearize::grid_step_map`]'s `refresh` = ⌈substeps / this⌉): each is reused over its
+/// block of substeps, an approximation of relative size the state's change over the block
+/// (Δt/2 on the Table 2 grids) that leaves the Gauss–Newton iteration inexact but the cost
+/// exact; the linearization then costs about as much as a rollout.
+pub const LINEARIZATIONS_PER_STEP: usize = 10;
 
 /// Default iteration cap: 30.
 pub const DEFAULT_MAX_ITERATIONS: usize = 30;
@@ -115,6 +129,12 @@ pub enum Regularization {
 }
 
 impl Regularization {
+    /// The default reference (`solver.horizon_regularization` absent): [`Regularization::Smooth`]
+    /// — a penalty on the increments keeps the held forces from chattering at the grid
+    /// frequency, which excites link 2's high modes where the integration is least accurate
+    /// (on C_PR the rigid reference's solution replays 23 mm off at doubled substeps, the
+    /// smooth one's 0.56 mm).
+    pub const DEFAULT: Regularization = Regularization::Smooth;
     /// The names a scene may give `solver.horizon_regularization`.
     pub const NAMES: &'static [&'static str] = &["rigid", "smooth"];
     /// From the scene's `solver.horizon_regularization`.
@@ -136,7 +156,8 @@ pub struct Settings {
     pub steps: usize,
     /// IK branch.
     pub branch: Branch,
-    /// Generalized-α substeps per grid step.
+    /// Generalized-α substeps per grid step of the solver's own integration (the written
+    /// forces replay exactly with `flexlink simulate --substeps` equal to it).
     pub substeps: usize,
     /// ρ∞ of generalized-α.
     pub rho_inf: f64,
@@ -217,6 +238,8 @@ struct Problem<'a> {
     weights: [f64; 2],
     regularization: Regularization,
     substeps: usize,
+    /// Substeps per evaluation of the residual Jacobians in the linearization.
+    refresh: usize,
 }
 
 impl Problem<'_> {
@@ -328,6 +351,7 @@ impl Problem<'_> {
                 &run.calls[j],
                 &run.states[j],
                 &self.free_after(run.clamped[j]),
+                self.refresh,
             )?;
             let active = 2 * (j - 1);
             if active > 0 {
@@ -499,6 +523,7 @@ pub fn solve(
         weights: [lw / scale[0], lw / scale[1]],
         regularization: settings.regularization,
         substeps: settings.substeps.max(1),
+        refresh: settings.substeps.max(1).div_ceil(LINEARIZATIONS_PER_STEP),
     };
     let p = problem.unknowns();
     let mut stepper = GeneralizedAlpha::new(settings.rho_inf);
@@ -517,6 +542,7 @@ pub fn solve(
     out.costs.push(cost);
     let pen = problem.penalty_hessian();
     let mut mu = MU_INITIAL;
+    let mut nu = 2.0;
     let ntip = 2 * problem.measured.len();
     out.stop = Stop::IterationCap;
     'outer: while out.iterations < settings.max_iterations {
@@ -540,6 +566,10 @@ pub fn solve(
                 a[(i, i)] += mu * (nmat[(i, i)] + 1e-12 * dmax);
             }
             let step = a.cholesky().map(|c| c.solve(&(-&g)));
+            // The linear model's decrease −2gᵀδ − δᵀNδ, for the gain ratio.
+            let predicted = step
+                .as_ref()
+                .map_or(0.0, |d| -2.0 * g.dot(d) - d.dot(&(&nmat * d)));
             let accepted = step.and_then(|delta| {
                 let trial: Vec<[f64; 2]> = forces
                     .iter()
@@ -558,12 +588,19 @@ pub fn solve(
             match accepted {
                 Some((trial, tr, rt, ct)) => {
                     let rel = (cost - ct) / cost;
+                    let gain = if predicted > 0.0 {
+                        (cost - ct) / predicted
+                    } else {
+                        0.0
+                    };
                     forces = trial;
                     run = tr;
                     r = rt;
                     cost = ct;
                     out.costs.push(cost);
-                    mu = (mu / 3.0).max(MU_MIN);
+                    // Nielsen's update: shrink μ by up to 3 as the gain ratio nears 1.
+                    mu = (mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
+                    nu = 2.0;
                     progress(out.iterations, cost);
                     if rel < COST_TOLERANCE {
                         out.stop = Stop::Converged;
@@ -572,7 +609,8 @@ pub fn solve(
                     break;
                 }
                 None => {
-                    mu *= 4.0;
+                    mu *= nu;
+                    nu *= 2.0;
                     if mu > MU_MAX {
                         out.stop = Stop::Stalled;
                         progress(out.iterations, cost);

@@ -24,9 +24,9 @@
 //! | `solver.substeps` | 1 |
 //! | `solver.rho_inf` | 0.9 |
 //! | `solver.step4` | `"rigid-delta"` |
-//! | `solver.horizon_lambda` | λ = 1e-6 (`--solver horizon`: weight of the force penalty, relative to the reach and the RMS rigid force; see `crate::inverse::horizon`) |
-//! | `solver.horizon_regularization` | `"rigid"` (penalty on F − F^r; `"smooth"`: on F_j − F_{j−1}) |
-//! | `solver.horizon_substeps` | the larger of the automatic substeps and ⌈Δt / 0.5 ms⌉ (`--solver horizon`: the generalized-α substeps per grid step its forces are computed and self-checked with; replay them with `flexlink simulate --substeps K`) |
+//! | `solver.horizon_lambda` | λ = 1e-5 (`--solver horizon`: weight of the force penalty, relative to the reach and the RMS rigid force; see `crate::inverse::horizon`) |
+//! | `solver.horizon_regularization` | `"smooth"` (penalty on F_j − F_{j−1}; `"rigid"`: on F − F^r) |
+//! | `solver.horizon_substeps` | the larger of the automatic substeps and ⌈Δt / 0.25 ms⌉ (`--solver horizon`: the generalized-α substeps per grid step its forces are computed and self-checked with; replay them with `flexlink simulate --substeps K`) |
 //! | `solver.horizon_max_iterations` | 30 (Levenberg–Marquardt iterations of `--solver horizon`) |
 //! | `solver.pre_actuation` | 0 s (T_pre: forces act from −T_pre, rounded up to whole steps; `--solver horizon` only) |
 //! | `initial.qd` | [0, 0] |
@@ -257,7 +257,7 @@ pub struct Solver {
     /// iteration cap of a horizon inverse solver, 1 ≤ cap ≤ 10⁵; default none
     pub horizon_max_iterations: Option<usize>,
     /// reference of the horizon solver's force penalty, one of
-    /// [`Solver::HORIZON_REGULARIZATIONS`]; default none (the solver's default, `"rigid"`)
+    /// [`Solver::HORIZON_REGULARIZATIONS`]; default none (the solver's default, `"smooth"`)
     pub horizon_regularization: Option<String>,
     /// generalized-α substeps per grid step of the horizon solver's own integration,
     /// 1 ≤ substeps ≤ 10⁵; default none (the solver's default, see

@@ -19,9 +19,12 @@
 //!
 //! S·dQ̈_{n+1} = −(R_Q·P_Q + R_V·P_V)·dx_n + E·dF, S = M + γ′·R_V + β′·R_Q,
 //!
-//! with R_Q = ∂r/∂Q, R_V = ∂r/∂Q̇ by num-dual on [`Model::residual_into`], ∂r/∂Q̈ = M(Q) and
-//! E the joint rows (r = … − F). This gives the step's transition matrix A and input matrix B,
-//! dx_{n+1} = A·dx_n + B·dF.
+//! with R_Q = ∂r/∂Q, R_V = ∂r/∂Q̇ from [`Model::residual_jacobian`] (weights (1, 0, 0) and
+//! (0, 1, 0)), ∂r/∂Q̈ = M(Q) and E the joint rows (r = … − F). This gives the step's
+//! transition A and input B, dx_{n+1} = A·dx_n + B·dF. A grid step's map (Φ_j, B_j) of its K
+//! substeps is chained by applying these formulas to the 4u + 2 columns of \[Φ | B\]
+//! ([`grid_step_map`]), never forming a substep's 4u × 4u matrix; the residual Jacobians may be
+//! reused over a block of substeps (its `refresh`).
 //!
 //! # Hub events (P joint 2)
 //! A capture or release between two accepted steps (the recorded input differs from the last
@@ -164,67 +167,6 @@ fn force_columns(rhs: &mut DMatrix<f64>, free: &[usize], col0: usize) {
     }
 }
 
-/// (A, B) of one accepted generalized-α step, A: 4u×4u, B: 4u×2 (see the module docs).
-/// `None` if S is singular.
-pub fn step_map(
-    model: &Model,
-    coefficients: [f64; 4],
-    call: &Call,
-    space: &Space,
-) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
-    let [am, af, g, b] = coefficients;
-    let h = call.h;
-    let u = space.len();
-    let c = (1.0 - af) / (1.0 - am);
-    let (bp, gp) = (h * h * b * c, h * g * c);
-    let kq_acc = h * h * b * af / (1.0 - am);
-    let kv_acc = h * g * af / (1.0 - am);
-    let kq_a = h * h * (0.5 - b) - h * h * b * am / (1.0 - am);
-    let kv_a = h * (1.0 - g) - h * g * am / (1.0 - am);
-    let free = &call.free;
-    let (m, rq, rv) = derivatives(model, &call.output, free);
-    let s = &m + &rv * gp + &rq * bp;
-    let nf = free.len();
-    let mut rhs = DMatrix::zeros(nf, 4 * u + 2);
-    for (cj, &j) in free.iter().enumerate() {
-        let pj = space.pos[j]?;
-        for r in 0..nf {
-            let (x, y) = (rq[(r, cj)], rv[(r, cj)]);
-            rhs[(r, pj)] = -x;
-            rhs[(r, u + pj)] = -(h * x + y);
-            rhs[(r, 2 * u + pj)] = -(kq_acc * x + kv_acc * y);
-            rhs[(r, 3 * u + pj)] = -(kq_a * x + kv_a * y);
-        }
-    }
-    force_columns(&mut rhs, free, 4 * u);
-    let gm = s.lu().solve(&rhs)?;
-    let mut a = DMatrix::zeros(4 * u, 4 * u);
-    let mut bm = DMatrix::zeros(4 * u, 2);
-    for (ri, &i) in free.iter().enumerate() {
-        let pi = space.pos[i]?;
-        let rows = [pi, u + pi, 2 * u + pi, 3 * u + pi];
-        let scale = [bp, gp, 1.0, c];
-        for (row, sc) in rows.into_iter().zip(scale) {
-            for col in 0..4 * u {
-                a[(row, col)] = sc * gm[(ri, col)];
-            }
-            for k in 0..2 {
-                bm[(row, k)] = sc * gm[(ri, 4 * u + k)];
-            }
-        }
-        a[(pi, pi)] += 1.0;
-        a[(pi, u + pi)] += h;
-        a[(pi, 2 * u + pi)] += kq_acc;
-        a[(pi, 3 * u + pi)] += kq_a;
-        a[(u + pi, u + pi)] += 1.0;
-        a[(u + pi, 2 * u + pi)] += kv_acc;
-        a[(u + pi, 3 * u + pi)] += kv_a;
-        a[(3 * u + pi, 2 * u + pi)] += af / (1.0 - am);
-        a[(3 * u + pi, 3 * u + pi)] -= am / (1.0 - am);
-    }
-    Some((a, bm))
-}
-
 /// (A, B) of a hub event: the restart at the post-event state `post` with free set `free`
 /// (see the module docs; the event time's sensitivity is neglected).
 pub fn event_map(
@@ -314,6 +256,32 @@ pub fn tip_jacobian(model: &Model, q: &[f64], space: &Space) -> DMatrix<f64> {
 /// about ε^(1/3) for a term quadratic in the slopes (error ~1e-12 relative).
 pub const TIP_FD_STEP: f64 = 1e-6;
 
+/// The derivatives one or more substeps are linearized with: R_Q, R_V on the free set at one
+/// state, and the LU factors of S = M + γ′·R_V + β′·R_Q for the step h.
+struct Linearization {
+    free: Vec<usize>,
+    h: f64,
+    rq: DMatrix<f64>,
+    rv: DMatrix<f64>,
+    s: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+}
+
+impl Linearization {
+    fn at(model: &Model, coefficients: [f64; 4], st: &State, free: &[usize], h: f64) -> Self {
+        let [am, af, g, b] = coefficients;
+        let c = (1.0 - af) / (1.0 - am);
+        let (m, rq, rv) = derivatives(model, st, free);
+        let s = (&m + &rv * (h * g * c) + &rq * (h * h * b * c)).lu();
+        Linearization {
+            free: free.to_vec(),
+            h,
+            rq,
+            rv,
+            s,
+        }
+    }
+}
+
 /// Applies one accepted generalized-α step's linearization to the columns of
 /// X = \[A_g | B_g\] (4u × (4u + 2), the grid step's map so far; the last two columns carry
 /// the held force's input, which enters every substep through E), without forming the step's
@@ -323,17 +291,16 @@ pub const TIP_FD_STEP: f64 = 1e-6;
 /// Z = S⁻¹·(E − R_Q·P_Q·X − R_V·P_V·X), X′_Q = P_Q·X + β′·Z, X′_V = P_V·X + γ′·Z, X′_Q̈ = Z,
 /// X′_a = c·Z + (α_f·X_Q̈ − α_m·X_a)/(1 − α_m),
 ///
-/// and zero on the coordinates the step holds fixed. Cost O(u²·(4u + 2)) besides the two
-/// residual Jacobians. `None` if S is singular.
-pub fn apply_step(
-    model: &Model,
+/// and zero on the coordinates the step holds fixed. Cost O(u²·(4u + 2)). `None` if S is
+/// singular.
+fn apply_step(
     coefficients: [f64; 4],
-    call: &Call,
+    lin: &Linearization,
     space: &Space,
     x: &mut DMatrix<f64>,
 ) -> Option<()> {
     let [am, af, g, b] = coefficients;
-    let h = call.h;
+    let h = lin.h;
     let u = space.len();
     let cols = x.ncols();
     let c = (1.0 - af) / (1.0 - am);
@@ -342,10 +309,8 @@ pub fn apply_step(
     let kv_acc = h * g * af / (1.0 - am);
     let kq_a = h * h * (0.5 - b) - h * h * b * am / (1.0 - am);
     let kv_a = h * (1.0 - g) - h * g * am / (1.0 - am);
-    let free = &call.free;
+    let free = &lin.free;
     let nf = free.len();
-    let (m, rq, rv) = derivatives(model, &call.output, free);
-    let s = &m + &rv * gp + &rq * bp;
     let pos: Vec<usize> = free
         .iter()
         .map(|&i| space.pos[i])
@@ -368,13 +333,13 @@ pub fn apply_step(
             xal[(r, col)] = al0;
         }
     }
-    let mut y = -(&rq * &pq) - &rv * &pv;
+    let mut y = -(&lin.rq * &pq) - &lin.rv * &pv;
     for k in 0..2 {
         if let Some(r) = free.iter().position(|&i| i == k) {
             y[(r, cols - 2 + k)] += 1.0;
         }
     }
-    let z = s.lu().solve(&y)?;
+    let z = lin.s.solve(&y)?;
     x.fill(0.0);
     for (r, &p) in pos.iter().enumerate() {
         for col in 0..cols {
@@ -393,6 +358,13 @@ pub fn apply_step(
 /// start), with an event map wherever a recorded input differs from the state reached before
 /// it, and at the end if `end` differs from the last output (`end_free`: the free set after
 /// it). `None` if a step's matrix is singular.
+///
+/// `refresh` ≥ 1: the residual Jacobians R_Q, R_V (and M) are evaluated afresh every
+/// `refresh` substeps, at the end state of the middle substep of each block, and reused
+/// within it (also whenever the free set and h stay the same). `refresh = 1` is the exact
+/// linearization of the simulator's step; a larger one an approximation whose relative
+/// error is of the order of the state's change over the block (the Gauss–Newton iteration
+/// then becomes an inexact Newton; the cost is always the real simulator's).
 pub fn grid_step_map(
     model: &Model,
     coefficients: [f64; 4],
@@ -401,7 +373,9 @@ pub fn grid_step_map(
     calls: &[Call],
     end: &State,
     end_free: &[usize],
+    refresh: usize,
 ) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    let refresh = refresh.max(1);
     let d = space.dim();
     let mut x = DMatrix::<f64>::zeros(d, d + 2);
     x.view_mut((0, 0), (d, d)).fill_with_identity();
@@ -412,12 +386,30 @@ pub fn grid_step_map(
         *x = y;
     };
     let mut current = x0;
-    for call in calls {
+    let mut lin: Option<Linearization> = None;
+    for (k, call) in calls.iter().enumerate() {
         if call.input != *current {
             let (a, b) = event_map(model, &call.input, &call.free, space)?;
             event(&mut x, &a, &b);
         }
-        apply_step(model, coefficients, call, space, &mut x)?;
+        let stale = lin
+            .as_ref()
+            .is_none_or(|l| k % refresh == 0 || l.free != call.free || l.h != call.h);
+        if stale {
+            let at = if refresh == 1 {
+                &call.output
+            } else {
+                &calls[(k + refresh / 2).min(calls.len() - 1)].output
+            };
+            lin = Some(Linearization::at(
+                model,
+                coefficients,
+                at,
+                &call.free,
+                call.h,
+            ));
+        }
+        apply_step(coefficients, lin.as_ref()?, space, &mut x)?;
         current = &call.output;
     }
     if *end != *current {
