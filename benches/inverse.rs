@@ -38,12 +38,12 @@ fn inverse(c: &mut Criterion) {
     });
 }
 
-/// The whole-horizon inverse on C_PR at its own settings (m = 400, T = 4 s, λ and the
-/// iteration cap at their defaults, the automatic 2 substeps): one complete solve, with the
-/// refined-replay self-check.
+/// The whole-horizon inverse on C_PR at its own settings (m = 400, T = 4 s; λ, the reference,
+/// the iteration cap and the horizon substeps at their defaults — 40 substeps, the coarse
+/// phase at 10): one complete solve, with the refined-replay self-check (80 substeps).
 fn horizon(c: &mut Criterion) {
     use flexlink::inverse::horizon::{
-        DEFAULT_LAMBDA, DEFAULT_MAX_ITERATIONS, Regularization, Settings, solve,
+        DEFAULT_LAMBDA, DEFAULT_MAX_ITERATIONS, Regularization, Settings, default_substeps, solve,
     };
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/cpr.toml");
     let s = Scene::from_file(&p).unwrap();
@@ -61,10 +61,13 @@ fn horizon(c: &mut Criterion) {
         duration: sv.duration,
         steps: sv.steps,
         branch: s.joints.branch,
-        substeps: auto_substeps(&m, q0, sv.duration / sv.steps as f64),
+        substeps: default_substeps(
+            auto_substeps(&m, q0, sv.duration / sv.steps as f64),
+            sv.duration / sv.steps as f64,
+        ),
         rho_inf: sv.rho_inf,
         lambda: DEFAULT_LAMBDA,
-        regularization: Regularization::Rigid,
+        regularization: Regularization::DEFAULT,
         pre_actuation: 0.0,
         max_iterations: DEFAULT_MAX_ITERATIONS,
     };

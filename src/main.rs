@@ -463,9 +463,11 @@ fn horizon(
         }
     };
     let mut extra = format!(
-        ", solver horizon: {} ({} iterations, {} runs), forces computed with {substeps} substeps per grid step (replay: flexlink simulate SCENE --forces OUT.csv --substeps {substeps}), cost {:e} -> {:e} m^2, max tip error after 0.5 s {:e} m, max |w_tip| {:e} m, refined replay difference (substeps x{}) {}",
+        ", solver horizon: {} ({} iterations, {} of them in the coarse phase at {} substeps, {} runs), forces computed with {substeps} substeps per grid step (replay: flexlink simulate SCENE --forces OUT.csv --substeps {substeps}), cost {:e} -> {:e} m^2, max tip error after 0.5 s {:e} m, max |w_tip| {:e} m, refined replay difference (substeps x{}) {}",
         h.stop.name(),
         h.iterations,
+        h.coarse_iterations,
+        substeps.div_ceil(horizon::COARSEN),
         h.rollouts,
         h.costs.first().copied().unwrap_or(f64::NAN),
         h.costs.last().copied().unwrap_or(f64::NAN),

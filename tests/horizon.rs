@@ -409,6 +409,26 @@ fn cost_decreases_monotonically() {
         "{:?}",
         h.costs
     );
+    assert_eq!(h.coarse_iterations, 0);
+    // At 8 substeps the coarse phase (2 substeps) runs first; the final phase's accepted costs
+    // again decrease strictly, and the self-check (16 substeps) is reported.
+    let h = solve(
+        &m,
+        s.trajectory.as_ref().unwrap(),
+        Settings {
+            substeps: 8,
+            max_iterations: 4,
+            ..settings
+        },
+        &mut |_, _| {},
+    );
+    assert!(h.inverse.failure.is_none());
+    assert!(h.coarse_iterations >= 1 && h.iterations > h.coarse_iterations);
+    for w in h.costs.windows(2) {
+        assert!(w[1] < w[0], "cost rose: {:?}", h.costs);
+    }
+    let d = h.refined_difference.expect("self-check");
+    assert!(d.is_finite() && d < 0.01, "self-check {d} m");
 }
 
 /// Pre-actuation (0.2 s before t = 0): 20 extra held forces written by `--pre` at

@@ -49,6 +49,11 @@
 //! accuracy of the Jacobian: stalled), or at the iteration cap (`solver.horizon_max_iterations`,
 //! default [`DEFAULT_MAX_ITERATIONS`]); each iteration is one Jacobian.
 //!
+//! Two phases when the substeps K ≥ 2·[`COARSEN`]: Levenberg–Marquardt first runs on the same
+//! problem integrated with ⌈K/[`COARSEN`]⌉ substeps (iterations about four times cheaper; it
+//! ends at a relative decrease below [`COARSE_TOLERANCE`], when stalled, or at the cap), then
+//! from its forces at the full K (the stopping rule above). The cap applies to each phase.
+//!
 //! # Self-check
 //! The forces found are replayed with [`REFINE`]× the substeps; the largest tip difference from
 //! the solver's own run is [`HorizonOutcome::refined_difference`], so that a solution that lives
@@ -101,7 +106,15 @@ pub fn default_substeps(automatic: usize, dt: f64) -> usize {
 /// exact; the linearization then costs about as much as a rollout.
 pub const LINEARIZATIONS_PER_STEP: usize = 10;
 
-/// Default iteration cap: 30.
+/// The coarse phase integrates with ⌈K / this⌉ substeps (K the solver's, when K ≥ 2·this):
+/// 4, four times cheaper iterations that do most of the descent.
+pub const COARSEN: usize = 4;
+/// The coarse phase ends when an accepted step lowers its cost by less than this (1e-4
+/// relative); the final phase at the full substeps then corrects the forces for the finer
+/// integration.
+pub const COARSE_TOLERANCE: f64 = 1e-4;
+
+/// Default iteration cap (per phase): 30.
 pub const DEFAULT_MAX_ITERATIONS: usize = 30;
 /// An accepted step that lowers the cost by less than this fraction (1e-6: the tip errors then
 /// change by less than 5e-7 of themselves) ends the iteration as converged.
@@ -202,9 +215,12 @@ pub struct HorizonOutcome {
     /// Rows t_0 … t_m (`iterations`: the LM iterations, 0 on row 0; `integrations`: the
     /// forward integrations of that grid step).
     pub inverse: InverseOutcome,
-    /// Levenberg–Marquardt iterations (Jacobians formed).
+    /// Levenberg–Marquardt iterations (Jacobians formed), both phases.
     pub iterations: usize,
-    /// The accepted costs, the first at the rigid forces \[m²\].
+    /// Of those, the iterations of the coarse phase (see the module docs).
+    pub coarse_iterations: usize,
+    /// The accepted costs of the final phase at the solver's substeps, the first at the forces
+    /// it starts from (the coarse phase's, or the reference forces without one) \[m²\].
     pub costs: Vec<f64>,
     /// Why it stopped.
     pub stop: Stop,
@@ -439,6 +455,7 @@ pub fn solve(
             failure: None,
         },
         iterations: 0,
+        coarse_iterations: 0,
         costs: vec![],
         stop: Stop::Failed,
         pre: vec![],
@@ -513,7 +530,7 @@ pub fn solve(
     ];
     let reach = model.geometry.l1 + model.geometry.l2;
     let lw = settings.lambda.sqrt() * reach;
-    let problem = Problem {
+    let mut problem = Problem {
         model,
         start,
         start_force,
@@ -529,92 +546,131 @@ pub fn solve(
     let mut stepper = GeneralizedAlpha::new(settings.rho_inf);
     let coefficients = stepper.coefficients();
     let mut forces = reference;
-    let (mut run, failure) = problem.rollout(&mut stepper, &forces, problem.substeps, true);
-    out.rollouts += 1;
-    if let Some(e) = failure {
-        out.inverse.failure = Some(e.into());
-        out.inverse.forward_integrations = run.states.len().saturating_sub(1);
-        out.inverse.rows = rows_of(model, trajectory, &rows, &run, &forces, n_pre, 0, 1);
-        return out;
-    }
-    let mut r = problem.residual(&run, &forces);
-    let mut cost = norm2(&r);
-    out.costs.push(cost);
     let pen = problem.penalty_hessian();
-    let mut mu = MU_INITIAL;
-    let mut nu = 2.0;
     let ntip = 2 * problem.measured.len();
-    out.stop = Stop::IterationCap;
-    'outer: while out.iterations < settings.max_iterations {
-        let Some(jac) = problem.jacobian(&run, coefficients) else {
-            out.stop = Stop::Stalled;
-            break;
+    let fine_k = problem.substeps;
+    let phases = if fine_k >= 2 * COARSEN {
+        vec![fine_k.div_ceil(COARSEN), fine_k]
+    } else {
+        vec![fine_k]
+    };
+    let mut run = Run {
+        states: vec![],
+        calls: vec![],
+        clamped: vec![],
+    };
+    for (phase, &k) in phases.iter().enumerate() {
+        let last = phase + 1 == phases.len();
+        problem.substeps = k;
+        problem.refresh = k.div_ceil(LINEARIZATIONS_PER_STEP);
+        let tolerance = if last {
+            COST_TOLERANCE
+        } else {
+            COARSE_TOLERANCE
         };
-        out.iterations += 1;
-        // Normal equations: N = JᵀJ + WᵀW, g = −Jᵀe + Wᵀρ.
-        let jt = jac.transpose();
-        let nmat = &jt * &jac + &pen;
-        let e = nalgebra::DVector::from_column_slice(&r[..ntip]);
-        let mut g = -(jac.tr_mul(&e));
-        for (gi, wi) in g.iter_mut().zip(problem.penalty_gradient(&r[ntip..])) {
-            *gi += wi;
+        let (first, failure) = problem.rollout(&mut stepper, &forces, k, true);
+        run = first;
+        out.rollouts += 1;
+        if let Some(e) = failure {
+            out.stop = Stop::Failed;
+            out.inverse.failure = Some(e.into());
+            out.inverse.forward_integrations = out.rollouts * p;
+            out.inverse.rows = rows_of(
+                model,
+                trajectory,
+                &rows,
+                &run,
+                &forces,
+                n_pre,
+                out.iterations,
+                out.rollouts,
+            );
+            return out;
         }
-        let dmax = nmat.diagonal().max().max(f64::MIN_POSITIVE);
-        loop {
-            let mut a = nmat.clone();
-            for i in 0..2 * p {
-                a[(i, i)] += mu * (nmat[(i, i)] + 1e-12 * dmax);
+        let mut r = problem.residual(&run, &forces);
+        let mut cost = norm2(&r);
+        out.costs.clear();
+        out.costs.push(cost);
+        let mut mu = MU_INITIAL;
+        let mut nu = 2.0;
+        let mut it = 0;
+        out.stop = Stop::IterationCap;
+        'outer: while it < settings.max_iterations {
+            let Some(jac) = problem.jacobian(&run, coefficients) else {
+                out.stop = Stop::Stalled;
+                break;
+            };
+            it += 1;
+            out.iterations += 1;
+            if !last {
+                out.coarse_iterations += 1;
             }
-            let step = a.cholesky().map(|c| c.solve(&(-&g)));
-            // The linear model's decrease −2gᵀδ − δᵀNδ, for the gain ratio.
-            let predicted = step
-                .as_ref()
-                .map_or(0.0, |d| -2.0 * g.dot(d) - d.dot(&(&nmat * d)));
-            let accepted = step.and_then(|delta| {
-                let trial: Vec<[f64; 2]> = forces
-                    .iter()
-                    .enumerate()
-                    .map(|(j, f)| [f[0] + delta[2 * j], f[1] + delta[2 * j + 1]])
-                    .collect();
-                let (tr, fail) = problem.rollout(&mut stepper, &trial, problem.substeps, true);
-                out.rollouts += 1;
-                if fail.is_some() {
-                    return None;
+            // Normal equations: N = JᵀJ + WᵀW, g = −Jᵀe + Wᵀρ.
+            let jt = jac.transpose();
+            let nmat = &jt * &jac + &pen;
+            let e = nalgebra::DVector::from_column_slice(&r[..ntip]);
+            let mut g = -(jac.tr_mul(&e));
+            for (gi, wi) in g.iter_mut().zip(problem.penalty_gradient(&r[ntip..])) {
+                *gi += wi;
+            }
+            let dmax = nmat.diagonal().max().max(f64::MIN_POSITIVE);
+            loop {
+                let mut a = nmat.clone();
+                for i in 0..2 * p {
+                    a[(i, i)] += mu * (nmat[(i, i)] + 1e-12 * dmax);
                 }
-                let rt = problem.residual(&tr, &trial);
-                let ct = norm2(&rt);
-                (ct.is_finite() && ct < cost).then_some((trial, tr, rt, ct))
-            });
-            match accepted {
-                Some((trial, tr, rt, ct)) => {
-                    let rel = (cost - ct) / cost;
-                    let gain = if predicted > 0.0 {
-                        (cost - ct) / predicted
-                    } else {
-                        0.0
-                    };
-                    forces = trial;
-                    run = tr;
-                    r = rt;
-                    cost = ct;
-                    out.costs.push(cost);
-                    // Nielsen's update: shrink μ by up to 3 as the gain ratio nears 1.
-                    mu = (mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
-                    nu = 2.0;
-                    progress(out.iterations, cost);
-                    if rel < COST_TOLERANCE {
-                        out.stop = Stop::Converged;
-                        break 'outer;
+                let step = a.cholesky().map(|c| c.solve(&(-&g)));
+                // The linear model's decrease −2gᵀδ − δᵀNδ, for the gain ratio.
+                let predicted = step
+                    .as_ref()
+                    .map_or(0.0, |d| -2.0 * g.dot(d) - d.dot(&(&nmat * d)));
+                let accepted = step.and_then(|delta| {
+                    let trial: Vec<[f64; 2]> = forces
+                        .iter()
+                        .enumerate()
+                        .map(|(j, f)| [f[0] + delta[2 * j], f[1] + delta[2 * j + 1]])
+                        .collect();
+                    let (tr, fail) = problem.rollout(&mut stepper, &trial, k, true);
+                    out.rollouts += 1;
+                    if fail.is_some() {
+                        return None;
                     }
-                    break;
-                }
-                None => {
-                    mu *= nu;
-                    nu *= 2.0;
-                    if mu > MU_MAX {
-                        out.stop = Stop::Stalled;
+                    let rt = problem.residual(&tr, &trial);
+                    let ct = norm2(&rt);
+                    (ct.is_finite() && ct < cost).then_some((trial, tr, rt, ct))
+                });
+                match accepted {
+                    Some((trial, tr, rt, ct)) => {
+                        let rel = (cost - ct) / cost;
+                        let gain = if predicted > 0.0 {
+                            (cost - ct) / predicted
+                        } else {
+                            0.0
+                        };
+                        forces = trial;
+                        run = tr;
+                        r = rt;
+                        cost = ct;
+                        out.costs.push(cost);
+                        // Nielsen's update: shrink μ by up to 3 as the gain ratio nears 1.
+                        mu =
+                            (mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
+                        nu = 2.0;
                         progress(out.iterations, cost);
-                        break 'outer;
+                        if rel < tolerance {
+                            out.stop = Stop::Converged;
+                            break 'outer;
+                        }
+                        break;
+                    }
+                    None => {
+                        mu *= nu;
+                        nu *= 2.0;
+                        if mu > MU_MAX {
+                            out.stop = Stop::Stalled;
+                            progress(out.iterations, cost);
+                            break 'outer;
+                        }
                     }
                 }
             }
@@ -622,7 +678,7 @@ pub fn solve(
     }
     // Self-check: the same forces with the substeps refined.
     let mut fine = GeneralizedAlpha::new(settings.rho_inf);
-    let (refined, fail) = problem.rollout(&mut fine, &forces, problem.substeps * REFINE, false);
+    let (refined, fail) = problem.rollout(&mut fine, &forces, fine_k * REFINE, false);
     out.rollouts += 1;
     if fail.is_none() {
         out.refined_difference = Some(

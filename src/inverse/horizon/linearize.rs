@@ -354,7 +354,7 @@ fn apply_step(
 }
 
 /// The linearized map (A, B) of one grid step under a held force: the recorded steps `calls`
-/// from `x0` to `end` chained ([`apply_step`] on \[A | B\], the identity and zero at the
+/// from `x0` to `end` chained (the formulas of `apply_step` on \[A | B\], the identity and zero at the
 /// start), with an event map wherever a recorded input differs from the state reached before
 /// it, and at the end if `end` differs from the last output (`end_free`: the free set after
 /// it). `None` if a step's matrix is singular.
@@ -365,6 +365,7 @@ fn apply_step(
 /// linearization of the simulator's step; a larger one an approximation whose relative
 /// error is of the order of the state's change over the block (the Gauss–Newton iteration
 /// then becomes an inexact Newton; the cost is always the real simulator's).
+#[allow(clippy::too_many_arguments)]
 pub fn grid_step_map(
     model: &Model,
     coefficients: [f64; 4],
