@@ -256,29 +256,38 @@ pub fn tip_jacobian(model: &Model, q: &[f64], space: &Space) -> DMatrix<f64> {
 /// about ε^(1/3) for a term quadratic in the slopes (error ~1e-12 relative).
 pub const TIP_FD_STEP: f64 = 1e-6;
 
-/// The derivatives one or more substeps are linearized with: R_Q, R_V on the free set at one
-/// state, and the LU factors of S = M + γ′·R_V + β′·R_Q for the step h.
+/// The derivatives one or more substeps are linearized with, on the free set at one state:
+/// G_Q = S⁻¹·R_Q, G_V = S⁻¹·R_V and G_E = S⁻¹·E for S = M + γ′·R_V + β′·R_Q at the step h
+/// (so that a substep costs two small products and no triangular solves).
 struct Linearization {
     free: Vec<usize>,
     h: f64,
-    rq: DMatrix<f64>,
-    rv: DMatrix<f64>,
-    s: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    gq: DMatrix<f64>,
+    gv: DMatrix<f64>,
+    ge: DMatrix<f64>,
 }
 
 impl Linearization {
-    fn at(model: &Model, coefficients: [f64; 4], st: &State, free: &[usize], h: f64) -> Self {
+    fn at(
+        model: &Model,
+        coefficients: [f64; 4],
+        st: &State,
+        free: &[usize],
+        h: f64,
+    ) -> Option<Self> {
         let [am, af, g, b] = coefficients;
         let c = (1.0 - af) / (1.0 - am);
         let (m, rq, rv) = derivatives(model, st, free);
         let s = (&m + &rv * (h * g * c) + &rq * (h * h * b * c)).lu();
-        Linearization {
+        let mut e = DMatrix::zeros(free.len(), 2);
+        force_columns(&mut e, free, 0);
+        Some(Linearization {
             free: free.to_vec(),
             h,
-            rq,
-            rv,
-            s,
-        }
+            gq: s.solve(&rq)?,
+            gv: s.solve(&rv)?,
+            ge: s.solve(&e)?,
+        })
     }
 }
 
@@ -288,7 +297,7 @@ impl Linearization {
 /// own 4u × 4u matrix: with the predictors P_Q·X = X_Q + h·X_V + k_qa·X_Q̈ + k_qα·X_a and
 /// P_V·X = X_V + k_va·X_Q̈ + k_vα·X_a on the free rows,
 ///
-/// Z = S⁻¹·(E − R_Q·P_Q·X − R_V·P_V·X), X′_Q = P_Q·X + β′·Z, X′_V = P_V·X + γ′·Z, X′_Q̈ = Z,
+/// Z = G_E − G_Q·P_Q·X − G_V·P_V·X (= S⁻¹·(E − R_Q·P_Q·X − R_V·P_V·X)), X′_Q = P_Q·X + β′·Z, X′_V = P_V·X + γ′·Z, X′_Q̈ = Z,
 /// X′_a = c·Z + (α_f·X_Q̈ − α_m·X_a)/(1 − α_m),
 ///
 /// and zero on the coordinates the step holds fixed. Cost O(u²·(4u + 2)). `None` if S is
@@ -333,13 +342,9 @@ fn apply_step(
             xal[(r, col)] = al0;
         }
     }
-    let mut y = -(&lin.rq * &pq) - &lin.rv * &pv;
-    for k in 0..2 {
-        if let Some(r) = free.iter().position(|&i| i == k) {
-            y[(r, cols - 2 + k)] += 1.0;
-        }
-    }
-    let z = lin.s.solve(&y)?;
+    let mut z = -(&lin.gq * &pq) - &lin.gv * &pv;
+    let mut zb = z.columns_mut(cols - 2, 2);
+    zb += &lin.ge;
     x.fill(0.0);
     for (r, &p) in pos.iter().enumerate() {
         for col in 0..cols {
@@ -408,7 +413,7 @@ pub fn grid_step_map(
                 at,
                 &call.free,
                 call.h,
-            ));
+            )?);
         }
         apply_step(coefficients, lin.as_ref()?, space, &mut x)?;
         current = &call.output;
