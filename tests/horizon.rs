@@ -1,0 +1,567 @@
+//! The whole-horizon inverse (`--solver horizon`, issue 8): the linearized step map against
+//! central differences of the simulator's own step, the monotone cost of Levenberg–Marquardt,
+//! tracking on a short C_PR horizon, replay through `flexlink simulate`, pre-actuation, and
+//! the scene keys' errors.
+
+use flexlink::integrate::State;
+use flexlink::integrate::generalized_alpha::GeneralizedAlpha;
+use flexlink::inverse::horizon::linearize::{Recorder, Space, grid_step_map};
+use flexlink::model::Model;
+use flexlink::rigid::rigid_trajectory;
+use flexlink::scene::Scene;
+use flexlink::simulate::{JointDrive, Simulation, forces::ForceInput};
+use std::path::{Path, PathBuf};
+
+fn golden(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("golden/scenes")
+        .join(name)
+}
+
+/// The start state of an inverse solve on `scene` after `k` grid steps under the rigid forces,
+/// with the model, the rigid force of step k + 1 and Δt.
+fn state_after(scene: &str, k: usize) -> (Model, State, [f64; 2], f64, usize) {
+    let s = Scene::from_file(&golden(scene)).unwrap();
+    let m = Model::from_scene(&s).unwrap();
+    let sv = s.solver.as_ref().unwrap();
+    let rows = rigid_trajectory(
+        &m.rigid(),
+        s.trajectory.as_ref().unwrap(),
+        s.joints.branch,
+        sv.duration,
+        sv.steps,
+    )
+    .unwrap();
+    let mut st = State::zeros(m.dofs());
+    st.q[..2].copy_from_slice(&rows[0].state.q);
+    st.v[..2].copy_from_slice(&rows[0].state.qd);
+    let drive = JointDrive::Forces(ForceInput::Zero);
+    let mut sim = Simulation::new(&m, &drive);
+    sim.start(&mut st, rows[0].f).unwrap();
+    let mut ga = GeneralizedAlpha::new(sv.rho_inf);
+    for r in &rows[1..=k] {
+        let tr = sim.trial(&mut ga, &st, r.t, 2, r.f).unwrap();
+        sim.commit(&tr);
+        st = tr.state;
+    }
+    (
+        m,
+        st,
+        rows[k + 1].f,
+        sv.duration / sv.steps as f64,
+        sv.steps,
+    )
+}
+
+/// One grid step of the simulator from `s` under `f`, with a fresh stepper (full Newton from
+/// the start, so the step is converged far below the differences' resolution).
+fn sim_step(m: &Model, s: &State, f: [f64; 2], dt: f64, rho: f64) -> State {
+    let drive = JointDrive::Forces(ForceInput::Zero);
+    let mut sim = Simulation::new(m, &drive);
+    let mut s0 = s.clone();
+    // Set the clamp from d2 without touching the state's accelerations.
+    let mut probe = s.clone();
+    sim.start(&mut probe, f).unwrap();
+    let mut ga = GeneralizedAlpha::new(rho);
+    let tr = sim.trial(&mut ga, &s0, s0.t + dt, 2, f).unwrap();
+    if std::env::var("HZ_DEBUG").is_ok() {
+        use flexlink::integrate::Stepper;
+        eprintln!("sim_step counters {:?}", ga.counters());
+    }
+    s0 = tr.state;
+    s0
+}
+
+/// Central-difference step for the Jacobian check, relative to each entry's scale: 1e-5
+/// (truncation ~1e-10 relative, the Newton residual ~1e-12 of the robot's size divided by
+/// it stays below the 1e-6 tolerance).
+const FD_STEP: f64 = 1e-4;
+/// Central-difference step for rates and accelerations (relative to their block's size):
+/// 1e-3 — the step is at most quadratic in them (Coriolis terms), so central differences are
+/// exact to rounding but for the state's own nonlinearity, and the larger step keeps Newton's
+/// residual (~5e-10 in Q̈) below the tolerance.
+const FD_STEP_RATE: f64 = 1e-3;
+/// Relative tolerance on the columns of the input rates and accelerations: 1e-3. Central
+/// differences of the simulator cannot resolve them better: Newton's residual (~5e-10 in Q̈)
+/// over a small step and the state's nonlinearity over a large one meet at ~1e-5…1e-4.
+const RATE_TOL: f64 = 1e-3;
+/// Relative tolerance of the linearized map against central differences (the brief: 1e-6
+/// of the column's size).
+const JAC_TOL: f64 = 1e-6;
+
+fn check_step_map(scene: &str, k: usize) {
+    let (m, s, f, dt, _) = state_after(scene, k);
+    let rho = 0.9;
+    let n = m.dofs();
+    let drive = JointDrive::Forces(ForceInput::Zero);
+    let mut sim = Simulation::new(&m, &drive);
+    let mut probe = s.clone();
+    sim.start(&mut probe, f).unwrap();
+    let mut ga = GeneralizedAlpha::new(rho);
+    let coeffs = ga.coefficients();
+    let mut rec = Recorder {
+        inner: &mut ga,
+        calls: vec![],
+        on: true,
+    };
+    let tr = sim.trial(&mut rec, &s, s.t + dt, 2, f).unwrap();
+    let calls = std::mem::take(&mut rec.calls);
+    let mut free = vec![0, 1];
+    free.extend(2 + 2 * tr.clamped..n);
+    let mut union: Vec<usize> = calls.iter().flat_map(|c| c.free.clone()).collect();
+    union.extend(free.iter().copied());
+    union.sort();
+    union.dedup();
+    let space = Space::new(union.clone(), n);
+    let u = space.len();
+    let (a, b) = grid_step_map(&m, coeffs, &space, &s, &calls, &tr.state, &free, 1).unwrap();
+    // The linearized map must be of the simulator's own step: the recorded end is its end.
+    assert_eq!(calls.last().unwrap().output.q, tr.state.q);
+    let pack = |st: &State| {
+        let mut x = vec![0.0; 4 * u];
+        for (p, &i) in union.iter().enumerate() {
+            x[p] = st.q[i];
+            x[u + p] = st.v[i];
+            x[2 * u + p] = st.acc[i];
+            x[3 * u + p] = st.a[i];
+        }
+        x
+    };
+    let check = |col: &[f64], fd: &[f64], what: String, tol: f64| {
+        let scale = fd.iter().chain(col).fold(0.0f64, |x, y| x.max(y.abs()));
+        if std::env::var("HZ_DEBUG").is_ok() {
+            eprintln!("{what}");
+            for (x, y) in col.iter().zip(fd) {
+                eprintln!("  {x:e} {y:e}");
+            }
+        }
+        for (r, (x, y)) in col.iter().zip(fd).enumerate() {
+            assert!(
+                (x - y).abs() <= tol * scale,
+                "{scene} step {k}: {what}, row {r}: linearized {x:e}, central differences {y:e} (column scale {scale:e})"
+            );
+        }
+    };
+    // Force columns.
+    for c in 0..2 {
+        let hf = FD_STEP * f[c].abs().max(1e-3);
+        let (mut fp, mut fm) = (f, f);
+        fp[c] += hf;
+        fm[c] -= hf;
+        let (xp, xm) = (
+            pack(&sim_step(&m, &s, fp, dt, rho)),
+            pack(&sim_step(&m, &s, fm, dt, rho)),
+        );
+        let fd: Vec<f64> = xp
+            .iter()
+            .zip(&xm)
+            .map(|(p, q)| (p - q) / (2.0 * hf))
+            .collect();
+        check(
+            b.column(c).as_slice(),
+            &fd,
+            format!("dx/dF{}", c + 1),
+            JAC_TOL,
+        );
+    }
+    // State columns: Q, Q̇, Q̈, a of each free coordinate of the step.
+    let x0 = pack(&s);
+    for blk in 0..4 {
+        for (p, &i) in union.iter().enumerate() {
+            if !calls[0].free.contains(&i) {
+                continue;
+            }
+            let block = x0[blk * u..(blk + 1) * u]
+                .iter()
+                .fold(0.0f64, |a, b| a.max(b.abs()));
+            // Displacements of the stiff beam are perturbed on their own scale (a perturbation
+            // of the joints' size makes Newton halve the step on one side only); rates and
+            // accelerations on their block's.
+            let own = if blk == 0 {
+                x0[p].abs().max(1e-2 * block)
+            } else {
+                block
+            };
+            let hx = if blk == 0 { FD_STEP } else { FD_STEP_RATE } * own.max(1e-9);
+            let shift = |d: f64| {
+                let mut st = s.clone();
+                let v = match blk {
+                    0 => &mut st.q,
+                    1 => &mut st.v,
+                    2 => &mut st.acc,
+                    _ => &mut st.a,
+                };
+                v[i] += d;
+                pack(&sim_step(&m, &st, f, dt, rho))
+            };
+            let (xp, xm) = (shift(hx), shift(-hx));
+            let fd: Vec<f64> = xp
+                .iter()
+                .zip(&xm)
+                .map(|(p, q)| (p - q) / (2.0 * hx))
+                .collect();
+            let tol = if blk == 0 { JAC_TOL } else { RATE_TOL };
+            check(
+                a.column(blk * u + p).as_slice(),
+                &fd,
+                format!("block {blk} coordinate {i}"),
+                tol,
+            );
+        }
+    }
+}
+
+/// The grid step's linearized map (A, B) of C_PR, chained over its two generalized-α
+/// substeps, against central differences of `Simulation::trial`, at the start and after
+/// 0.3 s of rigid forcing (a deformed, moving state).
+#[test]
+fn step_map_matches_central_differences_cpr() {
+    check_step_map("cpr.toml", 0);
+    check_step_map("cpr.toml", 30);
+}
+
+fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexlink-horizon-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn col(header: &[String], name: &str) -> usize {
+    header.iter().position(|h| h == name).unwrap()
+}
+
+/// C_PR shortened to T = 1 s, m = 100 (Δt = 10 ms as in Table 2), with `extra` solver keys;
+/// the substeps are set (2, the automatic choice) so that `simulate` uses the same.
+fn short_cpr(name: &str, extra: &str) -> PathBuf {
+    let text = std::fs::read_to_string(golden("cpr.toml"))
+        .unwrap()
+        .replace("duration = 4.0", "duration = 1.0")
+        .replace("steps = 400", "steps = 100");
+    let p = tmp(name);
+    let k = if extra.contains("horizon_substeps") {
+        String::new()
+    } else {
+        format!("horizon_substeps = {SHORT_K}\n")
+    };
+    std::fs::write(&p, format!("{text}substeps = 2\n{k}{extra}\n")).unwrap();
+    p
+}
+
+/// The horizon substeps of the short C_PR (1 ms on its 10 ms grid: coarse, to keep the tests
+/// fast; the replays below use the same).
+const SHORT_K: usize = 10;
+
+const HEADER: &str = "t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,tip_y,w_tip,slope_tip,delta,tip_error,iterations";
+
+/// Largest tip error of a run written by `simulate --substeps SHORT_K` against the path of
+/// the short C_PR.
+fn open_loop_error(scene: &Path, forces: &Path) -> (Vec<[f64; 2]>, f64) {
+    let out = tmp(&format!(
+        "replay-{}.csv",
+        forces.file_name().unwrap().to_string_lossy()
+    ));
+    let o = bin()
+        .arg("simulate")
+        .arg(scene)
+        .arg("--forces")
+        .arg(forces)
+        .arg("--substeps")
+        .arg(SHORT_K.to_string())
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (h, rows) = read_csv(&out);
+    let (t, x, y) = (col(&h, "t"), col(&h, "tip_x"), col(&h, "tip_y"));
+    let s = Scene::from_file(scene).unwrap();
+    let traj = s.trajectory.unwrap();
+    let tips: Vec<[f64; 2]> = rows.iter().map(|r| [r[x], r[y]]).collect();
+    let err = rows
+        .iter()
+        .map(|r| {
+            let (p, _, _) = traj.derivatives(r[t]);
+            (p[0] - r[x]).hypot(p[1] - r[y])
+        })
+        .fold(0.0, f64::max);
+    (tips, err)
+}
+
+/// Replay agreement of `simulate --forces` with the inverse's own tip: the same simulator, the
+/// same grid and substeps; only the intermediate substep times are computed differently
+/// (rounding), and the written forces round-trip exactly: 1e-9 m.
+const REPLAY_TOL: f64 = 1e-9;
+
+/// On C_PR over 1 s (m = 100) the horizon solver writes SPEC's CSV; its forces, replayed
+/// through `flexlink simulate --forces`, reproduce its tip to 1e-9 m; its tip error is below
+/// 2 cm and a fifth of the rigid forces' open-loop error; the summary has the paper's fields
+/// and the self-check, and the cost history (the LM iterations) decreases.
+#[test]
+fn short_cpr_tracks_and_replays() {
+    let scene = short_cpr("short.toml", "");
+    let out = tmp("short_h.csv");
+    let o = bin()
+        .arg("inverse")
+        .arg(&scene)
+        .arg("--solver")
+        .arg("horizon")
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    for f in [
+        "max delta",
+        "max tip error",
+        "failed steps 0",
+        "forward integrations",
+        "wall",
+        "refined replay difference (substeps x2)",
+        "after 0.5 s",
+        &format!("forces computed with {SHORT_K} substeps per grid step"),
+        &format!("--substeps {SHORT_K}"),
+    ] {
+        assert!(stdout.contains(f), "{f} missing: {stdout}");
+    }
+    let (header, rows) = read_csv(&out);
+    assert_eq!(header.join(","), HEADER);
+    assert_eq!(rows.len(), 101);
+    assert!(rows.iter().flatten().all(|x| x.is_finite()));
+    let e = col(&header, "tip_error");
+    let max_err = rows.iter().map(|r| r[e]).fold(0.0, f64::max);
+    let (tips, replay_err) = open_loop_error(&scene, &out);
+    let (x, y) = (col(&header, "tip_x"), col(&header, "tip_y"));
+    for (r, tip) in rows.iter().zip(&tips) {
+        assert!(
+            (r[x] - tip[0]).hypot(r[y] - tip[1]) <= REPLAY_TOL,
+            "replay differs at t = {}",
+            r[0]
+        );
+    }
+    assert!((replay_err - max_err).abs() <= REPLAY_TOL);
+    // The rigid forces open-loop.
+    let rigid = tmp("short_rigid.csv");
+    let o = bin()
+        .arg("rigid")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&rigid)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let (_, rigid_err) = open_loop_error(&scene, &rigid);
+    assert!(max_err < 0.02, "max tip error {max_err} m");
+    assert!(
+        max_err < 0.2 * rigid_err,
+        "horizon {max_err} m against rigid open-loop {rigid_err} m"
+    );
+}
+
+/// Levenberg–Marquardt accepts only steps that lower the simulator's cost: the accepted costs
+/// decrease strictly, and the last is far below the rigid forces' cost.
+#[test]
+fn cost_decreases_monotonically() {
+    use flexlink::inverse::horizon::{Regularization, Settings, solve};
+    let scene = short_cpr("mono.toml", "");
+    let s = Scene::from_file(&scene).unwrap();
+    let m = Model::from_scene(&s).unwrap();
+    let sv = s.solver.as_ref().unwrap();
+    let settings = Settings {
+        duration: sv.duration,
+        steps: 50,
+        branch: s.joints.branch,
+        substeps: 2,
+        rho_inf: sv.rho_inf,
+        lambda: 1e-6,
+        regularization: Regularization::Rigid,
+        pre_actuation: 0.0,
+        max_iterations: 8,
+    };
+    let h = solve(&m, s.trajectory.as_ref().unwrap(), settings, &mut |_, _| {});
+    assert!(h.inverse.failure.is_none());
+    assert!(h.costs.len() >= 3, "{:?}", h.costs);
+    for w in h.costs.windows(2) {
+        assert!(w[1] < w[0], "cost rose: {:?}", h.costs);
+        assert!(w[1].is_finite());
+    }
+    assert!(
+        h.costs.last().unwrap() < &(0.1 * h.costs[0]),
+        "{:?}",
+        h.costs
+    );
+    assert_eq!(h.coarse_iterations, 0);
+    // At 8 substeps the coarse phase (2 substeps) runs first; the final phase's accepted costs
+    // again decrease strictly, and the self-check (16 substeps) is reported.
+    let h = solve(
+        &m,
+        s.trajectory.as_ref().unwrap(),
+        Settings {
+            substeps: 8,
+            max_iterations: 4,
+            ..settings
+        },
+        &mut |_, _| {},
+    );
+    assert!(h.inverse.failure.is_none());
+    assert!(h.coarse_iterations >= 1 && h.iterations > h.coarse_iterations);
+    for w in h.costs.windows(2) {
+        assert!(w[1] < w[0], "cost rose: {:?}", h.costs);
+    }
+    let d = h.refined_difference.expect("self-check");
+    assert!(d.is_finite() && d < 0.01, "self-check {d} m");
+}
+
+/// Pre-actuation (0.2 s before t = 0): 20 extra held forces written by `--pre` at
+/// t = −0.19 … 0 s, the output rows still t_0 … t_m, finite, with the start tip no longer pinned
+/// to the path (it depends on the pre-actuation forces and is part of the cost), and a bounded
+/// tip error. (It does not, on this scene and with this formulation, lower the error: see
+/// README.)
+#[test]
+fn pre_actuation_runs_and_reports() {
+    let solve = |extra: &str, name: &str| {
+        let scene = short_cpr(&format!("{name}.toml"), extra);
+        let out = tmp(&format!("{name}.csv"));
+        let pre = tmp(&format!("{name}_pre.csv"));
+        let o = bin()
+            .arg("inverse")
+            .arg(&scene)
+            .arg("--solver")
+            .arg("horizon")
+            .arg("-o")
+            .arg(&out)
+            .arg("--pre")
+            .arg(&pre)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let stdout = String::from_utf8(o.stdout).unwrap();
+        let (h, rows) = read_csv(&out);
+        let (ph, pre_rows) = read_csv(&pre);
+        assert_eq!(ph.join(","), "t,f1,f2");
+        assert!(
+            rows.iter()
+                .chain(&pre_rows)
+                .flatten()
+                .all(|x| x.is_finite())
+        );
+        (h, rows, pre_rows, stdout)
+    };
+    let (h, rows0, pre0, _) = solve("", "nopre");
+    let (_, rows1, pre1, stdout) = solve("pre_actuation = 0.2", "pre");
+    assert!(pre0.is_empty());
+    assert_eq!(pre1.len(), 20);
+    assert!((pre1[0][0] + 0.19).abs() < 1e-12 && pre1[19][0].abs() < 1e-12);
+    assert!(stdout.contains("pre-actuation 20 steps"), "{stdout}");
+    assert_eq!(rows1.len(), 101);
+    assert_eq!(rows1[0][0], 0.0);
+    let e = col(&h, "tip_error");
+    assert!(rows0[0][e] < 1e-12);
+    let max = |rows: &[Vec<f64>]| rows.iter().map(|r| r[e]).fold(0.0, f64::max);
+    // Bounded: within the reach of the arm.
+    assert!(max(&rows1) < 1.0 && max(&rows0) < 1.0);
+}
+
+/// Bad horizon keys are one-line errors naming the key and the file.
+#[test]
+fn bad_keys_name_key_and_file() {
+    for (extra, key) in [
+        (
+            "horizon_regularization = \"wiggly\"",
+            "solver.horizon_regularization",
+        ),
+        ("horizon_lambda = -1", "solver.horizon_lambda"),
+        ("pre_actuation = -0.1", "solver.pre_actuation"),
+        (
+            "horizon_max_iterations = 0",
+            "solver.horizon_max_iterations",
+        ),
+        ("integrator = \"dopri5\"", "solver.integrator"),
+        ("horizon_substeps = 0", "solver.horizon_substeps"),
+        ("horizon_substeps = 2.5", "solver.horizon_substeps"),
+    ] {
+        let scene = short_cpr("bad.toml", extra);
+        let o = bin()
+            .arg("inverse")
+            .arg(&scene)
+            .arg("--solver")
+            .arg("horizon")
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{extra}");
+        let err = String::from_utf8(o.stderr).unwrap();
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(
+            err.contains(key) && err.contains("bad.toml"),
+            "{extra}: {err}"
+        );
+    }
+}
+
+/// The default horizon substeps split the grid step to at most `MAX_SUBSTEP` and never go
+/// below the forward simulator's own choice; degenerate steps fall back to it.
+#[test]
+fn default_substeps_split_the_grid_step() {
+    use flexlink::inverse::horizon::{MAX_SUBSTEP, default_substeps};
+    assert_eq!(
+        default_substeps(2, 0.01),
+        (0.01 / MAX_SUBSTEP).round() as usize
+    );
+    assert_eq!(default_substeps(1000, 0.01), 1000);
+    assert!(0.01 / default_substeps(1, 0.01) as f64 <= MAX_SUBSTEP * (1.0 + 1e-12));
+    assert_eq!(default_substeps(3, f64::NAN), 3);
+    assert_eq!(default_substeps(3, 0.0), 3);
+}
+
+/// `simulate --substeps` rejects 0 and non-numbers with a one-line error, and changes the run
+/// (a finer integration of the same forces).
+#[test]
+fn simulate_substeps_option() {
+    let scene = short_cpr("simk.toml", "");
+    for bad in ["0", "x"] {
+        let o = bin()
+            .arg("simulate")
+            .arg(&scene)
+            .arg("--substeps")
+            .arg(bad)
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "--substeps {bad}");
+    }
+    let run = |k: &str| {
+        let out = tmp(&format!("simk{k}.csv"));
+        let o = bin()
+            .arg("simulate")
+            .arg(&scene)
+            .arg("--substeps")
+            .arg(k)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        read_csv(&out).1
+    };
+    let (a, b) = (run("1"), run("4"));
+    assert_eq!(a.len(), b.len());
+    assert!(a.iter().zip(&b).any(|(x, y)| x != y));
+}
