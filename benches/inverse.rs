@@ -45,10 +45,16 @@ fn inverse(c: &mut Criterion) {
             [f[0] * s, f[1] * s]
         })
         .collect();
+    // Each round shifts the whole pattern by 1 %, so no trial repeats an earlier force exactly
+    // (the warm start would make a repeat a one-iteration trial).
+    let mut round = 0u32;
     c.bench_function("forward_integration_cpr_one_grid_step_x8", |b| {
         b.iter(|| {
+            round += 1;
+            let g = 1.0 + 0.01 * f64::from(round % 64);
             for &fi in &forces {
-                sim.trial(stepper.as_mut(), &st, rows[1].t, k, fi).unwrap();
+                sim.trial(stepper.as_mut(), &st, rows[1].t, k, [fi[0] * g, fi[1] * g])
+                    .unwrap();
             }
         })
     });

@@ -21,7 +21,8 @@
 //!
 //! Predictor: a step over an interval this stepper has solved before (the inverse solvers'
 //! repeated trials from one accepted state) starts from that solution — interpolated linearly
-//! in the joint force between the last two such solutions — and with the Newton matrix that
+//! in the joint force between the two such solutions nearest in force — and with the Newton
+//! matrix that
 //! step ended with; else linear extrapolation of Q̈ from the last two steps of a continuing
 //! run; else Q̈_n. The predictor is only the starting guess.
 //!
@@ -90,8 +91,8 @@ struct Solved {
     f: [f64; 2],
     /// Its Q̈_{n+1}.
     acc: Vec<f64>,
-    /// The Newton matrix it ended with.
-    cache: Cache,
+    /// The last Newton matrix formed inside a step over this interval, if any.
+    cache: Option<Cache>,
 }
 
 #[derive(Clone)]
@@ -187,15 +188,31 @@ impl Stepper for GeneralizedAlpha {
         // as the inverse solvers make them: nearly the same answer); else linear extrapolation
         // of Q̈ from the last two steps when they are this stepper's own (continuing); else
         // Q̈_{n+1} = Q̈_n. Only the starting guess: Newton converges to the same tolerance.
-        // Earlier solutions over this interval, newest last; with two under different joint
-        // forces, the answer is interpolated linearly in the force along the line through
-        // them (the bisection's trial forces all lie on one segment F^r–F^U).
-        let mut same = self
+        // Earlier solutions over this interval; with two under different joint forces, the
+        // answer is interpolated linearly in the force along the line through them (the
+        // bisection's trial forces all lie on one segment F^r–F^U).
+        // The two earlier solutions over this interval nearest in joint force (the newest on
+        // ties): the nearest is the base, the other gives the slope.
+        let dist = |e: &Solved| (e.f[0] - f[0]).hypot(e.f[1] - f[1]);
+        let (mut newest, mut before): (Option<&Solved>, Option<&Solved>) = (None, None);
+        for e in self
             .solved
             .iter()
-            .filter(|e| e.t == s.t && e.h == h && e.acc.len() == n);
-        let newest = same.next_back();
-        let before = same.next_back();
+            .rev()
+            .filter(|e| e.t == s.t && e.h == h && e.acc.len() == n)
+        {
+            match newest {
+                Some(b) if dist(e) >= dist(b) => {
+                    if before.is_none_or(|a| dist(e) < dist(a)) {
+                        before = Some(e);
+                    }
+                }
+                _ => {
+                    before = newest;
+                    newest = Some(e);
+                }
+            }
+        }
         let warm = newest.map(|b| {
             let lambda = before.map_or(0.0, |a| {
                 let d = [b.f[0] - a.f[0], b.f[1] - a.f[1]];
@@ -208,6 +225,7 @@ impl Stepper for GeneralizedAlpha {
             });
             (b, before, lambda)
         });
+        let mut interval_matrix = None;
         match (warm, &self.history) {
             (Some((b, a, lambda)), _) => {
                 for &i in ctx.free {
@@ -216,8 +234,11 @@ impl Stepper for GeneralizedAlpha {
                         _ => b.acc[i],
                     };
                 }
-                // and the Newton matrix that step ended with, formed near this answer
-                self.cache = Some(b.cache.clone());
+                // and the last Newton matrix formed over this interval (near this answer)
+                if let Some(c) = &b.cache {
+                    self.cache = Some(c.clone());
+                    interval_matrix = Some(c.clone());
+                }
             }
             (None, Some((tn, prev, hp))) if *tn == s.t && prev.len() == n => {
                 let r = h / hp;
@@ -320,7 +341,11 @@ impl Stepper for GeneralizedAlpha {
             h,
             f,
             acc: acc1,
-            cache: cache.clone(),
+            cache: if refreshes > 0 {
+                Some(cache.clone())
+            } else {
+                interval_matrix
+            },
         });
         self.work = Some((work, res, delta));
         check_finite(&out)?;
