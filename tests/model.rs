@@ -23,8 +23,7 @@ proptest! {
 
     /// The element-wise nested-dual Newton matrix w_q·∂r/∂Q + w_v·∂r/∂Q̇ + w_a·∂r/∂Q̈ equals
     /// the column-by-column num-dual one to rounding, and both equal central finite differences
-    /// of the residual (step 1e-6: truncation ~1e-12, cancellation ~ε·|r|/1e-6 ≲ 1e-6 of the
-    /// scale for these residuals, so 1e-5).
+    /// of the residual (step 1e-6; the bound allows for its cancellation error).
     #[test]
     fn residual_jacobian_three_routes(c in case_strategy(), acc in prop::collection::vec(-5.0f64..5.0, 16),
                                       wq in 0.0f64..1e-3, wv in 0.0f64..0.1) {
@@ -53,8 +52,12 @@ proptest! {
             let rm = res(&shift(&c.q, -wq * hstep), &shift(&c.qd, -wv * hstep), &shift(&acc, -hstep));
             fd.set_column(k, &((rp - rm) / (2.0 * hstep)));
         }
-        let e = (&fast - &fd).abs().max() / scale;
-        prop_assert!(e <= 1e-5, "fast vs finite differences {e:e}");
+        // Central differences carry truncation ~1e-12 and cancellation ~ε·|r|/h: the bound is
+        // 1e-6 of the matrix's scale plus 100 times that cancellation.
+        let rmax = res(&c.q, &c.qd, &acc).abs().max();
+        let d = (&fast - &fd).abs().max();
+        let bound = 1e-6 * scale + 100.0 * f64::EPSILON * rmax / hstep;
+        prop_assert!(d <= bound, "fast vs finite differences {d:e} > {bound:e}");
     }
 
     /// The fast kinetic energies (T, T_e) of the bookkeeping equal the directly evaluated
