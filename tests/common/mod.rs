@@ -127,6 +127,9 @@ pub fn proptest_config() -> proptest::test_runner::Config {
             .and_then(|s| s.parse().ok())
             .unwrap_or(64),
         failure_persistence: None,
+        // (filters such as "n > 0, no stiffening" reject a third of the cases: room for a
+        // large PROPTEST_CASES)
+        max_global_rejects: 1 << 20,
         ..proptest::test_runner::Config::default()
     }
 }
