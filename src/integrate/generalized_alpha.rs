@@ -184,15 +184,12 @@ impl Stepper for GeneralizedAlpha {
         out.t = t1;
         out.apply_fixed(&(ctx.fixed)(t1));
         let mut acc1 = out.acc.clone();
-        // Predictor: the solution of an earlier step over the same interval (a repeated trial,
-        // as the inverse solvers make them: nearly the same answer); else linear extrapolation
-        // of Q̈ from the last two steps when they are this stepper's own (continuing); else
-        // Q̈_{n+1} = Q̈_n. Only the starting guess: Newton converges to the same tolerance.
-        // Earlier solutions over this interval; with two under different joint forces, the
-        // answer is interpolated linearly in the force along the line through them (the
-        // bisection's trial forces all lie on one segment F^r–F^U).
-        // The two earlier solutions over this interval nearest in joint force (the newest on
-        // ties): the nearest is the base, the other gives the slope.
+        // Predictor: earlier solutions over the same interval (repeated trials, as the inverse
+        // solvers make them), interpolated linearly in the joint force along the line through
+        // the two nearest in force (the bisection's trial forces all lie on one segment
+        // F^r–F^U; the nearest is the base, the newest on ties); else linear extrapolation of Q̈
+        // from the last two steps of a continuing run; else Q̈_n. Only the starting guess:
+        // Newton converges to the same tolerance.
         let dist = |e: &Solved| (e.f[0] - f[0]).hypot(e.f[1] - f[1]);
         let (mut newest, mut before): (Option<&Solved>, Option<&Solved>) = (None, None);
         for e in self
