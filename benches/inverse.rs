@@ -95,6 +95,7 @@ fn horizon(c: &mut Criterion) {
         regularization: Regularization::DEFAULT,
         pre_actuation: 0.0,
         max_iterations: DEFAULT_MAX_ITERATIONS,
+        continuation: flexlink::inverse::horizon::DEFAULT_CONTINUATION,
     };
     let mut g = c.benchmark_group("horizon");
     g.sample_size(10);

@@ -1,5 +1,5 @@
 //! Convergence and timing study of the whole-horizon inverse (README, "Whole-horizon
-//! inverse"): `cargo run --release --example horizon_study -- SCENE K LAMBDA CAP [PRE [REG]]`
+//! inverse"): `cargo run --release --example horizon_study -- SCENE K LAMBDA CAP [PRE [REG [W]]]`
 //! prints each accepted Levenberg–Marquardt cost with its wall time, then the figures of the
 //! solve at K substeps per grid step (tip error max / after 0.5 s / RMS, max |w_tip|, the
 //! refined replay difference).
@@ -10,7 +10,7 @@ use flexlink::scene::Scene;
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     if a.len() < 5 {
-        eprintln!("usage: horizon_study SCENE K LAMBDA CAP [PRE [REG]]");
+        eprintln!("usage: horizon_study SCENE K LAMBDA CAP [PRE [REG [W]]]");
         std::process::exit(2);
     }
     let s = Scene::from_file(std::path::Path::new(&a[1])).expect("scene");
@@ -29,6 +29,11 @@ fn main() {
         }),
         pre_actuation: a.get(5).map_or(0.0, |p| p.parse().expect("PRE")),
         max_iterations: a[4].parse().expect("CAP"),
+        continuation: a
+            .get(7)
+            .map_or(flexlink::inverse::horizon::DEFAULT_CONTINUATION, |w| {
+                w.parse().expect("W")
+            }),
     };
     let t0 = std::time::Instant::now();
     let h = solve(&m, traj, settings, &mut |k, c| {
@@ -44,6 +49,24 @@ fn main() {
         .fold(0.0, f64::max);
     let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
     let w = rows.iter().map(|r| r.w_tip.abs()).fold(0.0, f64::max);
+    let tip_cost: f64 = rows[1..].iter().map(|r| r.tip_error * r.tip_error).sum();
+    let mut band = [0.0f64; 5];
+    for r in rows {
+        let b = match r.t {
+            t if t < 0.5 => 0,
+            t if t < 1.0 => 1,
+            t if t < 2.0 => 2,
+            t if t < 3.0 => 3,
+            _ => 4,
+        };
+        band[b] = band[b].max(r.tip_error);
+    }
+    println!(
+        "final cost {:.4e} m^2: tip part {tip_cost:.4e}, penalty part {:.4e}; max per [0,.5) [.5,1) [1,2) [2,3) [3,4]: {:.2?} mm",
+        h.costs.last().copied().unwrap_or(f64::NAN),
+        h.costs.last().copied().unwrap_or(f64::NAN) - tip_cost,
+        band.map(|b| 1e3 * b)
+    );
     println!(
         "K {} lambda {} {:?} stop {} iterations {} runs {} wall {wall:.2} s: max {:.3} mm, after 0.5 s {:.3} mm, rms {:.3} mm, max|w| {:.1} mm, refined diff {:.3} mm",
         settings.substeps,

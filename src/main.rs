@@ -305,11 +305,7 @@ fn inverse(
     }
     let start = std::time::Instant::now();
     let (o, extra) = if solver == "horizon" {
-        let dt = sv.duration / sv.steps as f64;
-        let k = sv
-            .horizon_substeps
-            .unwrap_or_else(|| flexlink::inverse::horizon::default_substeps(substeps, dt));
-        let (o, extra) = horizon(&s, &m, traj, sv, k, pre)?;
+        let (o, extra) = horizon(&s, &m, traj, sv, pre)?;
         (o, Some(extra))
     } else {
         let settings = Settings {
@@ -481,40 +477,11 @@ fn horizon(
     m: &Model,
     traj: &flexlink::trajectory::Trajectory,
     sv: &flexlink::scene::Solver,
-    substeps: usize,
     pre: Option<&Path>,
 ) -> Result<(flexlink::inverse::InverseOutcome, String)> {
-    use flexlink::inverse::horizon::{self, Regularization, Settings};
-    if let Some(name) = sv.integrator.as_deref() {
-        if name != "generalized-alpha" {
-            return Err(anyhow!(
-                "{}: key `solver.integrator`: `--solver horizon` linearizes the generalized-alpha step; `{name}` is not supported",
-                s.source
-            ));
-        }
-    }
-    let regularization = match sv.horizon_regularization.as_deref() {
-        Some(name) => Regularization::from_name(name).ok_or_else(|| {
-            anyhow!(
-                "{}: key `solver.horizon_regularization`: unknown reference `{name}`",
-                s.source
-            )
-        })?,
-        None => Regularization::DEFAULT,
-    };
-    let settings = Settings {
-        duration: sv.duration,
-        steps: sv.steps,
-        branch: s.joints.branch,
-        substeps,
-        rho_inf: sv.rho_inf,
-        lambda: sv.horizon_lambda.unwrap_or(horizon::DEFAULT_LAMBDA),
-        regularization,
-        pre_actuation: sv.pre_actuation.unwrap_or(0.0),
-        max_iterations: sv
-            .horizon_max_iterations
-            .unwrap_or(horizon::DEFAULT_MAX_ITERATIONS),
-    };
+    use flexlink::inverse::horizon;
+    let settings = flexlink::run::horizon_settings(s, m, sv.steps)?;
+    let substeps = settings.substeps;
     let cap = settings.max_iterations;
     let bar = indicatif::ProgressBar::with_draw_target(
         Some(cap as u64),

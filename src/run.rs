@@ -3,7 +3,7 @@
 //! [`crate::sweep`], [`crate::suite`] and the golden tests.
 
 use crate::integrate::{Method, auto_substeps};
-use crate::inverse::{InverseOutcome, bisection};
+use crate::inverse::{InverseOutcome, bisection, horizon};
 use crate::model::Model;
 use crate::rigid::{IkError, inverse_kinematics, joint_state, rigid_trajectory};
 use crate::scene::{Scene, Solver};
@@ -33,6 +33,24 @@ pub enum RunError {
         /// The IK error (names the time and the point).
         source: IkError,
     },
+    /// `--solver horizon` with an integrator other than generalized-α.
+    #[error(
+        "{file}: key `solver.integrator`: `--solver horizon` linearizes the generalized-alpha step; `{name}` is not supported"
+    )]
+    HorizonIntegrator {
+        /// The scene file.
+        file: String,
+        /// The integrator named.
+        name: String,
+    },
+    /// `solver.horizon_regularization` names no known reference.
+    #[error("{file}: key `solver.horizon_regularization`: unknown reference `{name}`")]
+    HorizonRegularization {
+        /// The scene file.
+        file: String,
+        /// The name given.
+        name: String,
+    },
     /// `solver.step4` names no known reading.
     #[error("{file}: key `solver.step4`: unknown reading `{name}`")]
     Step4 {
@@ -49,16 +67,19 @@ pub enum RunError {
 pub enum InverseSolver {
     /// The paper's step-by-step bisection algorithm ([`bisection`]).
     Bisection,
+    /// The whole-horizon least-squares inverse ([`horizon`]); `epsilon` does not apply.
+    Horizon,
 }
 
 impl InverseSolver {
     /// Every inverse solver, in report order.
-    pub const ALL: &'static [InverseSolver] = &[InverseSolver::Bisection];
+    pub const ALL: &'static [InverseSolver] = &[InverseSolver::Bisection, InverseSolver::Horizon];
 
     /// Its name on the command line and in CSV files.
     pub fn name(self) -> &'static str {
         match self {
             InverseSolver::Bisection => "bisection",
+            InverseSolver::Horizon => "horizon",
         }
     }
 }
@@ -143,6 +164,57 @@ pub fn bisection_settings(
     })
 }
 
+/// The whole-horizon solver's settings from the scene with `steps` m: substeps
+/// `solver.horizon_substeps`, else [`horizon::default_substeps`] of the forward simulator's
+/// choice ([`substeps`]) and Δt = T/m; λ, the reference, T_pre, the iteration cap and the
+/// continuation from the scene's `horizon_*` keys and `pre_actuation`, else the solver's
+/// defaults. Errors: no `[solver]`, an integrator other than generalized-α, an unknown
+/// reference.
+pub fn horizon_settings(
+    scene: &Scene,
+    model: &Model,
+    steps: usize,
+) -> Result<horizon::Settings, RunError> {
+    let sv = solver(scene, "an inverse run")?;
+    if let Some(name) = sv.integrator.as_deref() {
+        if name != "generalized-alpha" {
+            return Err(RunError::HorizonIntegrator {
+                file: scene.source.clone(),
+                name: name.to_string(),
+            });
+        }
+    }
+    let regularization = match sv.horizon_regularization.as_deref() {
+        Some(name) => horizon::Regularization::from_name(name).ok_or_else(|| {
+            RunError::HorizonRegularization {
+                file: scene.source.clone(),
+                name: name.to_string(),
+            }
+        })?,
+        None => horizon::Regularization::DEFAULT,
+    };
+    let steps = steps.max(1);
+    let automatic = substeps(scene, model, sv, Method::from_solver(sv), steps);
+    Ok(horizon::Settings {
+        duration: sv.duration,
+        steps,
+        branch: scene.joints.branch,
+        substeps: sv
+            .horizon_substeps
+            .unwrap_or_else(|| horizon::default_substeps(automatic, sv.duration / steps as f64)),
+        rho_inf: sv.rho_inf,
+        lambda: sv.horizon_lambda.unwrap_or(horizon::DEFAULT_LAMBDA),
+        regularization,
+        pre_actuation: sv.pre_actuation.unwrap_or(0.0),
+        max_iterations: sv
+            .horizon_max_iterations
+            .unwrap_or(horizon::DEFAULT_MAX_ITERATIONS),
+        continuation: sv
+            .horizon_continuation
+            .unwrap_or(horizon::DEFAULT_CONTINUATION),
+    })
+}
+
 /// An inverse run of `solver` on the scene with `steps` m and `epsilon` ε \[m\] (the rest of
 /// the settings from the scene), and its wall time \[s\].
 pub fn inverse(
@@ -160,6 +232,12 @@ pub fn inverse(
             let start = Instant::now();
             let o = bisection::solve(model, traj, settings, Method::from_solver(sv), &mut |_| {});
             Ok((o, start.elapsed().as_secs_f64()))
+        }
+        InverseSolver::Horizon => {
+            let settings = horizon_settings(scene, model, steps)?;
+            let start = Instant::now();
+            let h = horizon::solve(model, traj, settings, &mut |_, _| {});
+            Ok((h.inverse, start.elapsed().as_secs_f64()))
         }
     }
 }

@@ -396,6 +396,7 @@ fn cost_decreases_monotonically() {
         regularization: Regularization::Rigid,
         pre_actuation: 0.0,
         max_iterations: 8,
+        continuation: 1,
     };
     let h = solve(&m, s.trajectory.as_ref().unwrap(), settings, &mut |_, _| {});
     assert!(h.inverse.failure.is_none());
@@ -497,6 +498,7 @@ fn bad_keys_name_key_and_file() {
         ),
         ("integrator = \"dopri5\"", "solver.integrator"),
         ("horizon_substeps = 0", "solver.horizon_substeps"),
+        ("horizon_continuation = 0", "solver.horizon_continuation"),
         ("horizon_substeps = 2.5", "solver.horizon_substeps"),
     ] {
         let scene = short_cpr("bad.toml", extra);

@@ -101,7 +101,7 @@ fn sweep_shards_merge_and_plot() {
     let plan = default_plan(&flexlink::scene::Scene::from_file(&scene).unwrap()).unwrap();
     assert_eq!(full_text.lines().count(), plan.len() + 1);
     // Every method of the list appears; every numeric cell is finite.
-    for m in ["bisection", "generalized-alpha", "dopri5"] {
+    for m in ["bisection", "horizon", "generalized-alpha", "dopri5"] {
         assert!(
             full_text.lines().any(|l| l.starts_with(&format!("{m},"))),
             "{m}"

@@ -54,6 +54,15 @@
 //! ends at a relative decrease below [`COARSE_TOLERANCE`], when stalled, or at the cap), then
 //! from its forces at the full K (the stopping rule above). The cap applies to each phase.
 //!
+//! # Continuation (optional)
+//! With W = `solver.horizon_continuation` > 1 ([`Settings::continuation`]), the prefixes
+//! \[0, t_{w_j}\], w_j = ⌈j·m/W⌉, j = 1…W − 1 ([`continuation_windows`]) are solved first,
+//! in turn, at the coarse substeps (the same cost restricted to the rows and forces up to
+//! t_{w_j}; the stopping rule of the coarse phase; the cap per window), each from the forces
+//! of the one before; the forces after a prefix are the previous ones shifted by the prefix's
+//! last correction, F_j ← F_j + (F_w^new − F_w^old). Default W = 1 (none): see
+//! [`DEFAULT_CONTINUATION`] for why.
+//!
 //! # Self-check
 //! The forces found are replayed with [`REFINE`]× the substeps; the largest tip difference from
 //! the solver's own run is [`HorizonOutcome::refined_difference`], so that a solution that lives
@@ -114,6 +123,11 @@ pub const COARSEN: usize = 4;
 /// integration.
 pub const COARSE_TOLERANCE: f64 = 1e-4;
 
+/// Default continuation windows W (`solver.horizon_continuation`): 1, none. On C_PR (K = 40)
+/// W = 4 ends far worse than none (60.5 mm max tip error against 22.3 mm): each prefix's
+/// solution leaves the unstable link deformed at its end, the extension then starts from a
+/// cost of 0.27 … 12 m², and Levenberg–Marquardt settles in a basin with |w_tip| up to 3.6 m.
+pub const DEFAULT_CONTINUATION: usize = 1;
 /// Default iteration cap (per phase): 30.
 pub const DEFAULT_MAX_ITERATIONS: usize = 30;
 /// An accepted step that lowers the cost by less than this fraction (1e-6: the tip errors then
@@ -180,8 +194,12 @@ pub struct Settings {
     pub regularization: Regularization,
     /// T_pre \[s\], ≥ 0 (rounded up to whole grid steps).
     pub pre_actuation: f64,
-    /// Iteration cap.
+    /// Iteration cap (per phase and per continuation window).
     pub max_iterations: usize,
+    /// W, the continuation windows (`solver.horizon_continuation`, default
+    /// [`DEFAULT_CONTINUATION`]): before the whole horizon, the prefixes
+    /// \[0, j·T/W\], j = 1…W − 1, are solved in turn at the coarse substeps; 1 = none.
+    pub continuation: usize,
 }
 
 /// Why the iteration ended.
@@ -435,6 +453,172 @@ impl Problem<'_> {
     }
 }
 
+/// What one Levenberg–Marquardt solve returns.
+struct Lm {
+    /// The run at the final forces (partial if the first rollout failed).
+    run: Run,
+    /// Iterations (Jacobians formed).
+    iterations: usize,
+    /// The failure of the first rollout, if it failed.
+    failure: Option<SimError>,
+}
+
+impl Problem<'_> {
+    /// The same problem over its first `unknowns` held forces (the measured rows up to there),
+    /// integrated with `substeps`.
+    fn prefix(&self, unknowns: usize, substeps: usize) -> Problem<'_> {
+        Problem {
+            model: self.model,
+            start: self.start.clone(),
+            start_force: self.start_force,
+            times: self.times[..=unknowns].to_vec(),
+            measured: self
+                .measured
+                .iter()
+                .copied()
+                .filter(|m| m.0 <= unknowns)
+                .collect(),
+            reference: self.reference[..unknowns].to_vec(),
+            weights: self.weights,
+            regularization: self.regularization,
+            substeps,
+            refresh: substeps.div_ceil(LINEARIZATIONS_PER_STEP),
+        }
+    }
+
+    /// Levenberg–Marquardt from `forces` (updated in place) at `self.substeps`, ending at a
+    /// relative decrease below `tolerance`, when stalled, or after `cap` iterations; sets
+    /// `out.costs` (the accepted costs), `out.stop`, and counts iterations and rollouts in
+    /// `out`.
+    #[allow(clippy::too_many_arguments)]
+    fn levenberg_marquardt(
+        &self,
+        stepper: &mut GeneralizedAlpha,
+        forces: &mut Vec<[f64; 2]>,
+        tolerance: f64,
+        cap: usize,
+        coefficients: [f64; 4],
+        out: &mut HorizonOutcome,
+        progress: &mut dyn FnMut(usize, f64),
+    ) -> Lm {
+        let k = self.substeps;
+        let p = self.unknowns();
+        let pen = self.penalty_hessian();
+        let ntip = 2 * self.measured.len();
+        let (mut run, failure) = self.rollout(stepper, forces, k, true);
+        out.rollouts += 1;
+        if failure.is_some() {
+            return Lm {
+                run,
+                iterations: 0,
+                failure,
+            };
+        }
+        let mut r = self.residual(&run, forces);
+        let mut cost = norm2(&r);
+        out.costs.clear();
+        out.costs.push(cost);
+        let mut mu = MU_INITIAL;
+        let mut nu = 2.0;
+        let mut it = 0;
+        out.stop = Stop::IterationCap;
+        'outer: while it < cap {
+            let Some(jac) = self.jacobian(&run, coefficients) else {
+                out.stop = Stop::Stalled;
+                break;
+            };
+            it += 1;
+            out.iterations += 1;
+            // Normal equations: N = JᵀJ + WᵀW, g = −Jᵀe + Wᵀρ.
+            let nmat = jac.tr_mul(&jac) + &pen;
+            let e = nalgebra::DVector::from_column_slice(&r[..ntip]);
+            let mut g = -(jac.tr_mul(&e));
+            for (gi, wi) in g.iter_mut().zip(self.penalty_gradient(&r[ntip..])) {
+                *gi += wi;
+            }
+            let dmax = nmat.diagonal().max().max(f64::MIN_POSITIVE);
+            loop {
+                let mut a = nmat.clone();
+                for i in 0..2 * p {
+                    a[(i, i)] += mu * (nmat[(i, i)] + 1e-12 * dmax);
+                }
+                let step = a.cholesky().map(|c| c.solve(&(-&g)));
+                // The linear model's decrease −2gᵀδ − δᵀNδ, for the gain ratio.
+                let predicted = step
+                    .as_ref()
+                    .map_or(0.0, |d| -2.0 * g.dot(d) - d.dot(&(&nmat * d)));
+                let accepted = step.and_then(|delta| {
+                    let trial: Vec<[f64; 2]> = forces
+                        .iter()
+                        .enumerate()
+                        .map(|(j, f)| [f[0] + delta[2 * j], f[1] + delta[2 * j + 1]])
+                        .collect();
+                    let (tr, fail) = self.rollout(stepper, &trial, k, true);
+                    out.rollouts += 1;
+                    if fail.is_some() {
+                        return None;
+                    }
+                    let rt = self.residual(&tr, &trial);
+                    let ct = norm2(&rt);
+                    (ct.is_finite() && ct < cost).then_some((trial, tr, rt, ct))
+                });
+                match accepted {
+                    Some((trial, tr, rt, ct)) => {
+                        let rel = (cost - ct) / cost;
+                        let gain = if predicted > 0.0 {
+                            (cost - ct) / predicted
+                        } else {
+                            0.0
+                        };
+                        *forces = trial;
+                        run = tr;
+                        r = rt;
+                        cost = ct;
+                        out.costs.push(cost);
+                        // Nielsen's update: shrink μ by up to 3 as the gain ratio nears 1.
+                        mu =
+                            (mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
+                        nu = 2.0;
+                        progress(out.iterations, cost);
+                        if rel < tolerance {
+                            out.stop = Stop::Converged;
+                            break 'outer;
+                        }
+                        break;
+                    }
+                    None => {
+                        mu *= nu;
+                        nu *= 2.0;
+                        if mu > MU_MAX {
+                            out.stop = Stop::Stalled;
+                            progress(out.iterations, cost);
+                            break 'outer;
+                        }
+                    }
+                }
+            }
+        }
+        Lm {
+            run,
+            iterations: it,
+            failure: None,
+        }
+    }
+}
+
+/// The prefixes of the continuation, in grid steps of the m-step horizon: j·m/W for
+/// j = 1…W − 1 (W = `windows`, none for W ≤ 1), each at least one step, ascending, distinct.
+pub fn continuation_windows(m: usize, windows: usize) -> Vec<usize> {
+    let mut v: Vec<usize> = vec![];
+    for j in 1..windows {
+        let w = (j * m).div_ceil(windows).clamp(1, m);
+        if w < m && !v.contains(&w) {
+            v.push(w);
+        }
+    }
+    v
+}
+
 fn norm2(r: &[f64]) -> f64 {
     r.iter().map(|x| x * x).sum()
 }
@@ -546,8 +730,6 @@ pub fn solve(
     let mut stepper = GeneralizedAlpha::new(settings.rho_inf);
     let coefficients = stepper.coefficients();
     let mut forces = reference;
-    let pen = problem.penalty_hessian();
-    let ntip = 2 * problem.measured.len();
     let fine_k = problem.substeps;
     let phases = if fine_k >= 2 * COARSEN {
         vec![fine_k.div_ceil(COARSEN), fine_k]
@@ -559,6 +741,37 @@ pub fn solve(
         calls: vec![],
         clamped: vec![],
     };
+    // Continuation: the growing prefixes of the horizon at the coarse substeps, each started
+    // from the previous one's forces (see the module docs).
+    let coarse_k = phases[0];
+    for w in continuation_windows(m, settings.continuation) {
+        let sub = problem.prefix(n_pre + w, coarse_k);
+        let mut head = forces[..sub.unknowns()].to_vec();
+        let lm = sub.levenberg_marquardt(
+            &mut stepper,
+            &mut head,
+            COARSE_TOLERANCE,
+            settings.max_iterations,
+            coefficients,
+            &mut out,
+            progress,
+        );
+        out.coarse_iterations += lm.iterations;
+        if lm.failure.is_some() {
+            // A prefix the simulator cannot integrate: keep the forces that it can.
+            continue;
+        }
+        let last = head.len() - 1;
+        let shift = [
+            head[last][0] - forces[last][0],
+            head[last][1] - forces[last][1],
+        ];
+        forces[..head.len()].copy_from_slice(&head);
+        for f in &mut forces[head.len()..] {
+            f[0] += shift[0];
+            f[1] += shift[1];
+        }
+    }
     for (phase, &k) in phases.iter().enumerate() {
         let last = phase + 1 == phases.len();
         problem.substeps = k;
@@ -568,10 +781,20 @@ pub fn solve(
         } else {
             COARSE_TOLERANCE
         };
-        let (first, failure) = problem.rollout(&mut stepper, &forces, k, true);
-        run = first;
-        out.rollouts += 1;
-        if let Some(e) = failure {
+        let lm = problem.levenberg_marquardt(
+            &mut stepper,
+            &mut forces,
+            tolerance,
+            settings.max_iterations,
+            coefficients,
+            &mut out,
+            progress,
+        );
+        if !last {
+            out.coarse_iterations += lm.iterations;
+        }
+        run = lm.run;
+        if let Some(e) = lm.failure {
             out.stop = Stop::Failed;
             out.inverse.failure = Some(e.into());
             out.inverse.forward_integrations = out.rollouts * p;
@@ -586,94 +809,6 @@ pub fn solve(
                 out.rollouts,
             );
             return out;
-        }
-        let mut r = problem.residual(&run, &forces);
-        let mut cost = norm2(&r);
-        out.costs.clear();
-        out.costs.push(cost);
-        let mut mu = MU_INITIAL;
-        let mut nu = 2.0;
-        let mut it = 0;
-        out.stop = Stop::IterationCap;
-        'outer: while it < settings.max_iterations {
-            let Some(jac) = problem.jacobian(&run, coefficients) else {
-                out.stop = Stop::Stalled;
-                break;
-            };
-            it += 1;
-            out.iterations += 1;
-            if !last {
-                out.coarse_iterations += 1;
-            }
-            // Normal equations: N = JᵀJ + WᵀW, g = −Jᵀe + Wᵀρ.
-            let jt = jac.transpose();
-            let nmat = &jt * &jac + &pen;
-            let e = nalgebra::DVector::from_column_slice(&r[..ntip]);
-            let mut g = -(jac.tr_mul(&e));
-            for (gi, wi) in g.iter_mut().zip(problem.penalty_gradient(&r[ntip..])) {
-                *gi += wi;
-            }
-            let dmax = nmat.diagonal().max().max(f64::MIN_POSITIVE);
-            loop {
-                let mut a = nmat.clone();
-                for i in 0..2 * p {
-                    a[(i, i)] += mu * (nmat[(i, i)] + 1e-12 * dmax);
-                }
-                let step = a.cholesky().map(|c| c.solve(&(-&g)));
-                // The linear model's decrease −2gᵀδ − δᵀNδ, for the gain ratio.
-                let predicted = step
-                    .as_ref()
-                    .map_or(0.0, |d| -2.0 * g.dot(d) - d.dot(&(&nmat * d)));
-                let accepted = step.and_then(|delta| {
-                    let trial: Vec<[f64; 2]> = forces
-                        .iter()
-                        .enumerate()
-                        .map(|(j, f)| [f[0] + delta[2 * j], f[1] + delta[2 * j + 1]])
-                        .collect();
-                    let (tr, fail) = problem.rollout(&mut stepper, &trial, k, true);
-                    out.rollouts += 1;
-                    if fail.is_some() {
-                        return None;
-                    }
-                    let rt = problem.residual(&tr, &trial);
-                    let ct = norm2(&rt);
-                    (ct.is_finite() && ct < cost).then_some((trial, tr, rt, ct))
-                });
-                match accepted {
-                    Some((trial, tr, rt, ct)) => {
-                        let rel = (cost - ct) / cost;
-                        let gain = if predicted > 0.0 {
-                            (cost - ct) / predicted
-                        } else {
-                            0.0
-                        };
-                        forces = trial;
-                        run = tr;
-                        r = rt;
-                        cost = ct;
-                        out.costs.push(cost);
-                        // Nielsen's update: shrink μ by up to 3 as the gain ratio nears 1.
-                        mu =
-                            (mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
-                        nu = 2.0;
-                        progress(out.iterations, cost);
-                        if rel < tolerance {
-                            out.stop = Stop::Converged;
-                            break 'outer;
-                        }
-                        break;
-                    }
-                    None => {
-                        mu *= nu;
-                        nu *= 2.0;
-                        if mu > MU_MAX {
-                            out.stop = Stop::Stalled;
-                            progress(out.iterations, cost);
-                            break 'outer;
-                        }
-                    }
-                }
-            }
         }
     }
     // Self-check: the same forces with the substeps refined.

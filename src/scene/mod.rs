@@ -28,6 +28,7 @@
 //! | `solver.horizon_regularization` | `"smooth"` (penalty on F_j − F_{j−1}; `"rigid"`: on F − F^r) |
 //! | `solver.horizon_substeps` | the larger of the automatic substeps and ⌈Δt / 0.25 ms⌉ (`--solver horizon`: the generalized-α substeps per grid step its forces are computed and self-checked with; replay them with `flexlink simulate --substeps K`) |
 //! | `solver.horizon_max_iterations` | 30 (Levenberg–Marquardt iterations of `--solver horizon`) |
+//! | `solver.horizon_continuation` | 1 (W, 1 ≤ W ≤ 1000: `--solver horizon` first solves the prefixes \[0, j·T/W\], j < W; 1 = none) |
 //! | `solver.pre_actuation` | 0 s (T_pre: forces act from −T_pre, rounded up to whole steps; `--solver horizon` only) |
 //! | `initial.qd` | [0, 0] |
 //!
@@ -256,6 +257,8 @@ pub struct Solver {
     pub horizon_lambda: Option<f64>,
     /// iteration cap of a horizon inverse solver, 1 ≤ cap ≤ 10⁵; default none
     pub horizon_max_iterations: Option<usize>,
+    /// continuation windows W of a horizon inverse solver, 1 ≤ W ≤ 1000; default none
+    pub horizon_continuation: Option<usize>,
     /// reference of the horizon solver's force penalty, one of
     /// [`Solver::HORIZON_REGULARIZATIONS`]; default none (the solver's default, `"smooth"`)
     pub horizon_regularization: Option<String>,
@@ -304,6 +307,7 @@ impl Solver {
             step4: Solver::DEFAULT_STEP4.to_string(),
             horizon_lambda: None,
             horizon_max_iterations: None,
+            horizon_continuation: None,
             horizon_regularization: None,
             horizon_substeps: None,
             pre_actuation: None,

@@ -248,6 +248,7 @@ fn solver(s: &Section) -> Result<Solver> {
         "substeps",
         "rho_inf",
         "step4",
+        "horizon_continuation",
         "horizon_lambda",
         "horizon_max_iterations",
         "horizon_regularization",
@@ -284,6 +285,7 @@ fn solver(s: &Section) -> Result<Solver> {
     }
     solver.horizon_lambda = s.real("horizon_lambda", Bound::NonNegative)?;
     solver.horizon_max_iterations = s.count("horizon_max_iterations", 1, MAX_ITERATIONS)?;
+    solver.horizon_continuation = s.count("horizon_continuation", 1, 1000)?;
     solver.horizon_regularization = s
         .choice(
             "horizon_regularization",

@@ -4,9 +4,12 @@
 //! [`default_plan`] builds the setting list from the scene's own m₀ = `solver.steps`,
 //! n₀ = `link2.elements` and ε₀ = `solver.epsilon`, method by method ([`SweepMethod::all`];
 //! a further inverse solver is one more [`InverseSolver`] and appears here by itself):
-//! - inverse solvers: m ∈ {m₀/4, m₀/2, m₀, 2m₀} at ε₀, n₀ (`vary = steps`);
+//! - the paper's inverse algorithm: m ∈ {m₀/4, m₀/2, m₀, 2m₀} at ε₀, n₀ (`vary = steps`);
 //!   ε ∈ {1000ε₀, 100ε₀, 10ε₀} at m₀, n₀ (`vary = epsilon`); n ∈ {n₀ − 2, n₀ + 3} at m₀, ε₀
 //!   (`vary = elements`). Substeps as the solver runs them (scene, else the automatic rule).
+//! - the whole-horizon inverse (a dense least-squares solve of all the forces, seconds to a
+//!   minute per run): only the cheap m ∈ {min(m₀, 50), min(m₀, 100)} at n₀ (`vary = steps`),
+//!   the iteration cap at most [`HORIZON_MAX_ITERATIONS`] per phase; ε does not apply (empty).
 //! - generalized-α (forward): m ∈ {m₀/2, m₀, 2m₀, 4m₀, 8m₀} with one integrator step per grid
 //!   step (h = T/m, so cost and error follow m), and n ∈ {n₀ − 2, n₀ + 3} at 2m₀.
 //! - Dormand–Prince 5(4) (forward, adaptive): its accuracy is set by its tolerance, not by
@@ -21,7 +24,8 @@
 //! `max_tip_error`, `rms_tip_error` \[m\]: |χ_run(t_i) − χ_ref(t_i)| over the run's grid
 //! against a converged reference of the same kind at the same n (so they measure the time
 //! discretization and solver tolerance; the rows that vary n show the cost of n): for the
-//! inverse solvers the same solver at 4m₀ and ε₀/10, for the forward methods Dormand–Prince at
+//! paper's inverse algorithm the same solver at 4m₀ and ε₀/10, for the horizon solver the same
+//! solver at min(m₀, 200) with the same cap, for the forward methods Dormand–Prince at
 //! rtol 1e-11, atol 1e-13 on the 8m₀ grid. The reference is sampled at t_i by linear
 //! interpolation (exact on these nested grids). Where the run or the reference stopped early,
 //! the error is taken over the common interval only: `t_stop` says where the run got and
@@ -76,6 +80,24 @@ pub const COLUMNS: &[&str] = &[
     "ref_t_stop",
     "setting",
 ];
+
+/// The iteration cap (per phase) of the horizon solver's sweep rows and reference: 5 — a few
+/// iterations already take the tip error from the open loop's to a fraction of it, and a
+/// sweep must stay affordable.
+pub const HORIZON_MAX_ITERATIONS: usize = 5;
+
+/// The scene as the horizon solver's sweep rows run it: its iteration cap lowered to
+/// [`HORIZON_MAX_ITERATIONS`] at most.
+fn horizon_scene(scene: &Scene) -> Scene {
+    let mut s = scene.clone();
+    if let Some(sv) = s.solver.as_mut() {
+        let cap = sv
+            .horizon_max_iterations
+            .unwrap_or(crate::inverse::horizon::DEFAULT_MAX_ITERATIONS);
+        sv.horizon_max_iterations = Some(cap.min(HORIZON_MAX_ITERATIONS));
+    }
+    s
+}
 
 /// Reference tolerances of Dormand–Prince for the forward reference run: rtol 1e-11,
 /// atol 1e-13 (m, rad).
@@ -194,7 +216,15 @@ pub fn default_plan(scene: &Scene) -> Result<Vec<Setting>, SweepError> {
     };
     for method in SweepMethod::all() {
         match method {
-            SweepMethod::Inverse(_) => {
+            SweepMethod::Inverse(InverseSolver::Horizon) => {
+                if scene.trajectory.is_none() {
+                    continue;
+                }
+                for m in distinct(vec![m0.min(50), m0.min(100)]) {
+                    out.push(base(method, m, None, n0, None, "steps"));
+                }
+            }
+            SweepMethod::Inverse(InverseSolver::Bisection) => {
                 if scene.trajectory.is_none() {
                     continue;
                 }
@@ -418,16 +448,24 @@ fn replay(
 }
 
 fn run_setting(scene: &Scene, s: &Setting, replay_path: bool) -> Result<RunResult, SweepError> {
-    let scene = run::with_elements(scene, s.elements);
+    let mut scene = run::with_elements(scene, s.elements);
+    if s.method == SweepMethod::Inverse(InverseSolver::Horizon) {
+        scene = horizon_scene(&scene);
+    }
     let model = model_of(&scene)?;
     match s.method {
         SweepMethod::Inverse(solver) => {
             let eps = s.epsilon.unwrap_or(run::solver(&scene, "a sweep")?.epsilon);
-            let settings = run::bisection_settings(&scene, &model, s.steps, eps)?;
+            let substeps = match solver {
+                InverseSolver::Bisection => {
+                    run::bisection_settings(&scene, &model, s.steps, eps)?.substeps
+                }
+                InverseSolver::Horizon => run::horizon_settings(&scene, &model, s.steps)?.substeps,
+            };
             let (o, wall) = run::inverse(&scene, &model, solver, s.steps, eps)?;
             let tips: TipHistory = o.rows.iter().map(|r| (r.t, r.tip)).collect();
             let path = if replay_path {
-                let rep = replay(&scene, &model, &o.rows, 4 * settings.substeps)?;
+                let rep = replay(&scene, &model, &o.rows, 4 * substeps)?;
                 path_error(&scene, &rep)
             } else {
                 None
@@ -438,7 +476,7 @@ fn run_setting(scene: &Scene, s: &Setting, replay_path: bool) -> Result<RunResul
                 max_delta: Some(o.max_delta()),
                 forward_steps: o.forward_integrations,
                 failed_steps: o.failed_steps,
-                substeps: settings.substeps,
+                substeps,
                 stop: o
                     .failure
                     .as_ref()
@@ -487,7 +525,15 @@ fn run_setting(scene: &Scene, s: &Setting, replay_path: bool) -> Result<RunResul
 fn reference_of(scene: &Scene, s: &Setting) -> Result<Setting, SweepError> {
     let sv = run::solver(scene, "a sweep")?;
     Ok(match s.method {
-        SweepMethod::Inverse(_) => Setting {
+        SweepMethod::Inverse(InverseSolver::Horizon) => Setting {
+            method: s.method,
+            steps: sv.steps.min(200),
+            epsilon: None,
+            elements: s.elements,
+            rtol: None,
+            vary: "reference",
+        },
+        SweepMethod::Inverse(InverseSolver::Bisection) => Setting {
             method: s.method,
             steps: 4 * sv.steps,
             epsilon: Some(sv.epsilon / 10.0),
