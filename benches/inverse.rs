@@ -94,6 +94,7 @@ fn horizon(c: &mut Criterion) {
         lambda: DEFAULT_LAMBDA,
         regularization: Regularization::DEFAULT,
         pre_actuation: 0.0,
+        pre_start: flexlink::inverse::horizon::PreStart::Rest,
         max_iterations: DEFAULT_MAX_ITERATIONS,
         continuation: flexlink::inverse::horizon::DEFAULT_CONTINUATION,
     };

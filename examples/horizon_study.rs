@@ -2,7 +2,8 @@
 //! inverse"): `cargo run --release --example horizon_study -- SCENE K LAMBDA CAP [PRE [REG [W]]]`
 //! prints each accepted Levenberg–Marquardt cost with its wall time, then the figures of the
 //! solve at K substeps per grid step (tip error max / after 0.5 s / RMS, max |w_tip|, the
-//! refined replay difference).
+//! refined replay difference). `PRE_START=rest` starts a pre-actuated solve at rest (default:
+//! from the path, `horizon::PreStart::Path`).
 use flexlink::inverse::horizon::{Regularization, Settings, solve};
 use flexlink::model::Model;
 use flexlink::scene::Scene;
@@ -28,6 +29,10 @@ fn main() {
             Regularization::from_name(r).expect("REG: rigid or smooth")
         }),
         pre_actuation: a.get(5).map_or(0.0, |p| p.parse().expect("PRE")),
+        pre_start: match std::env::var("PRE_START").as_deref() {
+            Ok("rest") => flexlink::inverse::horizon::PreStart::Rest,
+            _ => flexlink::inverse::horizon::PreStart::Path,
+        },
         max_iterations: a[4].parse().expect("CAP"),
         continuation: a
             .get(7)

@@ -51,6 +51,14 @@ pub enum RunError {
         /// The name given.
         name: String,
     },
+    /// `solver.pre_actuation_start` names no known start.
+    #[error("{file}: key `solver.pre_actuation_start`: unknown start `{name}`")]
+    HorizonPreStart {
+        /// The scene file.
+        file: String,
+        /// The name given.
+        name: String,
+    },
     /// `solver.step4` names no known reading.
     #[error("{file}: key `solver.step4`: unknown reading `{name}`")]
     Step4 {
@@ -206,6 +214,15 @@ pub fn horizon_settings(
         lambda: sv.horizon_lambda.unwrap_or(horizon::DEFAULT_LAMBDA),
         regularization,
         pre_actuation: sv.pre_actuation.unwrap_or(0.0),
+        pre_start: match sv.pre_actuation_start.as_deref() {
+            Some(name) => {
+                horizon::PreStart::from_name(name).ok_or_else(|| RunError::HorizonPreStart {
+                    file: scene.source.clone(),
+                    name: name.to_string(),
+                })?
+            }
+            None => horizon::PreStart::DEFAULT,
+        },
         max_iterations: sv
             .horizon_max_iterations
             .unwrap_or(horizon::DEFAULT_MAX_ITERATIONS),

@@ -395,6 +395,7 @@ fn cost_decreases_monotonically() {
         lambda: 1e-6,
         regularization: Regularization::Rigid,
         pre_actuation: 0.0,
+        pre_start: flexlink::inverse::horizon::PreStart::Rest,
         max_iterations: 8,
         continuation: 1,
     };
@@ -566,4 +567,106 @@ fn simulate_substeps_option() {
     let (a, b) = (run("1"), run("4"));
     assert_eq!(a.len(), b.len());
     assert!(a.iter().zip(&b).any(|(x, y)| x != y));
+}
+
+/// `run::horizon_settings` reads the scene's horizon keys, and `InverseSolver::Horizon` runs
+/// the solver through `run::inverse` (as the sweep does) on a 0.2 s cut of C_PR at m = 20:
+/// finite rows on the grid, the tip far closer to the path than the rigid forces' open loop.
+#[test]
+fn run_inverse_horizon_uses_the_scene_keys() {
+    use flexlink::inverse::horizon::{PreStart, Regularization};
+    use flexlink::run::{self, InverseSolver};
+    let scene = short_cpr(
+        "run_horizon.toml",
+        "horizon_max_iterations = 4\nhorizon_lambda = 2e-5\nhorizon_continuation = 2\npre_actuation_start = \"path\"",
+    );
+    let text = std::fs::read_to_string(&scene)
+        .unwrap()
+        .replace("duration = 1.0", "duration = 0.2");
+    std::fs::write(&scene, text).unwrap();
+    let s = Scene::from_file(&scene).unwrap();
+    let m = Model::from_scene(&s).unwrap();
+    let settings = run::horizon_settings(&s, &m, 20).unwrap();
+    assert_eq!(settings.steps, 20);
+    assert_eq!(settings.substeps, SHORT_K);
+    assert_eq!(settings.max_iterations, 4);
+    assert_eq!(settings.continuation, 2);
+    assert_eq!(settings.lambda, 2e-5);
+    assert_eq!(settings.regularization, Regularization::Smooth);
+    assert_eq!(settings.pre_start, PreStart::Path);
+    assert!(InverseSolver::ALL.contains(&InverseSolver::Horizon));
+    assert_eq!(InverseSolver::Horizon.name(), "horizon");
+    let (o, wall) = run::inverse(&s, &m, InverseSolver::Horizon, 20, 1e-6).unwrap();
+    assert!(o.failure.is_none() && wall.is_finite());
+    assert_eq!(o.rows.len(), 21);
+    assert!((o.rows[20].t - 0.2).abs() < 1e-12);
+    let max = o.rows.iter().map(|r| r.tip_error).fold(0.0, f64::max);
+    assert!(max.is_finite() && max < 5e-3, "{max}");
+    assert!(
+        o.rows
+            .iter()
+            .all(|r| r.f.iter().chain(&r.q).all(|x| x.is_finite()))
+    );
+}
+
+/// The continuation's prefixes, and a solve with them: ascending, distinct, short of m; the
+/// final phase's accepted costs still decrease strictly and the self-check is reported.
+#[test]
+fn continuation_prefixes_and_solve() {
+    use flexlink::inverse::horizon::{Settings, continuation_windows, solve};
+    assert_eq!(continuation_windows(400, 4), vec![100, 200, 300]);
+    assert_eq!(continuation_windows(5, 4), vec![2, 3, 4]);
+    assert_eq!(continuation_windows(2, 4), vec![1]);
+    assert!(continuation_windows(400, 1).is_empty());
+    assert!(continuation_windows(1, 8).is_empty());
+    let scene = short_cpr("continuation.toml", "");
+    let s = Scene::from_file(&scene).unwrap();
+    let m = Model::from_scene(&s).unwrap();
+    let base = flexlink::run::horizon_settings(&s, &m, 20).unwrap();
+    let settings = Settings {
+        duration: 0.2,
+        continuation: 2,
+        max_iterations: 4,
+        ..base
+    };
+    let h = solve(&m, s.trajectory.as_ref().unwrap(), settings, &mut |_, _| {});
+    assert!(h.inverse.failure.is_none());
+    assert!(h.coarse_iterations > 0 && h.iterations > h.coarse_iterations);
+    for w in h.costs.windows(2) {
+        assert!(w[1] < w[0] && w[1].is_finite(), "{:?}", h.costs);
+    }
+    assert!(h.refined_difference.is_some_and(|d| d.is_finite()));
+}
+
+/// Pre-actuation from the rigid motion along the continued path: the solver starts on the
+/// path at −T_pre (tip error at t = −T_pre's start pose zero by construction), its forces
+/// before t = 0 begin near the rigid ones, and all is finite and bounded.
+#[test]
+fn pre_actuation_from_the_path() {
+    use flexlink::inverse::horizon::{PreStart, Settings, solve};
+    let scene = short_cpr("pre_path.toml", "");
+    let s = Scene::from_file(&scene).unwrap();
+    let m = Model::from_scene(&s).unwrap();
+    let base = flexlink::run::horizon_settings(&s, &m, 20).unwrap();
+    let settings = Settings {
+        duration: 0.2,
+        pre_actuation: 0.05,
+        pre_start: PreStart::Path,
+        max_iterations: 4,
+        ..base
+    };
+    let h = solve(&m, s.trajectory.as_ref().unwrap(), settings, &mut |_, _| {});
+    assert!(h.inverse.failure.is_none());
+    assert_eq!(h.pre.len(), 5);
+    assert!((h.pre[0].0 + 0.04).abs() < 1e-12 && h.pre[4].0.abs() < 1e-12);
+    assert!(h.pre.iter().all(|(_, f)| f.iter().all(|x| x.is_finite())));
+    let rows = &h.inverse.rows;
+    assert_eq!(rows.len(), 21);
+    // With the arm already moving along the path at t = 0, the row-0 tip is off the path
+    // only by what the pre-actuation did to it, and stays bounded.
+    let max = rows.iter().map(|r| r.tip_error).fold(0.0, f64::max);
+    assert!(max.is_finite() && max < 0.05, "{max}");
+    for w in h.costs.windows(2) {
+        assert!(w[1] < w[0], "{:?}", h.costs);
+    }
 }

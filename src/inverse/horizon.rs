@@ -28,7 +28,12 @@
 //! With `solver.pre_actuation = T_pre` > 0 the arm waits at rest at the start pose (rigid IK
 //! of χ(0), q̇ = 0, elastic coordinates zero, held by the static force of the rigid model) at
 //! t = −n_pre·Δt, n_pre = ⌈T_pre/Δt⌉, and n_pre extra held forces act before t = 0 (reference:
-//! that static force). The tip is measured from t_0 = 0 on, t_0 included. The output rows stay
+//! that static force; [`PreStart::Rest`], `solver.pre_actuation_start = "rest"`), or with
+//! `"path"` ([`PreStart::Path`], the default) it starts on the rigid motion along the trajectory
+//! continued back in time: rigid IK of χ(−n_pre·Δt), q̇ = J⁻¹χ̇ there, elastic coordinates
+//! zero, and the pre-actuation forces start from (and are referenced to) the rigid inverse
+//! dynamics F^r(t_j) along that continued path, so the elastic state may build up before the
+//! tip is measured. The tip is measured from t_0 = 0 on, t_0 included. The output rows stay
 //! t_0 … t_m (row 0's force is F^r(0) as SPEC §4 fixes it); the pre-actuation forces are
 //! reported in [`HorizonOutcome::pre`].
 //!
@@ -174,6 +179,31 @@ impl Regularization {
     }
 }
 
+/// Where a pre-actuated solve starts at t = −n_pre·Δt.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PreStart {
+    /// At rest at the start pose (rigid IK of χ(0), q̇ = 0), held by the rigid static force.
+    Rest,
+    /// On the rigid motion along the trajectory continued back in time: rigid IK of
+    /// χ(−n_pre·Δt), q̇ = J⁻¹χ̇ there, forces and reference F^r(t) along it.
+    Path,
+}
+
+impl PreStart {
+    /// The default (`solver.pre_actuation_start` absent): [`PreStart::Path`] — on C_PR
+    /// (K = 40) T_pre = 2 s from the path gives 0.21 mm max tip error, while from rest the arm
+    /// swings wildly before t = 0 (T_pre = 1 s at K = 10: 160 mm, |w_tip| 4.8 m; README).
+    pub const DEFAULT: PreStart = PreStart::Path;
+    /// From the scene's `solver.pre_actuation_start`.
+    pub fn from_name(name: &str) -> Option<PreStart> {
+        match name {
+            "rest" => Some(PreStart::Rest),
+            "path" => Some(PreStart::Path),
+            _ => None,
+        }
+    }
+}
+
 /// Settings of the solver.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
@@ -194,6 +224,8 @@ pub struct Settings {
     pub regularization: Regularization,
     /// T_pre \[s\], ≥ 0 (rounded up to whole grid steps).
     pub pre_actuation: f64,
+    /// Where a pre-actuated solve starts.
+    pub pre_start: PreStart,
     /// Iteration cap (per phase and per continuation window).
     pub max_iterations: usize,
     /// W, the continuation windows (`solver.horizon_continuation`, default
@@ -673,7 +705,43 @@ pub fn solve(
     let r0 = &rows[0];
     let mut start = State::zeros(n);
     start.q[..2].copy_from_slice(&r0.state.q);
-    let start_force = if n_pre > 0 {
+    // The rigid motion along the continued path at t_j = −(n_pre − j)·Δt, j = 0…n_pre − 1.
+    let mut back: Vec<(JointState, [f64; 2])> = vec![];
+    if n_pre > 0 && settings.pre_start == PreStart::Path {
+        let mut prev = r0.state.q;
+        for j in (0..n_pre).rev() {
+            let t = -((n_pre - j) as f64) * dt;
+            match crate::rigid::joint_state(
+                &rigid.geometry,
+                settings.branch,
+                t,
+                trajectory.derivatives(t).into(),
+            ) {
+                Ok(mut st) => {
+                    for k in 0..2 {
+                        if rigid.is_revolute(k) {
+                            let tau = std::f64::consts::TAU;
+                            st.q[k] += ((prev[k] - st.q[k]) / tau).round() * tau;
+                        }
+                    }
+                    prev = st.q;
+                    let f = rigid_force(&rigid, &st);
+                    back.push((st, f));
+                }
+                Err(e) => {
+                    out.inverse.failure = Some(e.into());
+                    return out;
+                }
+            }
+        }
+        back.reverse();
+    }
+    let start_force = if let Some((st, f)) = back.first() {
+        start.t = -(n_pre as f64) * dt;
+        start.q[..2].copy_from_slice(&st.q);
+        start.v[..2].copy_from_slice(&st.qd);
+        *f
+    } else if n_pre > 0 {
         start.t = -(n_pre as f64) * dt;
         rigid_force(
             &rigid,
@@ -703,7 +771,12 @@ pub fn solve(
             (n_pre + i, chi, chid)
         })
         .collect();
-    let mut reference = vec![start_force; n_pre];
+    let mut reference = if back.is_empty() {
+        vec![start_force; n_pre]
+    } else {
+        // F_j held over (t_{j−1}, t_j]: the rigid force at its end, t_{n_pre} = 0.
+        back[1..].iter().map(|b| b.1).chain([r0.f]).collect()
+    };
     reference.extend(rows[1..].iter().map(|r| r.f));
     let rms =
         |k: usize| (rows.iter().map(|r| r.f[k] * r.f[k]).sum::<f64>() / rows.len() as f64).sqrt();

@@ -30,6 +30,7 @@
 //! | `solver.horizon_max_iterations` | 30 (Levenberg–Marquardt iterations of `--solver horizon`) |
 //! | `solver.horizon_continuation` | 1 (W, 1 ≤ W ≤ 1000: `--solver horizon` first solves the prefixes \[0, j·T/W\], j < W; 1 = none) |
 //! | `solver.pre_actuation` | 0 s (T_pre: forces act from −T_pre, rounded up to whole steps; `--solver horizon` only) |
+//! | `solver.pre_actuation_start` | `"path"` (on the rigid motion along the trajectory continued back to −T_pre; `"rest"`: at rest at the start pose) |
 //! | `initial.qd` | [0, 0] |
 //!
 //! `solver.duration` and `solver.steps` are required whenever `[solver]` is present.
@@ -272,6 +273,9 @@ pub struct Solver {
     pub atol: f64,
     /// time before t = 0 over which the joints are pre-actuated \[s\], ≥ 0; default none
     pub pre_actuation: Option<f64>,
+    /// where a pre-actuated horizon solve starts, one of [`Solver::PRE_ACTUATION_STARTS`];
+    /// default none (the solver's default, `"path"`)
+    pub pre_actuation_start: Option<String>,
 }
 
 impl Solver {
@@ -281,6 +285,8 @@ impl Solver {
     pub const STEP4_READINGS: &'static [&'static str] = &["rigid-delta", "rigid-ik"];
     /// The references of the horizon solver's force penalty (`solver.horizon_regularization`).
     pub const HORIZON_REGULARIZATIONS: &'static [&'static str] = &["rigid", "smooth"];
+    /// The names `solver.pre_actuation_start` may take.
+    pub const PRE_ACTUATION_STARTS: &'static [&'static str] = &["rest", "path"];
     /// Default ε \[m\].
     pub const DEFAULT_EPSILON: f64 = 1e-6;
     /// Default κ.
@@ -311,6 +317,7 @@ impl Solver {
             horizon_regularization: None,
             horizon_substeps: None,
             pre_actuation: None,
+            pre_actuation_start: None,
             rtol: 1e-10,
             atol: 1e-12,
         }

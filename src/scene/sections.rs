@@ -254,6 +254,7 @@ fn solver(s: &Section) -> Result<Solver> {
         "horizon_regularization",
         "horizon_substeps",
         "pre_actuation",
+        "pre_actuation_start",
         "rtol",
         "atol",
     ])?;
@@ -295,6 +296,13 @@ fn solver(s: &Section) -> Result<Solver> {
         .map(str::to_string);
     solver.horizon_substeps = s.count("horizon_substeps", 1, MAX_ITERATIONS)?;
     solver.pre_actuation = s.real("pre_actuation", Bound::NonNegative)?;
+    solver.pre_actuation_start = s
+        .choice(
+            "pre_actuation_start",
+            "pre-actuation start",
+            Solver::PRE_ACTUATION_STARTS,
+        )?
+        .map(str::to_string);
     if let Some(v) = s.real("rtol", Bound::Positive)? {
         solver.rtol = v;
     }
