@@ -436,8 +436,8 @@ fn cost_decreases_monotonically() {
 /// Pre-actuation (0.2 s before t = 0): 20 extra held forces written by `--pre` at
 /// t = −0.19 … 0 s, the output rows still t_0 … t_m, finite, with the start tip no longer pinned
 /// to the path (it depends on the pre-actuation forces and is part of the cost), and a bounded
-/// tip error. (It does not, on this scene and with this formulation, lower the error: see
-/// README.)
+/// tip error. (Started from the path, the default; 0.2 s is far less than the 2 s that the
+/// whole C_PR needs to lower its error, README.)
 #[test]
 fn pre_actuation_runs_and_reports() {
     let solve = |extra: &str, name: &str| {
@@ -669,4 +669,49 @@ fn pre_actuation_from_the_path() {
     for w in h.costs.windows(2) {
         assert!(w[1] < w[0], "{:?}", h.costs);
     }
+}
+
+/// The two pre-actuation starts, told apart by their reference forces alone (no iteration):
+/// from the path, the rigid forces along the continued path carry the arm through t = 0 with
+/// the path's velocity; from rest, the static force holds the arm at the start pose until
+/// t = 0, after which it lags the moving path.
+#[test]
+fn pre_actuation_starts_differ_as_documented() {
+    use flexlink::inverse::horizon::{PreStart, Settings, solve};
+    let scene = short_cpr("pre_starts.toml", "");
+    let s = Scene::from_file(&scene).unwrap();
+    let m = Model::from_scene(&s).unwrap();
+    let base = flexlink::run::horizon_settings(&s, &m, 20).unwrap();
+    let run = |pre_start| {
+        let settings = Settings {
+            duration: 0.2,
+            pre_actuation: 0.05,
+            pre_start,
+            max_iterations: 0,
+            ..base
+        };
+        let h = solve(&m, s.trajectory.as_ref().unwrap(), settings, &mut |_, _| {});
+        assert!(h.inverse.failure.is_none());
+        assert_eq!(h.iterations, 0);
+        h.inverse
+            .rows
+            .iter()
+            .map(|r| r.tip_error)
+            .collect::<Vec<_>>()
+    };
+    let path = run(PreStart::Path);
+    let rest = run(PreStart::Rest);
+    // From rest the arm is still at the start pose at t = 0 (the tip exactly on χ(0)) and then
+    // lags the path by about |χ̇|·t (0.3 m/s: 3 mm a step); from the path it has moved (and
+    // bent: a few mm off at t = 0) and keeps pace with the path.
+    let growth = |e: &[f64]| e[5] - e[0];
+    assert!(rest[0] < 1e-12, "{:?}", &rest[..6]);
+    assert!(path[0] > 1e-4, "{:?}", &path[..6]);
+    assert!(growth(&rest) > 2e-3 * 5.0, "{:?}", &rest[..6]);
+    assert!(
+        growth(&path) < 0.5 * growth(&rest),
+        "{:?} {:?}",
+        &path[..6],
+        &rest[..6]
+    );
 }

@@ -90,8 +90,8 @@ use nalgebra::DMatrix;
 /// Default λ \[1\] (see the module docs): 1e-5 — with the default smooth reference, a force
 /// increment of one RMS rigid force over one grid step costs as much as a tip error of
 /// √λ ≈ 3.2e-3 reach (3.2 mm on the 1 m arms of Table 2). Tuned on Table 2 at 40 substeps:
-/// on C_RP 1e-5 gives 0.72 mm max tip error (1e-3: 1.97 mm); on C_PR 1e-5 gives 33 mm, 1e-3
-/// 39 mm (README).
+/// on C_RP 1e-5 gives 0.72 mm max tip error (1e-3: 1.97 mm); on C_PR (single phase) 1e-5
+/// gives 33 mm, 1e-3 39 mm, 1e-7 47 mm (README).
 pub const DEFAULT_LAMBDA: f64 = 1e-5;
 /// The largest integration substep the default [`default_substeps`] allows \[s\]: 0.25 ms,
 /// 40 substeps on the 10 ms grids of Table 2. From the README's convergence study on C_PR:
