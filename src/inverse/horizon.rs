@@ -28,7 +28,12 @@
 //! With `solver.pre_actuation = T_pre` > 0 the arm waits at rest at the start pose (rigid IK
 //! of χ(0), q̇ = 0, elastic coordinates zero, held by the static force of the rigid model) at
 //! t = −n_pre·Δt, n_pre = ⌈T_pre/Δt⌉, and n_pre extra held forces act before t = 0 (reference:
-//! that static force). The tip is measured from t_0 = 0 on, t_0 included. The output rows stay
+//! that static force; [`PreStart::Rest`], `solver.pre_actuation_start = "rest"`), or with
+//! `"path"` ([`PreStart::Path`], the default) it starts on the rigid motion along the trajectory
+//! continued back in time: rigid IK of χ(−n_pre·Δt), q̇ = J⁻¹χ̇ there, elastic coordinates
+//! zero, and the pre-actuation forces start from (and are referenced to) the rigid inverse
+//! dynamics F^r(t_j) along that continued path, so the elastic state may build up before the
+//! tip is measured. The tip is measured from t_0 = 0 on, t_0 included. The output rows stay
 //! t_0 … t_m (row 0's force is F^r(0) as SPEC §4 fixes it); the pre-actuation forces are
 //! reported in [`HorizonOutcome::pre`].
 //!
@@ -54,6 +59,15 @@
 //! ends at a relative decrease below [`COARSE_TOLERANCE`], when stalled, or at the cap), then
 //! from its forces at the full K (the stopping rule above). The cap applies to each phase.
 //!
+//! # Continuation (optional)
+//! With W = `solver.horizon_continuation` > 1 ([`Settings::continuation`]), the prefixes
+//! \[0, t_{w_j}\], w_j = ⌈j·m/W⌉, j = 1…W − 1 ([`continuation_windows`]) are solved first,
+//! in turn, at the coarse substeps (the same cost restricted to the rows and forces up to
+//! t_{w_j}; the stopping rule of the coarse phase; the cap per window), each from the forces
+//! of the one before; the forces after a prefix are the previous ones shifted by the prefix's
+//! last correction, F_j ← F_j + (F_w^new − F_w^old). Default W = 1 (none): see
+//! [`DEFAULT_CONTINUATION`] for why.
+//!
 //! # Self-check
 //! The forces found are replayed with [`REFINE`]× the substeps; the largest tip difference from
 //! the solver's own run is [`HorizonOutcome::refined_difference`], so that a solution that lives
@@ -76,8 +90,8 @@ use nalgebra::DMatrix;
 /// Default λ \[1\] (see the module docs): 1e-5 — with the default smooth reference, a force
 /// increment of one RMS rigid force over one grid step costs as much as a tip error of
 /// √λ ≈ 3.2e-3 reach (3.2 mm on the 1 m arms of Table 2). Tuned on Table 2 at 40 substeps:
-/// on C_RP 1e-5 gives 0.72 mm max tip error (1e-3: 1.97 mm); on C_PR 1e-5 gives 33 mm, 1e-3
-/// 39 mm (README).
+/// on C_RP 1e-5 gives 0.72 mm max tip error (1e-3: 1.97 mm); on C_PR (single phase) 1e-5
+/// gives 33 mm, 1e-3 39 mm, 1e-7 47 mm (README).
 pub const DEFAULT_LAMBDA: f64 = 1e-5;
 /// The largest integration substep the default [`default_substeps`] allows \[s\]: 0.25 ms,
 /// 40 substeps on the 10 ms grids of Table 2. From the README's convergence study on C_PR:
@@ -114,6 +128,11 @@ pub const COARSEN: usize = 4;
 /// integration.
 pub const COARSE_TOLERANCE: f64 = 1e-4;
 
+/// Default continuation windows W (`solver.horizon_continuation`): 1, none. On C_PR (K = 40)
+/// W = 4 ends far worse than none (60.5 mm max tip error against 22.3 mm): each prefix's
+/// solution leaves the unstable link deformed at its end, the extension then starts from a
+/// cost of 0.27 … 12 m², and Levenberg–Marquardt settles in a basin with |w_tip| up to 3.6 m.
+pub const DEFAULT_CONTINUATION: usize = 1;
 /// Default iteration cap (per phase): 30.
 pub const DEFAULT_MAX_ITERATIONS: usize = 30;
 /// An accepted step that lowers the cost by less than this fraction (1e-6: the tip errors then
@@ -160,6 +179,31 @@ impl Regularization {
     }
 }
 
+/// Where a pre-actuated solve starts at t = −n_pre·Δt.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PreStart {
+    /// At rest at the start pose (rigid IK of χ(0), q̇ = 0), held by the rigid static force.
+    Rest,
+    /// On the rigid motion along the trajectory continued back in time: rigid IK of
+    /// χ(−n_pre·Δt), q̇ = J⁻¹χ̇ there, forces and reference F^r(t) along it.
+    Path,
+}
+
+impl PreStart {
+    /// The default (`solver.pre_actuation_start` absent): [`PreStart::Path`] — on C_PR
+    /// (K = 40) T_pre = 2 s from the path gives 0.21 mm max tip error, while from rest the arm
+    /// swings wildly before t = 0 (T_pre = 1 s at K = 10: 160 mm, |w_tip| 4.8 m; README).
+    pub const DEFAULT: PreStart = PreStart::Path;
+    /// From the scene's `solver.pre_actuation_start`.
+    pub fn from_name(name: &str) -> Option<PreStart> {
+        match name {
+            "rest" => Some(PreStart::Rest),
+            "path" => Some(PreStart::Path),
+            _ => None,
+        }
+    }
+}
+
 /// Settings of the solver.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
@@ -180,8 +224,14 @@ pub struct Settings {
     pub regularization: Regularization,
     /// T_pre \[s\], ≥ 0 (rounded up to whole grid steps).
     pub pre_actuation: f64,
-    /// Iteration cap.
+    /// Where a pre-actuated solve starts.
+    pub pre_start: PreStart,
+    /// Iteration cap (per phase and per continuation window).
     pub max_iterations: usize,
+    /// W, the continuation windows (`solver.horizon_continuation`, default
+    /// [`DEFAULT_CONTINUATION`]): before the whole horizon, the prefixes
+    /// \[0, j·T/W\], j = 1…W − 1, are solved in turn at the coarse substeps; 1 = none.
+    pub continuation: usize,
 }
 
 /// Why the iteration ended.
@@ -435,6 +485,175 @@ impl Problem<'_> {
     }
 }
 
+/// What one Levenberg–Marquardt solve returns.
+struct Lm {
+    /// The run at the final forces (partial if the first rollout failed).
+    run: Run,
+    /// Iterations (Jacobians formed).
+    iterations: usize,
+    /// The failure of the first rollout, if it failed.
+    failure: Option<SimError>,
+}
+
+impl Problem<'_> {
+    /// The same problem over its first `unknowns` held forces (the measured rows up to there),
+    /// integrated with `substeps`.
+    fn prefix(&self, unknowns: usize, substeps: usize) -> Problem<'_> {
+        Problem {
+            model: self.model,
+            start: self.start.clone(),
+            start_force: self.start_force,
+            times: self.times[..=unknowns].to_vec(),
+            measured: self
+                .measured
+                .iter()
+                .copied()
+                .filter(|m| m.0 <= unknowns)
+                .collect(),
+            reference: self.reference[..unknowns].to_vec(),
+            weights: self.weights,
+            regularization: self.regularization,
+            substeps,
+            refresh: substeps.div_ceil(LINEARIZATIONS_PER_STEP),
+        }
+    }
+
+    /// Levenberg–Marquardt from `forces` (updated in place) at `self.substeps`, ending at a
+    /// relative decrease below `tolerance`, when stalled, or after `cap` iterations; sets
+    /// `out.costs` (the accepted costs), `out.stop`, and counts iterations and rollouts in
+    /// `out`.
+    #[allow(clippy::too_many_arguments)]
+    fn levenberg_marquardt(
+        &self,
+        stepper: &mut GeneralizedAlpha,
+        forces: &mut Vec<[f64; 2]>,
+        tolerance: f64,
+        cap: usize,
+        coefficients: [f64; 4],
+        out: &mut HorizonOutcome,
+        progress: &mut dyn FnMut(usize, f64),
+    ) -> Lm {
+        let k = self.substeps;
+        let p = self.unknowns();
+        let pen = self.penalty_hessian();
+        let ntip = 2 * self.measured.len();
+        let (mut run, failure) = self.rollout(stepper, forces, k, true);
+        out.rollouts += 1;
+        if failure.is_some() {
+            return Lm {
+                run,
+                iterations: 0,
+                failure,
+            };
+        }
+        let mut r = self.residual(&run, forces);
+        let mut cost = norm2(&r);
+        out.costs.clear();
+        out.costs.push(cost);
+        let mut mu = MU_INITIAL;
+        let mut nu = 2.0;
+        let mut it = 0;
+        out.stop = Stop::IterationCap;
+        'outer: while it < cap {
+            let Some(jac) = self.jacobian(&run, coefficients) else {
+                out.stop = Stop::Stalled;
+                break;
+            };
+            it += 1;
+            out.iterations += 1;
+            // Normal equations: N = JᵀJ + WᵀW, g = −Jᵀe + Wᵀρ.
+            // (Jᵀ formed explicitly: `&jt * &jac` takes nalgebra's blocked product, about
+            // 7× faster than `jac.tr_mul(&jac)` at 802 × 1200.)
+            let jt = jac.transpose();
+            let nmat = &jt * &jac + &pen;
+            let e = nalgebra::DVector::from_column_slice(&r[..ntip]);
+            let mut g = -(jac.tr_mul(&e));
+            for (gi, wi) in g.iter_mut().zip(self.penalty_gradient(&r[ntip..])) {
+                *gi += wi;
+            }
+            let dmax = nmat.diagonal().max().max(f64::MIN_POSITIVE);
+            loop {
+                let mut a = nmat.clone();
+                for i in 0..2 * p {
+                    a[(i, i)] += mu * (nmat[(i, i)] + 1e-12 * dmax);
+                }
+                let step = a.cholesky().map(|c| c.solve(&(-&g)));
+                // The linear model's decrease −2gᵀδ − δᵀNδ, for the gain ratio.
+                let predicted = step
+                    .as_ref()
+                    .map_or(0.0, |d| -2.0 * g.dot(d) - d.dot(&(&nmat * d)));
+                let accepted = step.and_then(|delta| {
+                    let trial: Vec<[f64; 2]> = forces
+                        .iter()
+                        .enumerate()
+                        .map(|(j, f)| [f[0] + delta[2 * j], f[1] + delta[2 * j + 1]])
+                        .collect();
+                    let (tr, fail) = self.rollout(stepper, &trial, k, true);
+                    out.rollouts += 1;
+                    if fail.is_some() {
+                        return None;
+                    }
+                    let rt = self.residual(&tr, &trial);
+                    let ct = norm2(&rt);
+                    (ct.is_finite() && ct < cost).then_some((trial, tr, rt, ct))
+                });
+                match accepted {
+                    Some((trial, tr, rt, ct)) => {
+                        let rel = (cost - ct) / cost;
+                        let gain = if predicted > 0.0 {
+                            (cost - ct) / predicted
+                        } else {
+                            0.0
+                        };
+                        *forces = trial;
+                        run = tr;
+                        r = rt;
+                        cost = ct;
+                        out.costs.push(cost);
+                        // Nielsen's update: shrink μ by up to 3 as the gain ratio nears 1.
+                        mu =
+                            (mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
+                        nu = 2.0;
+                        progress(out.iterations, cost);
+                        if rel < tolerance {
+                            out.stop = Stop::Converged;
+                            break 'outer;
+                        }
+                        break;
+                    }
+                    None => {
+                        mu *= nu;
+                        nu *= 2.0;
+                        if mu > MU_MAX {
+                            out.stop = Stop::Stalled;
+                            progress(out.iterations, cost);
+                            break 'outer;
+                        }
+                    }
+                }
+            }
+        }
+        Lm {
+            run,
+            iterations: it,
+            failure: None,
+        }
+    }
+}
+
+/// The prefixes of the continuation, in grid steps of the m-step horizon: j·m/W for
+/// j = 1…W − 1 (W = `windows`, none for W ≤ 1), each at least one step, ascending, distinct.
+pub fn continuation_windows(m: usize, windows: usize) -> Vec<usize> {
+    let mut v: Vec<usize> = vec![];
+    for j in 1..windows {
+        let w = (j * m).div_ceil(windows).clamp(1, m);
+        if w < m && !v.contains(&w) {
+            v.push(w);
+        }
+    }
+    v
+}
+
 fn norm2(r: &[f64]) -> f64 {
     r.iter().map(|x| x * x).sum()
 }
@@ -489,7 +708,43 @@ pub fn solve(
     let r0 = &rows[0];
     let mut start = State::zeros(n);
     start.q[..2].copy_from_slice(&r0.state.q);
-    let start_force = if n_pre > 0 {
+    // The rigid motion along the continued path at t_j = −(n_pre − j)·Δt, j = 0…n_pre − 1.
+    let mut back: Vec<(JointState, [f64; 2])> = vec![];
+    if n_pre > 0 && settings.pre_start == PreStart::Path {
+        let mut prev = r0.state.q;
+        for j in (0..n_pre).rev() {
+            let t = -((n_pre - j) as f64) * dt;
+            match crate::rigid::joint_state(
+                &rigid.geometry,
+                settings.branch,
+                t,
+                trajectory.derivatives(t).into(),
+            ) {
+                Ok(mut st) => {
+                    for k in 0..2 {
+                        if rigid.is_revolute(k) {
+                            let tau = std::f64::consts::TAU;
+                            st.q[k] += ((prev[k] - st.q[k]) / tau).round() * tau;
+                        }
+                    }
+                    prev = st.q;
+                    let f = rigid_force(&rigid, &st);
+                    back.push((st, f));
+                }
+                Err(e) => {
+                    out.inverse.failure = Some(e.into());
+                    return out;
+                }
+            }
+        }
+        back.reverse();
+    }
+    let start_force = if let Some((st, f)) = back.first() {
+        start.t = -(n_pre as f64) * dt;
+        start.q[..2].copy_from_slice(&st.q);
+        start.v[..2].copy_from_slice(&st.qd);
+        *f
+    } else if n_pre > 0 {
         start.t = -(n_pre as f64) * dt;
         rigid_force(
             &rigid,
@@ -519,7 +774,12 @@ pub fn solve(
             (n_pre + i, chi, chid)
         })
         .collect();
-    let mut reference = vec![start_force; n_pre];
+    let mut reference = if back.is_empty() {
+        vec![start_force; n_pre]
+    } else {
+        // F_j held over (t_{j−1}, t_j]: the rigid force at its end, t_{n_pre} = 0.
+        back[1..].iter().map(|b| b.1).chain([r0.f]).collect()
+    };
     reference.extend(rows[1..].iter().map(|r| r.f));
     let rms =
         |k: usize| (rows.iter().map(|r| r.f[k] * r.f[k]).sum::<f64>() / rows.len() as f64).sqrt();
@@ -546,8 +806,6 @@ pub fn solve(
     let mut stepper = GeneralizedAlpha::new(settings.rho_inf);
     let coefficients = stepper.coefficients();
     let mut forces = reference;
-    let pen = problem.penalty_hessian();
-    let ntip = 2 * problem.measured.len();
     let fine_k = problem.substeps;
     let phases = if fine_k >= 2 * COARSEN {
         vec![fine_k.div_ceil(COARSEN), fine_k]
@@ -559,6 +817,37 @@ pub fn solve(
         calls: vec![],
         clamped: vec![],
     };
+    // Continuation: the growing prefixes of the horizon at the coarse substeps, each started
+    // from the previous one's forces (see the module docs).
+    let coarse_k = phases[0];
+    for w in continuation_windows(m, settings.continuation) {
+        let sub = problem.prefix(n_pre + w, coarse_k);
+        let mut head = forces[..sub.unknowns()].to_vec();
+        let lm = sub.levenberg_marquardt(
+            &mut stepper,
+            &mut head,
+            COARSE_TOLERANCE,
+            settings.max_iterations,
+            coefficients,
+            &mut out,
+            progress,
+        );
+        out.coarse_iterations += lm.iterations;
+        if lm.failure.is_some() {
+            // A prefix the simulator cannot integrate: keep the forces that it can.
+            continue;
+        }
+        let last = head.len() - 1;
+        let shift = [
+            head[last][0] - forces[last][0],
+            head[last][1] - forces[last][1],
+        ];
+        forces[..head.len()].copy_from_slice(&head);
+        for f in &mut forces[head.len()..] {
+            f[0] += shift[0];
+            f[1] += shift[1];
+        }
+    }
     for (phase, &k) in phases.iter().enumerate() {
         let last = phase + 1 == phases.len();
         problem.substeps = k;
@@ -568,10 +857,20 @@ pub fn solve(
         } else {
             COARSE_TOLERANCE
         };
-        let (first, failure) = problem.rollout(&mut stepper, &forces, k, true);
-        run = first;
-        out.rollouts += 1;
-        if let Some(e) = failure {
+        let lm = problem.levenberg_marquardt(
+            &mut stepper,
+            &mut forces,
+            tolerance,
+            settings.max_iterations,
+            coefficients,
+            &mut out,
+            progress,
+        );
+        if !last {
+            out.coarse_iterations += lm.iterations;
+        }
+        run = lm.run;
+        if let Some(e) = lm.failure {
             out.stop = Stop::Failed;
             out.inverse.failure = Some(e.into());
             out.inverse.forward_integrations = out.rollouts * p;
@@ -586,94 +885,6 @@ pub fn solve(
                 out.rollouts,
             );
             return out;
-        }
-        let mut r = problem.residual(&run, &forces);
-        let mut cost = norm2(&r);
-        out.costs.clear();
-        out.costs.push(cost);
-        let mut mu = MU_INITIAL;
-        let mut nu = 2.0;
-        let mut it = 0;
-        out.stop = Stop::IterationCap;
-        'outer: while it < settings.max_iterations {
-            let Some(jac) = problem.jacobian(&run, coefficients) else {
-                out.stop = Stop::Stalled;
-                break;
-            };
-            it += 1;
-            out.iterations += 1;
-            if !last {
-                out.coarse_iterations += 1;
-            }
-            // Normal equations: N = JᵀJ + WᵀW, g = −Jᵀe + Wᵀρ.
-            let jt = jac.transpose();
-            let nmat = &jt * &jac + &pen;
-            let e = nalgebra::DVector::from_column_slice(&r[..ntip]);
-            let mut g = -(jac.tr_mul(&e));
-            for (gi, wi) in g.iter_mut().zip(problem.penalty_gradient(&r[ntip..])) {
-                *gi += wi;
-            }
-            let dmax = nmat.diagonal().max().max(f64::MIN_POSITIVE);
-            loop {
-                let mut a = nmat.clone();
-                for i in 0..2 * p {
-                    a[(i, i)] += mu * (nmat[(i, i)] + 1e-12 * dmax);
-                }
-                let step = a.cholesky().map(|c| c.solve(&(-&g)));
-                // The linear model's decrease −2gᵀδ − δᵀNδ, for the gain ratio.
-                let predicted = step
-                    .as_ref()
-                    .map_or(0.0, |d| -2.0 * g.dot(d) - d.dot(&(&nmat * d)));
-                let accepted = step.and_then(|delta| {
-                    let trial: Vec<[f64; 2]> = forces
-                        .iter()
-                        .enumerate()
-                        .map(|(j, f)| [f[0] + delta[2 * j], f[1] + delta[2 * j + 1]])
-                        .collect();
-                    let (tr, fail) = problem.rollout(&mut stepper, &trial, k, true);
-                    out.rollouts += 1;
-                    if fail.is_some() {
-                        return None;
-                    }
-                    let rt = problem.residual(&tr, &trial);
-                    let ct = norm2(&rt);
-                    (ct.is_finite() && ct < cost).then_some((trial, tr, rt, ct))
-                });
-                match accepted {
-                    Some((trial, tr, rt, ct)) => {
-                        let rel = (cost - ct) / cost;
-                        let gain = if predicted > 0.0 {
-                            (cost - ct) / predicted
-                        } else {
-                            0.0
-                        };
-                        forces = trial;
-                        run = tr;
-                        r = rt;
-                        cost = ct;
-                        out.costs.push(cost);
-                        // Nielsen's update: shrink μ by up to 3 as the gain ratio nears 1.
-                        mu =
-                            (mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
-                        nu = 2.0;
-                        progress(out.iterations, cost);
-                        if rel < tolerance {
-                            out.stop = Stop::Converged;
-                            break 'outer;
-                        }
-                        break;
-                    }
-                    None => {
-                        mu *= nu;
-                        nu *= 2.0;
-                        if mu > MU_MAX {
-                            out.stop = Stop::Stalled;
-                            progress(out.iterations, cost);
-                            break 'outer;
-                        }
-                    }
-                }
-            }
         }
     }
     // Self-check: the same forces with the substeps refined.

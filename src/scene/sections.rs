@@ -248,11 +248,13 @@ fn solver(s: &Section) -> Result<Solver> {
         "substeps",
         "rho_inf",
         "step4",
+        "horizon_continuation",
         "horizon_lambda",
         "horizon_max_iterations",
         "horizon_regularization",
         "horizon_substeps",
         "pre_actuation",
+        "pre_actuation_start",
         "rtol",
         "atol",
     ])?;
@@ -284,6 +286,7 @@ fn solver(s: &Section) -> Result<Solver> {
     }
     solver.horizon_lambda = s.real("horizon_lambda", Bound::NonNegative)?;
     solver.horizon_max_iterations = s.count("horizon_max_iterations", 1, MAX_ITERATIONS)?;
+    solver.horizon_continuation = s.count("horizon_continuation", 1, 1000)?;
     solver.horizon_regularization = s
         .choice(
             "horizon_regularization",
@@ -293,6 +296,13 @@ fn solver(s: &Section) -> Result<Solver> {
         .map(str::to_string);
     solver.horizon_substeps = s.count("horizon_substeps", 1, MAX_ITERATIONS)?;
     solver.pre_actuation = s.real("pre_actuation", Bound::NonNegative)?;
+    solver.pre_actuation_start = s
+        .choice(
+            "pre_actuation_start",
+            "pre-actuation start",
+            Solver::PRE_ACTUATION_STARTS,
+        )?
+        .map(str::to_string);
     if let Some(v) = s.real("rtol", Bound::Positive)? {
         solver.rtol = v;
     }
