@@ -61,7 +61,11 @@ fn inverse(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("inverse_solve");
     g.sample_size(10);
-    for &solver in flexlink::run::InverseSolver::ALL {
+    // (the horizon solver has its own group below, with its settings spelled out)
+    for &solver in flexlink::run::InverseSolver::ALL
+        .iter()
+        .filter(|&&s| s != flexlink::run::InverseSolver::Horizon)
+    {
         g.bench_function(format!("cpr_{}", solver.name()), |b| {
             b.iter(|| flexlink::run::inverse(&s, &m, solver, sv.steps, sv.epsilon).unwrap())
         });
