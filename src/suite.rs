@@ -19,6 +19,13 @@ use std::path::{Path, PathBuf};
 pub enum CaseOutcome {
     /// It reached the end of the grid.
     Ok,
+    /// A forward run reached the end of the grid with its energy balance off by more than
+    /// [`crate::simulate::ENERGY_BALANCE_WARNING`] of its energy scale: finite, but the step
+    /// does not resolve the motion (the warning, with the time).
+    Unresolved {
+        /// The warning.
+        message: String,
+    },
     /// It stopped: the short cause (as [`run::inverse_stop_kind`], or `scene`, `model`,
     /// `setup`) and the one-line diagnostic naming the time.
     Stopped {
@@ -168,7 +175,10 @@ fn forward_case(case: &str, scene: &Scene, model: &Model) -> CaseResult {
                 case: case.into(),
                 run: "simulate",
                 outcome: match &o.failure {
-                    None => CaseOutcome::Ok,
+                    None => match crate::simulate::energy_balance_warning(&o) {
+                        Some(message) => CaseOutcome::Unresolved { message },
+                        None => CaseOutcome::Ok,
+                    },
                     Some(e) => CaseOutcome::Stopped {
                         kind: run::forward_stop_kind(e).into(),
                         message: format!("{e}"),
@@ -203,6 +213,7 @@ pub fn table(results: &[CaseResult]) -> String {
     for r in results {
         let outcome = match &r.outcome {
             CaseOutcome::Ok => format!("ok (t = {} s)", r.t_last),
+            CaseOutcome::Unresolved { message } => format!("unresolved: {message}"),
             CaseOutcome::Stopped { kind, message } => format!("stopped ({kind}): {message}"),
         };
         s.push_str(&format!(

@@ -403,3 +403,44 @@ fn spin_up_with_geometric_stiffening() {
         }
     }
 }
+
+/// A completed run whose energy balance is off by more than 1 % of its energy scale is
+/// reported (the step does not resolve the motion), and a resolved one is not: the heavy-payload
+/// extreme scene under its open-loop rigid forces at 1 substep (final energy ≈ 800 J where the
+/// converged value is 0.725 J) and at 256 substeps (balance within 1 %, final energy within
+/// 0.1 % of 512 substeps').
+#[test]
+fn unresolved_runs_are_reported_by_their_energy_balance() {
+    use flexlink::run;
+    use flexlink::simulate::energy_balance_warning;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("golden/scenes/extreme/heavy_payload.toml");
+    let scene = flexlink::scene::Scene::from_file(&path).unwrap();
+    let model = Model::from_scene(&scene).unwrap();
+    let drive = run::forward_drive(&scene, &model).unwrap();
+    let sv = scene.solver.as_ref().unwrap();
+    let method = Method::from_solver(sv);
+    let (coarse, _) = run::forward(&scene, &model, &drive, method, sv.steps, 1).unwrap();
+    let w = energy_balance_warning(&coarse).expect("1 substep does not resolve it");
+    assert!(w.contains("at t = 0.05 s"), "{w}");
+    assert!(
+        coarse.warnings.iter().any(|x| x == &w),
+        "the run carries it"
+    );
+    let (fine, _) = run::forward(&scene, &model, &drive, method, sv.steps, 256).unwrap();
+    assert!(
+        energy_balance_warning(&fine).is_none(),
+        "256 substeps resolve it"
+    );
+    let (finer, _) = run::forward(&scene, &model, &drive, method, sv.steps, 512).unwrap();
+    let (e1, e256, e512) = (
+        coarse.rows.last().unwrap().energy,
+        fine.rows.last().unwrap().energy,
+        finer.rows.last().unwrap().energy,
+    );
+    assert!((e256 - e512).abs() < 1e-3 * e512, "{e256} vs {e512}");
+    assert!(
+        e1 > 100.0 * e512,
+        "the unresolved run is far off: {e1} vs {e512}"
+    );
+}

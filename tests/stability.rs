@@ -29,6 +29,15 @@ fn assert_outcome(r: &CaseResult, expect: Expect) {
     assert!(r.max_error.is_finite(), "{} {}", r.case, r.run);
     match (&r.outcome, expect) {
         (CaseOutcome::Ok, None) => {}
+        // Completes with its error reported: a forward run whose energy balance shows the step
+        // does not resolve the motion (the suite's table says so, naming the time).
+        (CaseOutcome::Unresolved { message }, None) if r.run == "simulate" => {
+            assert!(message.contains("at t = "), "names the time: {message}");
+            assert!(
+                !message.contains('\n') && !message.contains("NaN"),
+                "{message}"
+            );
+        }
         (CaseOutcome::Stopped { kind, message }, Some(kinds)) => {
             assert!(
                 kinds.contains(&kind.as_str()),

@@ -28,6 +28,31 @@ pub const RELEASE_MARGIN: f64 = 1e-10;
 pub const MAX_INCREMENT: f64 = 0.2;
 /// At most 2^6 = 64 halvings of a step.
 pub const MAX_HALVINGS: u32 = 6;
+/// Energy-balance residual, relative to the run's energy scale, above which a completed run
+/// is reported as not resolving its motion: 1 % (a resolved run's residual is O(h²) and far
+/// smaller: 1e-4 of the work on the test arm at m = 100).
+pub const ENERGY_BALANCE_WARNING: f64 = 0.01;
+
+/// The warning of a run whose energy balance E(T) − E(0) − W_joints + W_damping + W_hub is off
+/// by more than [`ENERGY_BALANCE_WARNING`] of the scale max(|E(0)|, |E(T)|, |W_joints|,
+/// W_damping, |W_hub|): the step does not resolve the motion (generalized-α is stable, not
+/// accurate, at large h·ω, and on fast rotations it can find spurious roots).
+pub fn energy_balance_warning(o: &Outcome) -> Option<String> {
+    let (a, b) = (o.rows.first()?, o.rows.last()?);
+    let residual = b.energy - a.energy - o.work + o.dissipation + o.hub_work;
+    let scale = [a.energy, b.energy, o.work, o.dissipation, o.hub_work]
+        .into_iter()
+        .map(f64::abs)
+        .fold(0.0, f64::max);
+    (scale > 0.0 && residual.is_finite() && residual.abs() > ENERGY_BALANCE_WARNING * scale).then(|| {
+        format!(
+            "the energy balance is off by {residual:.3e} J ({:.1} % of the run's energy scale {scale:.3e} J) at t = {} s: the step does not resolve the motion; refine it (solver.substeps or steps)",
+            100.0 * residual.abs() / scale,
+            b.t
+        )
+    })
+}
+
 /// Tolerance \[relative to L2\] on d2 at a located hub event.
 pub const EVENT_TOLERANCE: f64 = 1e-12;
 
@@ -367,6 +392,9 @@ impl<'a> Simulation<'a> {
                 }
             }
             progress(i);
+        }
+        if let Some(w) = energy_balance_warning(&out) {
+            out.warnings.push(w);
         }
         if least_d2 < 0.0 {
             out.warnings.push(format!(
