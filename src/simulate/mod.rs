@@ -10,7 +10,9 @@
 //!
 //! Energy accounting: E(t) − E(0) = W_joints − W_damping − W_hub, with W_joints the work of the
 //! joint forces (exact for a zero-order hold, trapezoidal otherwise), W_damping = ∫Q̇ᵀDQ̇ dt
-//! (trapezoidal) and W_hub the energy removed at captures.
+//! (trapezoidal) and W_hub the energy removed at captures. A completed run whose balance is off
+//! by more than [`ENERGY_BALANCE_WARNING`] of its energy scale carries a warning naming the
+//! time ([`energy_balance_warning`]): the step does not resolve the motion.
 
 pub mod forces;
 
