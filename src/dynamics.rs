@@ -66,7 +66,8 @@ impl Model {
     /// e_j = M_j·(Q̈ + α·Q̇) + (C·Q̇)_j − G_j depends on its six coordinates Q_jg alone, so it
     /// is evaluated once on nested num-dual numbers whose outer dual vector carries the six
     /// local columns seeded along (w_q, w_v, w_a); the linear terms K·Q + β·K·Q̇ add
-    /// (w_q + β·w_v)·K. Cost: about seven residuals, whatever n. With stiffening (M dense
+    /// (w_q + β·w_v)·K. Cost: about ten residuals' instructions (20 µs on C_PR against 1.4 µs for a
+    /// residual), whatever n. With stiffening (M dense
     /// through the foreshortening), one num-dual residual per column.
     pub fn residual_jacobian(
         &self,
@@ -98,21 +99,17 @@ impl Model {
         let k = if elastic { 6 } else { 2 };
         for j in 1..=self.elements.max(1) {
             let idx = [0, 1, 2 * j, 2 * j + 1, 2 * j + 2, 2 * j + 3];
-            let lq: [DualSVec64<6>; 6] = std::array::from_fn(|c| match c {
-                0 | 1 => joint_q[c],
-                _ if elastic => lift(q[idx[c]], c, w.q),
-                _ => zero,
-            });
-            let lv: [DualSVec64<6>; 6] = std::array::from_fn(|c| match c {
-                0 | 1 => joint_v[c],
-                _ if elastic => lift(v[idx[c]], c, w.v),
-                _ => zero,
-            });
-            let la: [DualSVec64<6>; 6] = std::array::from_fn(|c| match c {
-                0 | 1 => joint_a[c],
-                _ if elastic => lift(acc[idx[c]], c, w.a),
-                _ => zero,
-            });
+            // The element's six local values of one vector, seeded with weight `wt`.
+            let local_values = |x: &[f64], joint: &[DualSVec64<6>; 2], wt: f64| {
+                std::array::from_fn::<_, 6, _>(|c| match c {
+                    0 | 1 => joint[c],
+                    _ if elastic => lift(x[idx[c]], c, wt),
+                    _ => zero,
+                })
+            };
+            let lq = local_values(q, &joint_q, w.q);
+            let lv = local_values(v, &joint_v, w.v);
+            let la = local_values(acc, &joint_a, w.a);
             let local = elastic.then(|| {
                 (
                     std::array::from_fn(|c| seed::<6, _>(lq[2 + c], 2 + c)),

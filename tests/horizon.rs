@@ -3,6 +3,9 @@
 //! tracking on a short C_PR horizon, replay through `flexlink simulate`, pre-actuation, and
 //! the scene keys' errors.
 
+mod common;
+
+use common::{bin, golden, read_csv};
 use flexlink::integrate::State;
 use flexlink::integrate::generalized_alpha::GeneralizedAlpha;
 use flexlink::inverse::horizon::linearize::{Recorder, Space, grid_step_map};
@@ -11,12 +14,6 @@ use flexlink::rigid::rigid_trajectory;
 use flexlink::scene::Scene;
 use flexlink::simulate::{JointDrive, Simulation, forces::ForceInput};
 use std::path::{Path, PathBuf};
-
-fn golden(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("golden/scenes")
-        .join(name)
-}
 
 /// The start state of an inverse solve on `scene` after `k` grid steps under the rigid forces,
 /// with the model, the rigid force of step k + 1 and Δt.
@@ -218,31 +215,6 @@ fn check_step_map(scene: &str, k: usize) {
 fn step_map_matches_central_differences_cpr() {
     check_step_map("cpr.toml", 0);
     check_step_map("cpr.toml", 30);
-}
-
-fn bin() -> std::process::Command {
-    std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexlink-horizon-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(p).unwrap();
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
 }
 
 fn col(header: &[String], name: &str) -> usize {
@@ -714,4 +686,8 @@ fn pre_actuation_starts_differ_as_documented() {
         &path[..6],
         &rest[..6]
     );
+}
+
+fn tmp(name: &str) -> PathBuf {
+    common::temp_file("horizon", name)
 }

@@ -2,40 +2,11 @@
 //! reported on one line with the rows written, and replay of the written forces through
 //! `flexlink simulate` (the same integrator) reproducing the tip path.
 
+mod common;
+
+use common::{bin, golden, read_csv};
 use flexlink::inverse::bisection::delta;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_flexlink"))
-}
-
-fn golden(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("golden/scenes")
-        .join(name)
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexlink-inv-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(p).unwrap();
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
-}
+use std::path::PathBuf;
 
 /// δ is the distance from χ^C to the tangent line of the path at χ(t_i) (eq. 21): the normal
 /// component of Δχ; |Δχ| where the path stands still.
@@ -186,4 +157,8 @@ fn the_papers_loop_can_lose_the_root() {
         if df < prev { fu = fm } else { fr = fm }
     }
     assert!(fm >= 2.0 && d(fm) >= 1.0, "ended at {fm}");
+}
+
+fn tmp(name: &str) -> PathBuf {
+    common::temp_file("inv", name)
 }

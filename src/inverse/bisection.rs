@@ -316,7 +316,9 @@ fn jacobian(rigid: &Model, q: [f64; 2]) -> Matrix2<f64> {
     )
 }
 
-fn row(
+/// The output row at t_i = `r.t` of the state `s` reached under the held force `f` (shared
+/// with the whole-horizon solver).
+pub(crate) fn row(
     model: &Model,
     s: &State,
     r: &RigidRow,

@@ -75,7 +75,7 @@
 
 pub mod linearize;
 
-use super::bisection::delta;
+use super::bisection::row;
 use super::{InverseOutcome, InverseRow};
 use crate::integrate::generalized_alpha::GeneralizedAlpha;
 use crate::integrate::{State, Stepper};
@@ -873,17 +873,7 @@ pub fn solve(
         if let Some(e) = lm.failure {
             out.stop = Stop::Failed;
             out.inverse.failure = Some(e.into());
-            out.inverse.forward_integrations = out.rollouts * p;
-            out.inverse.rows = rows_of(
-                model,
-                trajectory,
-                &rows,
-                &run,
-                &forces,
-                n_pre,
-                out.iterations,
-                out.rollouts,
-            );
+            finish(&mut out, p, model, trajectory, &rows, &run, &forces, n_pre);
             return out;
         }
     }
@@ -905,18 +895,33 @@ pub fn solve(
     out.pre = (0..n_pre)
         .map(|j| (problem.times[j + 1], forces[j]))
         .collect();
+    finish(&mut out, p, model, trajectory, &rows, &run, &forces, n_pre);
+    out
+}
+
+/// Fills the outcome's rows and forward-integration count from the run it ends with.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    out: &mut HorizonOutcome,
+    p: usize,
+    model: &Model,
+    trajectory: &Trajectory,
+    rigid: &[RigidRow],
+    run: &Run,
+    forces: &[[f64; 2]],
+    n_pre: usize,
+) {
     out.inverse.forward_integrations = out.rollouts * p;
     out.inverse.rows = rows_of(
         model,
         trajectory,
-        &rows,
-        &run,
-        &forces,
+        rigid,
+        run,
+        forces,
         n_pre,
         out.iterations,
         out.rollouts,
     );
-    out
 }
 
 /// The output rows t_0 … of a run (SPEC §4).
@@ -931,29 +936,17 @@ fn rows_of(
     iterations: usize,
     integrations: usize,
 ) -> Vec<InverseRow> {
-    let mut out = vec![];
-    for (i, r) in rigid.iter().enumerate() {
-        let Some(s) = run.states.get(n_pre + i) else {
-            break;
-        };
-        let (chi, chid, _) = trajectory.derivatives(r.t);
-        let tip = model.tip(&s.q);
-        let d = [chi[0] - tip[0], chi[1] - tip[1]];
-        let (w, sl) = model.tip_deflection(&s.q);
-        out.push(InverseRow {
-            t: r.t,
-            q: [s.q[0], s.q[1]],
-            q_rigid: r.state.q,
-            f: if i == 0 { r.f } else { forces[n_pre + i - 1] },
-            f_rigid: r.f,
-            tip,
-            w_tip: w,
-            slope_tip: sl,
-            delta: delta(d, chid),
-            tip_error: d[0].hypot(d[1]),
-            iterations: if i == 0 { 0 } else { iterations },
-            integrations: if i == 0 { 0 } else { integrations },
-        });
-    }
-    out
+    rigid
+        .iter()
+        .enumerate()
+        .map_while(|(i, r)| {
+            let s = run.states.get(n_pre + i)?;
+            Some(if i == 0 {
+                row(model, s, r, r.f, trajectory, 0, 0)
+            } else {
+                let f = forces[n_pre + i - 1];
+                row(model, s, r, f, trajectory, iterations, integrations)
+            })
+        })
+        .collect()
 }

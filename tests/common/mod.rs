@@ -196,3 +196,38 @@ pub fn rigid_by_hand(model: &Model, q: [f64; 2], qd: [f64; 2]) -> (DMatrix<f64>,
         }
     }
 }
+
+/// The `flexlink` binary of this build.
+pub fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
+}
+
+/// A scene of `golden/scenes/`.
+pub fn golden(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("golden/scenes")
+        .join(name)
+}
+
+/// A path `name` in a per-process temporary directory tagged `tag`.
+pub fn temp_file(tag: &str, name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexlink-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// A numeric CSV: its header and rows.
+pub fn read_csv(p: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}

@@ -93,6 +93,9 @@ impl Stepper for Recorder<'_> {
     fn reset(&mut self) {
         self.inner.reset();
     }
+    fn joint_rows(&self) -> Option<[f64; 2]> {
+        self.inner.joint_rows()
+    }
     fn counters(&self) -> Counters {
         self.inner.counters()
     }
