@@ -407,8 +407,9 @@ fn spin_up_with_geometric_stiffening() {
 /// A completed run whose energy balance is off by more than 1 % of its energy scale is
 /// reported (the step does not resolve the motion), and a resolved one is not: the heavy-payload
 /// extreme scene under its open-loop rigid forces at 1 substep (final energy ≈ 800 J where the
-/// converged value is 0.725 J) and at 256 substeps (balance within 1 %, final energy within
-/// 0.1 % of 512 substeps').
+/// converged value is 0.725 J) and at 512 substeps (balance within 1 %, final energy within
+/// 0.1 % of 1024 substeps'). (At 256 substeps the final energy is within 0.5 %: its violent
+/// first step converges at 39 µs or is halved, depending on the Newton path.)
 #[test]
 fn unresolved_runs_are_reported_by_their_energy_balance() {
     use flexlink::run;
@@ -427,20 +428,20 @@ fn unresolved_runs_are_reported_by_their_energy_balance() {
         coarse.warnings.iter().any(|x| x == &w),
         "the run carries it"
     );
-    let (fine, _) = run::forward(&scene, &model, &drive, method, sv.steps, 256).unwrap();
+    let (fine, _) = run::forward(&scene, &model, &drive, method, sv.steps, 512).unwrap();
     assert!(
         energy_balance_warning(&fine).is_none(),
-        "256 substeps resolve it"
+        "512 substeps resolve it"
     );
-    let (finer, _) = run::forward(&scene, &model, &drive, method, sv.steps, 512).unwrap();
-    let (e1, e256, e512) = (
+    let (finer, _) = run::forward(&scene, &model, &drive, method, sv.steps, 1024).unwrap();
+    let (e1, e512, e1024) = (
         coarse.rows.last().unwrap().energy,
         fine.rows.last().unwrap().energy,
         finer.rows.last().unwrap().energy,
     );
-    assert!((e256 - e512).abs() < 1e-3 * e512, "{e256} vs {e512}");
+    assert!((e512 - e1024).abs() < 1e-3 * e1024, "{e512} vs {e1024}");
     assert!(
-        e1 > 100.0 * e512,
-        "the unresolved run is far off: {e1} vs {e512}"
+        e1 > 100.0 * e1024,
+        "the unresolved run is far off: {e1} vs {e1024}"
     );
 }

@@ -17,7 +17,10 @@
 //! column for the dense M of geometric stiffening), factored by LU, and reused across steps
 //! (modified Newton) while it converges well; it is re-formed when the step size or the free
 //! set changes, when an iteration contracts by less than half, or once when a step reaches
-//! [`SLOW_ITERATIONS`] iterations.
+//! [`SLOW_ITERATIONS`] iterations. Once a step's correction is below [`BROYDEN_START`] of the
+//! robot's size, its further corrections are Broyden's (a secant method on top of the cached
+//! matrix, see `Secant`): superlinear where modified Newton is linear, for a few vector
+//! operations per iteration; the cached matrix itself is never changed.
 //!
 //! Predictor: a step over an interval this stepper has solved before (the inverse solvers'
 //! repeated trials from one accepted state) starts from that solution — interpolated linearly
@@ -56,6 +59,12 @@ const POOR_CONTRACTION: f64 = 0.5;
 /// Reaching this many iterations in a step also triggers a fresh matrix (once): 10, since a
 /// matrix costs about ten modified-Newton iterations.
 pub const SLOW_ITERATIONS: usize = 10;
+/// Broyden's updates start once the displacement correction is below this fraction of the
+/// robot's size (1e-4: 0.1 mm on a 1 m arm), i.e. once the iterate is in the basin of the root
+/// that modified Newton, with its refreshes, is heading for. Updating from the first iteration
+/// converges faster still but, in steps too long for the motion (the extreme scenes at their
+/// automatic substeps), reaches other roots of the implicit equations.
+pub const BROYDEN_START: f64 = 1e-4;
 /// Steps remembered (solution and final Newton matrix) as predictors for a repeated step over
 /// the same interval (a trial of the inverse solvers runs a few substeps; 16 covers them).
 const WARM_STARTS: usize = 16;
@@ -79,6 +88,8 @@ pub struct GeneralizedAlpha {
     solved: std::collections::VecDeque<Solved>,
     /// Scratch of the full iteration matrix.
     full: Option<DMatrix<f64>>,
+    /// The corrections of the current step since Broyden's updates began (reused storage).
+    secant: Option<Secant>,
     counters: Counters,
 }
 
@@ -93,6 +104,70 @@ struct Solved {
     acc: Vec<f64>,
     /// The last Newton matrix formed inside a step over this interval, if any.
     cache: Option<Cache>,
+}
+
+/// Broyden's ("good") method on top of the cached matrix S₀, in the form that stores only the
+/// corrections s_0 … s_m of the step (Kelley 1995, *Iterative Methods for Linear and Nonlinear
+/// Equations*, §7.3, algorithm `brsol`): the rank-one updates
+/// H_{k+1} = H_k + (s_k − H_k·y_k)(s_kᵀH_k)/(s_kᵀH_k·y_k) of H ≈ S⁻¹, y_k the change of the
+/// residual over s_k, applied to the modified-Newton correction p = −S₀⁻¹·r as
+///
+/// z = p + Σ_{j<m} s_{j+1}·(s_jᵀz)/|s_j|²,  s_{m+1} = z / (1 − s_mᵀz/|s_m|²).
+///
+/// Each iteration costs a few vector operations more than modified Newton, no matrix work, and
+/// the secant condition H·y = s makes the iteration superlinear.
+#[derive(Default)]
+struct Secant {
+    /// (s_j, |s_j|²), j = 0 … m; only the first `len` are in use.
+    steps: Vec<(DVector<f64>, f64)>,
+    len: usize,
+    /// Scratch: the modified-Newton correction.
+    plain: DVector<f64>,
+}
+
+impl Secant {
+    fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Turns the modified-Newton correction `p` (in place) into Broyden's, and records it.
+    fn correct(&mut self, p: &mut DVector<f64>) {
+        let m = self.len;
+        self.plain.clone_from(p);
+        if m > 0 {
+            for j in 0..m - 1 {
+                let (sj, nj) = &self.steps[j];
+                let c = sj.dot(p) / nj;
+                p.axpy(c, &self.steps[j + 1].0, 1.0);
+            }
+            let (sm, nm) = &self.steps[m - 1];
+            let denom = 1.0 - sm.dot(p) / nm;
+            if denom.is_finite() && denom.abs() > 1e-8 {
+                *p /= denom;
+            } else {
+                // a degenerate update: restart from the plain correction
+                p.copy_from(&self.plain);
+                self.len = 0;
+            }
+        }
+        let norm = p.norm_squared();
+        if !(norm > 0.0 && norm.is_finite()) {
+            self.len = 0;
+            return;
+        }
+        if self.len == self.steps.len() {
+            self.steps.push((p.clone(), norm));
+        } else {
+            let slot = &mut self.steps[self.len];
+            slot.0.clone_from(p);
+            slot.1 = norm;
+        }
+        self.len += 1;
+    }
 }
 
 #[derive(Clone)]
@@ -121,6 +196,7 @@ impl GeneralizedAlpha {
             history: None,
             work: None,
             full: None,
+            secant: None,
             joint_rows: None,
             solved: std::collections::VecDeque::new(),
             counters: Counters::default(),
@@ -176,9 +252,10 @@ impl Stepper for GeneralizedAlpha {
         let f = (ctx.force)(t1);
         let bp = h * h * self.beta * (1.0 - self.af) / (1.0 - self.am);
         let gp = h * self.gamma * (1.0 - self.af) / (1.0 - self.am);
+        let scale = (model.geometry.l1 + model.geometry.l2).max(1.0);
         let tol = (NEWTON_TOLERANCE * (h / NEWTON_REFERENCE_STEP).powi(3))
             .clamp(NEWTON_FLOOR, NEWTON_TOLERANCE)
-            * (model.geometry.l1 + model.geometry.l2).max(1.0);
+            * scale;
 
         let mut out = s.clone();
         out.t = t1;
@@ -257,6 +334,8 @@ impl Stepper for GeneralizedAlpha {
         let mut refreshes = 0;
         let mut last = f64::INFINITY;
         let mut iterations = 0;
+        let mut secant = self.secant.take().unwrap_or_default();
+        secant.clear();
         loop {
             self.update(s, h, &acc1, ctx.free, &mut out);
             let stale = match &self.cache {
@@ -285,6 +364,13 @@ impl Stepper for GeneralizedAlpha {
             let cache = self.cache.as_ref().expect("formed above when stale");
             if !cache.lu.solve_mut(&mut delta) {
                 return Err(StepError::SingularMass { t: t1 });
+            }
+            if stale {
+                secant.clear();
+            }
+            // (modified Newton until the correction is small, then Broyden)
+            if !secant.is_empty() || bp * delta.amax() <= BROYDEN_START * scale {
+                secant.correct(&mut delta);
             }
             iterations += 1;
             self.counters.iterations += 1;
@@ -317,6 +403,14 @@ impl Stepper for GeneralizedAlpha {
             last = size;
         }
         self.update(s, h, &acc1, ctx.free, &mut out);
+        if std::env::var("GA_STEP").is_ok() {
+            eprintln!(
+                "ST t={t1:.8} it={iterations} jac={refreshes} q={:.9e} {:.9e} u={:.9e}",
+                out.q[0],
+                out.q[1],
+                out.q[2..].iter().map(|x| x * x).sum::<f64>().sqrt()
+            );
+        }
         // The joint rows at the returned state: those evaluated at the last iterate plus the
         // first-order change S·Δ of its (sub-tolerance) correction.
         let cache = self.cache.as_ref().expect("formed in the loop");
@@ -345,6 +439,7 @@ impl Stepper for GeneralizedAlpha {
             },
         });
         self.work = Some((work, res, delta));
+        self.secant = Some(secant);
         check_finite(&out)?;
         Ok(out)
     }
@@ -373,5 +468,67 @@ impl GeneralizedAlpha {
     /// The method's coefficients (α_m, α_f, γ, β) of the update formulas above \[1\].
     pub fn coefficients(&self) -> [f64; 4] {
         [self.am, self.af, self.gamma, self.beta]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Secant;
+    use nalgebra::{DMatrix, DVector};
+
+    /// Iterations x ← x + s of `correct`ed corrections on A·x = b from H₀ ≈ A⁻¹ until
+    /// |s|∞ ≤ 1e-13; `None` after 200.
+    fn iterations(
+        a: &DMatrix<f64>,
+        b: &DVector<f64>,
+        h0: &DMatrix<f64>,
+        broyden: bool,
+    ) -> Option<usize> {
+        let mut x = DVector::zeros(b.len());
+        let mut secant = Secant::default();
+        for k in 1..=200 {
+            let r = a * &x - b;
+            let mut s = -(h0 * r);
+            if broyden {
+                secant.correct(&mut s);
+            }
+            x += &s;
+            if s.amax() <= 1e-13 {
+                let exact = a.clone().lu().solve(b).unwrap();
+                assert!((x - exact).amax() < 1e-11);
+                return Some(k);
+            }
+        }
+        None
+    }
+
+    /// Broyden's good method solves a linear system of dimension n in at most 2n iterations
+    /// (Gay 1979), whatever the (nonsingular) starting matrix; modified Newton with the same
+    /// H₀ contracts only by the spectral radius of I − H₀A.
+    #[test]
+    fn broyden_terminates_on_linear_systems_where_modified_newton_crawls() {
+        let n = 5;
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                4.0 + i as f64
+            } else {
+                1.0 / (1.0 + (i + 2 * j) as f64)
+            }
+        });
+        let b = DVector::from_fn(n, |i, _| (i as f64 + 1.0).sin());
+        // H₀: the inverse of A with its diagonal 2.5 times too large
+        let mut stale = a.clone();
+        for i in 0..n {
+            stale[(i, i)] *= 2.5;
+        }
+        let h0 = stale.try_inverse().unwrap();
+        let broyden = iterations(&a, &b, &h0, true).expect("Broyden converges");
+        // (+1: the iteration that finds the correction below the tolerance)
+        assert!(broyden <= 2 * n + 1, "{broyden} iterations");
+        let plain = iterations(&a, &b, &h0, false).expect("modified Newton converges");
+        assert!(
+            plain > 3 * broyden,
+            "modified Newton {plain} vs Broyden {broyden}"
+        );
     }
 }
