@@ -2,7 +2,7 @@
 //! integrations of one grid step of C_PR (n = 5, Δt = 10 ms, the automatic 3 substeps) from
 //! the state the first step of the algorithm starts from, as the bisection calls them; and the
 //! whole solve of C_PR with the paper's algorithm, as `flexlink inverse` runs it (it diverges
-//! at t = 0.05 s: the cost of those five steps, 310 forward integrations).
+//! at t = 0.04 s: the cost of those four steps, 248 forward integrations).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use flexlink::integrate::{Method, State, auto_substeps};

@@ -206,51 +206,64 @@ fn bad_input_gives_one_line_errors() {
 
 const SIM_HEADER: &str = "t,q1,q2,q1d,q2d,f1,f2,tip_x,tip_y,w_tip,slope_tip,energy";
 
-/// `simulate` writes SPEC's columns on the grid; a forces CSV holds row i over (t_{i−1}, t_i],
-/// so its own output replays as it is.
+/// `simulate` writes SPEC's columns on the grid; a forces CSV holds row i over (t_{i−1}, t_i].
+/// Replaying a run's own forces from that CSV holds them: the force columns replay exactly,
+/// and the tip differs from the run under the continuous expression by the hold's O(Δt)
+/// bias — halving Δt halves it (a first-order convergence study; the integrator is second
+/// order, so its own error is far smaller).
 #[test]
 fn simulate_columns_and_force_replay() {
-    let scene = tmp(
-        "sim.toml",
-        "configuration = \"RR\"\n[link1]\nlength = 0.5\nmass = 0.5\n[link2]\nlength = 0.6\nmass_per_length = 0.3\nyoungs_modulus = 7e10\nsecond_moment = 1e-11\nelements = 4\n[drive]\nf1 = \"0.2*sin(2*t)\"\nf2 = \"-0.05*sin(3*t)\"\n[solver]\nduration = 0.5\nsteps = 50\nsubsteps = 1\n",
-    );
-    let out = tmp("sim.csv", "");
-    run_ok(bin().arg("simulate").arg(&scene).arg("-o").arg(&out));
-    let text = std::fs::read_to_string(&out).unwrap();
-    let mut lines = text.lines();
-    assert_eq!(lines.next().unwrap(), SIM_HEADER);
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
-    assert_eq!(rows.len(), 51);
-    assert!(rows.iter().flatten().all(|x| x.is_finite()));
-    assert!((rows[50][0] - 0.5).abs() < 1e-15);
-    // Replaying its own forces (held per step) reproduces a run driven by the held forces.
-    let replay = tmp("replay.csv", "");
-    run_ok(
-        bin()
-            .arg("simulate")
-            .arg(&scene)
-            .arg("--forces")
-            .arg(&out)
-            .arg("-o")
-            .arg(&replay),
-    );
-    let again = std::fs::read_to_string(&replay).unwrap();
-    let rows2: Vec<Vec<f64>> = again
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
-    for (a, b) in rows.iter().zip(&rows2) {
-        assert_eq!(a[5], b[5], "f1 column replays exactly");
+    let mut bias = vec![];
+    for steps in [50, 100] {
+        let scene = tmp(
+            &format!("sim{steps}.toml"),
+            &format!(
+                "configuration = \"RR\"\n[link1]\nlength = 0.5\nmass = 0.5\n[link2]\nlength = 0.6\nmass_per_length = 0.3\nyoungs_modulus = 7e10\nsecond_moment = 1e-11\nelements = 4\n[drive]\nf1 = \"0.2*sin(2*t)\"\nf2 = \"-0.05*sin(3*t)\"\n[solver]\nduration = 0.5\nsteps = {steps}\nsubsteps = 4\n"
+            ),
+        );
+        let out = tmp(&format!("sim{steps}.csv"), "");
+        run_ok(bin().arg("simulate").arg(&scene).arg("-o").arg(&out));
+        let text = std::fs::read_to_string(&out).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next().unwrap(), SIM_HEADER);
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(rows.len(), steps + 1);
+        assert!(rows.iter().flatten().all(|x| x.is_finite()));
+        assert!((rows[steps][0] - 0.5).abs() < 1e-15);
+        let replay = tmp(&format!("replay{steps}.csv"), "");
+        run_ok(
+            bin()
+                .arg("simulate")
+                .arg(&scene)
+                .arg("--forces")
+                .arg(&out)
+                .arg("-o")
+                .arg(&replay),
+        );
+        let again = std::fs::read_to_string(&replay).unwrap();
+        let rows2: Vec<Vec<f64>> = again
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(rows2.len(), rows.len());
+        for (a, b) in rows.iter().zip(&rows2) {
+            assert_eq!(a[5..7], b[5..7], "force columns replay exactly");
+        }
+        let d = rows
+            .iter()
+            .zip(&rows2)
+            .map(|(a, b)| (a[7] - b[7]).hypot(a[8] - b[8]))
+            .fold(0.0, f64::max);
+        bias.push(d);
     }
-    // Generalized-α samples the force at t_{n+1} (equilibrium at the step's end), which is
-    // the held row's value: with one step per grid step (`substeps = 1`; substeps would
-    // sample the expression inside the grid step) the replay reproduces the run exactly.
-    for (a, b) in rows.iter().zip(&rows2) {
-        assert_eq!(&a[7..9], &b[7..9], "tip replays exactly at t = {}", a[0]);
-    }
+    let ratio = bias[0] / bias[1];
+    assert!(
+        bias[0] > 0.0 && (1.8..2.2).contains(&ratio),
+        "hold bias {bias:?}"
+    );
 }
 
 #[test]

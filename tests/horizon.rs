@@ -350,7 +350,10 @@ fn short_cpr_tracks_and_replays() {
 }
 
 /// Levenberg–Marquardt accepts only steps that lower the simulator's cost: the accepted costs
-/// decrease strictly, and the last is far below the rigid forces' cost.
+/// decrease strictly, and the last is far below the rigid forces' cost. (With the default,
+/// smooth reference. With the rigid one at this coarse setting, λ = 1e-6 and 2 substeps, the
+/// iteration stops at a stationary point only 4× below the start since the hold's jumps
+/// restart the accelerations exactly.)
 #[test]
 fn cost_decreases_monotonically() {
     use flexlink::inverse::horizon::{Regularization, Settings, solve};
@@ -365,7 +368,7 @@ fn cost_decreases_monotonically() {
         substeps: 2,
         rho_inf: sv.rho_inf,
         lambda: 1e-6,
-        regularization: Regularization::Rigid,
+        regularization: Regularization::Smooth,
         pre_actuation: 0.0,
         pre_start: flexlink::inverse::horizon::PreStart::Rest,
         max_iterations: 8,

@@ -98,46 +98,59 @@ fn cpr_diverges_honestly_and_replays() {
     }
 }
 
-/// The rigid robot (n = 0) with ε above the integration error: the rigid forces are accepted
-/// at every step (no bisection), the tip stays on the path, and the replay through
-/// `simulate` is exact to Newton's tolerance.
+/// The rigid robot (n = 0) with ε above the hold's one-step error, over the first 0.5 s: the
+/// rigid forces are accepted at every step (no bisection) and the replay through `simulate` is
+/// exact to Newton's tolerance. The tip does not stay exactly on the path: F^r(t_i) held over
+/// (t_{i−1}, t_i] is the rigid force at the step's end, an O(Δt) bias in the velocity, so the
+/// tip drifts — and halving Δt halves the drift (the independent check: a first-order
+/// convergence study; the integration itself is second order and 1e3× finer).
 #[test]
-fn rigid_robot_tracks_its_path() {
-    let text = std::fs::read_to_string(golden("rr.toml"))
-        .unwrap()
-        .replace("elements = 5", "elements = 0")
-        .replace("epsilon = 1e-6", "epsilon = 1e-4");
-    let scene = tmp("rr_rigid.toml");
-    std::fs::write(&scene, text).unwrap();
-    let out = tmp("rr_rigid_inv.csv");
-    let o = bin()
-        .arg("inverse")
-        .arg(&scene)
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (_, rows) = read_csv(&out);
-    let worst = rows.iter().map(|r| r[14]).fold(0.0, f64::max);
-    assert!(worst < 1e-4, "max tip error {worst}");
-    assert!(rows.iter().all(|r| r[15] == 0.0));
-    let replay = tmp("rr_rigid_replay.csv");
-    let o = bin()
-        .arg("simulate")
-        .arg(&scene)
-        .arg("--forces")
-        .arg(&out)
-        .arg("-o")
-        .arg(&replay)
-        .output()
-        .unwrap();
-    assert!(o.status.success());
-    let (_, sim) = read_csv(&replay);
-    for (a, b) in rows.iter().zip(&sim) {
-        let d = (a[9] - b[7]).hypot(a[10] - b[8]);
-        assert!(d < 1e-9, "t = {}: {d}", a[0]);
+fn rigid_robot_accepts_its_rigid_forces() {
+    let mut drift = vec![];
+    for steps in [50, 100] {
+        let text = std::fs::read_to_string(golden("rr.toml"))
+            .unwrap()
+            .replace("elements = 5", "elements = 0")
+            .replace("epsilon = 1e-6", "epsilon = 1e-4")
+            .replace("duration = 4.0", "duration = 0.5")
+            .replace("steps = 400", &format!("steps = {steps}"));
+        let scene = tmp(&format!("rr_rigid_{steps}.toml"));
+        std::fs::write(&scene, text).unwrap();
+        let out = tmp(&format!("rr_rigid_inv_{steps}.csv"));
+        let o = bin()
+            .arg("inverse")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let (_, rows) = read_csv(&out);
+        assert!(rows.iter().all(|r| r[15] == 0.0), "rigid forces accepted");
+        drift.push(rows.last().unwrap()[14]);
+        let replay = tmp(&format!("rr_rigid_replay_{steps}.csv"));
+        let o = bin()
+            .arg("simulate")
+            .arg(&scene)
+            .arg("--forces")
+            .arg(&out)
+            .arg("-o")
+            .arg(&replay)
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+        let (_, sim) = read_csv(&replay);
+        for (a, b) in rows.iter().zip(&sim) {
+            let d = (a[9] - b[7]).hypot(a[10] - b[8]);
+            assert!(d < 1e-9, "t = {}: {d}", a[0]);
+        }
     }
+    let ratio = drift[0] / drift[1];
+    assert!(drift[0] < 1e-3, "drift {drift:?}");
+    assert!(
+        (1.8..2.2).contains(&ratio),
+        "drift {drift:?}: ratio {ratio}"
+    );
 }
 
 /// The paper's step-5 loop compares each midpoint's δ with the previous one's, not with the

@@ -6,14 +6,15 @@
 //!
 //! The expected kinds are physical, not digits: where the paper's algorithm diverges, either
 //! of its two stop tests (deflection beyond L2, tip farther from the path than the reach) may
-//! fire first, so both are accepted.
+//! fire first, or with a prismatic joint 2 the hub may run off the link first; all are accepted.
 
 use flexlink::suite::{CaseOutcome, CaseResult, run_case};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The paper's algorithm ran away: either stop test.
-const RAN_AWAY: &[&str] = &["diverged", "lost-path"];
+/// The paper's algorithm ran away: either stop test, or (P joint 2) the hub sliding off the
+/// end of link 2 on the way.
+const RAN_AWAY: &[&str] = &["diverged", "lost-path", "out-of-link"];
 
 fn case(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

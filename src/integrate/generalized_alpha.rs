@@ -78,8 +78,9 @@ pub struct GeneralizedAlpha {
     gamma: f64,
     beta: f64,
     cache: Option<Cache>,
-    /// (t_n, Q̈_{n−1}, h of the step that ended at t_n): the history of the predictor.
-    history: Option<(f64, Vec<f64>, f64)>,
+    /// (t_n, Q̈_{n−1}, h of the step that ended at t_n, the Q̈_n it returned): the history of
+    /// the predictor (unused when the caller has since restarted Q̈_n, e.g. at a force jump).
+    history: Option<(f64, Vec<f64>, f64, Vec<f64>)>,
     /// Scratch of the residual (reused across steps).
     work: Option<(Evaluation, DVector<f64>, DVector<f64>)>,
     /// Rows 0 and 1 of r + F at the state last returned.
@@ -314,7 +315,9 @@ impl Stepper for GeneralizedAlpha {
                     interval_matrix = Some(c.clone());
                 }
             }
-            (None, Some((tn, prev, hp))) if *tn == s.t && prev.len() == n => {
+            (None, Some((tn, prev, hp, returned)))
+                if *tn == s.t && prev.len() == n && *returned == s.acc =>
+            {
                 let r = h / hp;
                 for &i in ctx.free {
                     acc1[i] = s.acc[i] + r * (s.acc[i] - prev[i]);
@@ -423,7 +426,7 @@ impl Stepper for GeneralizedAlpha {
         }
         self.joint_rows = Some(rows);
         self.counters.steps += 1;
-        self.history = Some((t1, s.acc.clone(), h));
+        self.history = Some((t1, s.acc.clone(), h, out.acc.clone()));
         if self.solved.len() >= WARM_STARTS {
             self.solved.pop_front();
         }

@@ -19,7 +19,9 @@ pub mod forces;
 use crate::expr::Expr;
 use crate::integrate::{Counters, State, StepContext, StepError, Stepper};
 use crate::model::Model;
+use crate::model::mass::Evaluation;
 use forces::ForceInput;
+use nalgebra::{DMatrix, DVector};
 
 /// Margin \[relative to L2\] by which d2 must pass a node's threshold before a release fires:
 /// 1e-10·L2 keeps a node just captured at d2 ≈ L2 − k·le (located to 1e-12·L2) from being
@@ -206,6 +208,20 @@ pub struct Simulation<'a> {
     /// Whether steps book work, dissipation and energy (off inside [`Simulation::trial`],
     /// whose bookkeeping nobody reads).
     booking: bool,
+    /// The last state [`Simulation::restart`] saw, with its M_ff factor and force-free residual.
+    restart_cache: Option<RestartCache>,
+}
+
+/// See [`Simulation::restart`].
+struct RestartCache {
+    t: f64,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    acc: Vec<f64>,
+    free: Vec<usize>,
+    /// r at Q̈_f = 0 without the joint forces, on the free rows.
+    res0: DVector<f64>,
+    chol: nalgebra::Cholesky<f64, nalgebra::Dyn>,
 }
 
 impl<'a> Simulation<'a> {
@@ -219,6 +235,7 @@ impl<'a> Simulation<'a> {
             hub,
             power: None,
             booking: true,
+            restart_cache: None,
         }
     }
 
@@ -292,13 +309,55 @@ impl<'a> Simulation<'a> {
         }
     }
 
-    /// Restarts the state at `s`: consistent accelerations on the free set, a = Q̈.
-    fn restart(&self, s: &mut State, force: [f64; 2]) -> Result<(), SimError> {
+    /// Restarts the state at `s`: consistent accelerations on the free set under `force`,
+    /// M_ff·Q̈_f = −r(Q, Q̇, Q̈ with Q̈_f = 0, F = 0)_f + E_f·F, and a = Q̈.
+    ///
+    /// The factor of M_ff and the force-free residual are kept for the last state restarted,
+    /// so the trials of an inverse solver from one state under different forces cost a
+    /// triangular solve each; the arithmetic is the same on a hit as on a miss, so a replay
+    /// restarts bit for bit as its trial did.
+    fn restart(&mut self, s: &mut State, force: [f64; 2]) -> Result<(), SimError> {
         s.apply_fixed(&self.fixed(s.t));
         let free = self.free();
-        self.model
-            .solve_accelerations(&s.q, &s.v, &mut s.acc, force, &free)
-            .ok_or(SimError::SingularInitial)?;
+        for &i in &free {
+            s.acc[i] = 0.0;
+        }
+        let hit = self.restart_cache.as_ref().is_some_and(|c| {
+            c.t == s.t && c.free == free && c.q == s.q && c.v == s.v && c.acc == s.acc
+        });
+        if !hit {
+            let n = self.model.dofs();
+            let mut work = Evaluation::zeros(n);
+            let mut res = DVector::zeros(n);
+            self.model
+                .residual_into(&s.q, &s.v, &s.acc, [0.0; 2], &mut work, &mut res);
+            let mff =
+                DMatrix::from_fn(free.len(), free.len(), |r, c| work.mass[(free[r], free[c])]);
+            let chol = mff.cholesky().ok_or(SimError::SingularInitial)?;
+            self.restart_cache = Some(RestartCache {
+                t: s.t,
+                q: s.q.clone(),
+                v: s.v.clone(),
+                acc: s.acc.clone(),
+                res0: DVector::from_fn(free.len(), |r, _| res[free[r]]),
+                free,
+                chol,
+            });
+        }
+        let c = self.restart_cache.as_ref().expect("filled above");
+        let mut rhs = -&c.res0;
+        for (r, &i) in c.free.iter().enumerate() {
+            if i < 2 {
+                rhs[r] += force[i];
+            }
+        }
+        c.chol.solve_mut(&mut rhs);
+        for (r, &i) in c.free.iter().enumerate() {
+            s.acc[i] = rhs[r];
+        }
+        if s.acc.iter().any(|x| !x.is_finite()) {
+            return Err(SimError::SingularInitial);
+        }
         s.a = s.acc.clone();
         Ok(())
     }
@@ -367,6 +426,15 @@ impl<'a> Simulation<'a> {
             );
             let held = force_at(tb);
             let force = move |t: f64| if zoh { held } else { force_at(t) };
+            if zoh {
+                // The held force jumps at t_{i−1}: restart the accelerations there (as `trial`)
+                if let Err(e) = self.restart(&mut s, held) {
+                    out.failure = Some(e);
+                    out.counters = stepper.counters();
+                    out.last = s;
+                    return out;
+                }
+            }
             for k in 0..grid.substeps {
                 let t_end = if k + 1 == grid.substeps {
                     tb
@@ -454,6 +522,12 @@ impl<'a> Simulation<'a> {
         let mut scratch = Outcome::starting_at(s.clone());
         let mut st = s.clone();
         let force = move |_t: f64| f;
+        // The force jumps to `f` at s.t: consistent accelerations there (Q̈(t⁺), and a = Q̈ as
+        // at a start), or the step would carry Q̈(t⁻) and lose an order of accuracy.
+        if let Err(e) = self.restart(&mut st, f) {
+            self.booking = true;
+            return Err(e);
+        }
         let t0 = s.t;
         let k = substeps.max(1);
         // The substep times of `run_from`, to the last bit, so that a replay re-runs the same
