@@ -324,7 +324,8 @@ fn inverse(
             bar.set_position(i as u64)
         });
         bar.finish_and_clear();
-        (o, None)
+        let extra = bisection_self_check(&s, &m, &o, traj, &settings, method);
+        (o, Some(extra))
     };
     let wall = start.elapsed().as_secs_f64();
     let mut csv = String::from(
@@ -468,6 +469,46 @@ fn suite(dir: &Path) -> Result<()> {
     }
     print!("{}", flexlink::suite::table(&all));
     Ok(())
+}
+
+/// The paper's algorithm's self-check: its forces replayed with the substeps doubled
+/// (`flexlink::inverse::replay`); the summary's extra field, and a warning on stderr when the
+/// replay disagrees by more than `replay::SELF_CHECK_WARNING` of the reach.
+fn bisection_self_check(
+    s: &Scene,
+    m: &flexlink::model::Model,
+    o: &flexlink::inverse::InverseOutcome,
+    traj: &flexlink::trajectory::Trajectory,
+    settings: &flexlink::inverse::bisection::Settings,
+    method: flexlink::integrate::Method,
+) -> String {
+    use flexlink::inverse::replay;
+    let reach = (m.geometry.l1 + m.geometry.l2).max(1.0);
+    let k = replay::REFINE;
+    match replay::refined_difference(m, o, traj, settings, method) {
+        Ok(d) => {
+            if d > replay::SELF_CHECK_WARNING * reach {
+                eprintln!(
+                    "flexlink: warning: {}: the refined replay (substeps x{k}) differs from the run by {d:e} m at the tip: the rows are not what the forces do to that accuracy; raise solver.substeps",
+                    s.source
+                );
+            }
+            format!(
+                ", {} substeps per grid step, refined replay difference (substeps x{k}) {d:e} m",
+                settings.substeps
+            )
+        }
+        Err(e) => {
+            eprintln!(
+                "flexlink: warning: {}: the refined replay (substeps x{k}) failed: {e}",
+                s.source
+            );
+            format!(
+                ", {} substeps per grid step, refined replay difference (substeps x{k}) failed",
+                settings.substeps
+            )
+        }
+    }
 }
 
 /// `--solver horizon`: the whole-horizon inverse; returns its rows and the summary's extra

@@ -175,3 +175,39 @@ fn the_papers_loop_can_lose_the_root() {
 fn tmp(name: &str) -> PathBuf {
     common::temp_file("inv", name)
 }
+
+/// The self-check (`inverse::replay`): the refined replay's difference from the run estimates
+/// the run's integration error, so for the second-order method it falls about fourfold when
+/// the run's substeps double from 2 to 4 (a convergence study on the rigid robot of
+/// `rigid_robot_accepts_its_rigid_forces`, which the paper's algorithm tracks for 0.5 s; from
+/// 1 to 2 the ratio is 5.5, not yet asymptotic).
+#[test]
+fn self_check_falls_with_the_square_of_the_step() {
+    use flexlink::integrate::Method;
+    use flexlink::inverse::{bisection, replay};
+    let text = std::fs::read_to_string(golden("rr.toml"))
+        .unwrap()
+        .replace("elements = 5", "elements = 0")
+        .replace("epsilon = 1e-6", "epsilon = 1e-4")
+        .replace("duration = 4.0", "duration = 0.5")
+        .replace("steps = 400", "steps = 50");
+    let scene = flexlink::scene::Scene::from_str(&text, "rr_rigid").unwrap();
+    let model = flexlink::model::Model::from_scene(&scene).unwrap();
+    let traj = scene.trajectory.as_ref().unwrap();
+    let sv = scene.solver.as_ref().unwrap();
+    let method = Method::from_solver(sv);
+    let mut d = vec![];
+    for k in [2, 4] {
+        let mut settings =
+            flexlink::run::bisection_settings(&scene, &model, sv.steps, sv.epsilon).unwrap();
+        settings.substeps = k;
+        let o = bisection::solve(&model, traj, settings, method, &mut |_| {});
+        assert!(o.failure.is_none(), "{:?}", o.failure);
+        d.push(replay::refined_difference(&model, &o, traj, &settings, method).unwrap());
+    }
+    let ratio = d[0] / d[1];
+    assert!(
+        d[0] < 1e-4 && (3.0..5.5).contains(&ratio),
+        "differences {d:?}, ratio {ratio}"
+    );
+}

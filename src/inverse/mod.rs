@@ -6,6 +6,7 @@
 
 pub mod bisection;
 pub mod horizon;
+pub mod replay;
 
 /// One row of `flexlink inverse` (SPEC §4).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,0 +1,87 @@
+//! The self-check of an inverse run: its written forces replayed with the integration refined.
+//!
+//! A run's rows report the tip of the solver's own integration under its held forces. An
+//! outside model that integrates the same forces accurately sees the exact tip instead; the two
+//! differ by the integration error of the run. Replaying the rows' forces (the zero-order hold
+//! of SPEC §2, row i held over (t_{i−1}, t_i]) from the run's initial state with
+//! [`REFINE`]× the substeps and comparing the tips estimates that error: for the second-order
+//! generalized-α method, the refined replay's own error is a quarter of the run's, so the
+//! difference is about ¾ of the run's error.
+
+use crate::integrate::{Method, State};
+use crate::inverse::InverseOutcome;
+use crate::inverse::bisection::Settings;
+use crate::model::Model;
+use crate::rigid::rigid_trajectory;
+use crate::simulate::{Grid, JointDrive, SimError, Simulation, forces::ForceInput};
+use crate::trajectory::Trajectory;
+
+/// The refinement of the substeps: 2 (the step halved).
+pub const REFINE: usize = 2;
+
+/// A refined-replay tip difference above this fraction of the robot's reach, max(1 m, L1 + L2)
+/// (1e-3: 1 mm on Table 2's 1 m arms, about 1e-3 of their paths' size), is worth a warning:
+/// the run's rows are then not what its forces do, to that accuracy.
+pub const SELF_CHECK_WARNING: f64 = 1e-3;
+
+/// Why the self-check could not be made.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum ReplayError {
+    /// The initial state (rigid inverse kinematics at t = 0).
+    #[error("the initial state: {0}")]
+    Start(String),
+    /// The refined forward run stopped.
+    #[error("{0}")]
+    Forward(SimError),
+}
+
+/// max_i |χ^C(t_i) − χ^refined(t_i)| \[m\] over the written rows of `o`, a run of the paper's
+/// algorithm with `settings` (its grid T/m, branch and substeps): the run's forces held per
+/// grid step and integrated from its initial state (rigid IK of `trajectory` at t = 0,
+/// elastic coordinates at rest) with `method` at [`REFINE`]× its substeps. 0 for a run with
+/// no step.
+pub fn refined_difference(
+    model: &Model,
+    o: &InverseOutcome,
+    trajectory: &Trajectory,
+    settings: &Settings,
+    method: Method,
+) -> Result<f64, ReplayError> {
+    let (duration, steps, substeps) = (settings.duration, settings.steps, settings.substeps);
+    let written = o.rows.len().saturating_sub(1);
+    if written == 0 {
+        return Ok(0.0);
+    }
+    let dt = duration / steps as f64;
+    let start = rigid_trajectory(&model.rigid(), trajectory, settings.branch, dt, 1)
+        .map_err(|e| ReplayError::Start(e.to_string()))?;
+    let table = ForceInput::Table {
+        t: o.rows.iter().map(|r| r.t).collect(),
+        f: o.rows.iter().map(|r| r.f).collect(),
+        linear: false,
+    };
+    let drive = JointDrive::Forces(table);
+    let mut sim = Simulation::new(model, &drive);
+    let mut s = State::zeros(model.dofs());
+    s.q[..2].copy_from_slice(&start[0].state.q);
+    s.v[..2].copy_from_slice(&start[0].state.qd);
+    let grid = Grid {
+        duration: if written == steps {
+            duration
+        } else {
+            o.rows[written].t
+        },
+        steps: written,
+        substeps: REFINE * substeps.max(1),
+    };
+    let mut stepper = method.stepper();
+    let run = sim.run_from(stepper.as_mut(), grid, s, &mut |_| {});
+    if let Some(e) = run.failure {
+        return Err(ReplayError::Forward(e));
+    }
+    Ok(o.rows
+        .iter()
+        .zip(&run.rows)
+        .map(|(a, b)| (a.tip[0] - b.tip[0]).hypot(a.tip[1] - b.tip[1]))
+        .fold(0.0, f64::max))
+}
