@@ -35,8 +35,14 @@ fn cpr_diverges_honestly_and_replays() {
         .output()
         .unwrap();
     assert!(!o.status.success());
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let stderr = String::from_utf8(o.stderr).unwrap();
+    // one error line (beside it, warnings: the self-check's, on the diverging rows)
+    let errors: Vec<&str> = stderr
+        .lines()
+        .filter(|l| !l.starts_with("flexlink: warning:"))
+        .collect();
+    assert_eq!(errors.len(), 1, "{stderr}");
+    let err = errors[0];
     assert!(
         err.contains("diverged at t = ") || err.contains("did not converge at t = "),
         "{err}"
