@@ -26,7 +26,8 @@ pub struct JacobianWeights {
 
 impl Model {
     /// r(Q, Q̇, Q̈) for joint forces `f` \[N or N·m\], all 2n+4 rows, into `res`; `work` is
-    /// scratch from [`Evaluation::zeros`].
+    /// scratch from [`Evaluation::zeros`] (filled with M, C·Q̇, G only with geometric stiffening;
+    /// call [`Model::evaluate_into`] for them).
     pub fn residual_into<T: Real>(
         &self,
         q: &[T],
@@ -36,10 +37,13 @@ impl Model {
         work: &mut Evaluation<T>,
         res: &mut DVector<T>,
     ) {
-        self.evaluate_into(q, v, work);
         let (alpha, beta, joints) = self
             .damping
             .map_or((0.0, 0.0, true), |d| (d.alpha, d.beta, d.joints));
+        if self.stiffening.is_none() {
+            return self.residual_by_elements(q, v, acc, f, (alpha, beta, joints), res);
+        }
+        self.evaluate_into(q, v, work);
         for i in 0..res.len() {
             res[i] = work.coriolis[i] - work.gravity[i];
         }
@@ -55,6 +59,75 @@ impl Model {
             };
             let kic = k[(i, c)];
             res[i] += m[(i, c)] * (acc[c] + v[c] * a) + (v[c] * beta + q[c]) * kic;
+        });
+    }
+
+    /// [`Model::residual_into`] without geometric stiffening, element by element: each
+    /// element's contribution M_j·(Q̈ + α·Q̇) + (C·Q̇)_j − G_j from its local blocks
+    /// ([`Model::element_blocks`], the same num-dual kernels as [`Model::evaluate_into`]) goes
+    /// straight into its six rows, without assembling M; then link 1, the forces and
+    /// K·(Q + β·Q̇). Equal to the assembled form to rounding (`tests/model.rs`).
+    fn residual_by_elements<T: Real>(
+        &self,
+        q: &[T],
+        v: &[T],
+        acc: &[T],
+        f: [T; 2],
+        (alpha, beta, joints): (f64, f64, bool),
+        res: &mut DVector<T>,
+    ) {
+        let n = res.len();
+        let zero = T::from(0.0);
+        res.fill(zero);
+        let elastic = self.elements > 0;
+        let frames = self.frames([q[0], q[1]], [v[0], v[1]]);
+        let k = if elastic { 6 } else { 2 };
+        for j in 1..=self.elements.max(1) {
+            let o = 2 * j;
+            let idx = [0, 1, o, o + 1, o + 2, o + 3];
+            let local = elastic.then(|| {
+                (
+                    std::array::from_fn(|c| seed::<6, _>(q[o + c], 2 + c)),
+                    std::array::from_fn(|c| Dual2::new(q[o + c], v[o + c], zero)),
+                )
+            });
+            let (m6, c6, g6) = self.element_blocks(j, &frames, local);
+            // (Q̈ + α·Q̇) on the local columns, α on the joint ones only if damping.joints
+            let rate: [[T; 6]; 2] = std::array::from_fn(|joint_part| {
+                std::array::from_fn(|c| {
+                    if c >= k {
+                        zero
+                    } else {
+                        let a = if joints || (joint_part == 1 && c >= 2) {
+                            alpha
+                        } else {
+                            0.0
+                        };
+                        acc[idx[c]] + v[idx[c]] * a
+                    }
+                })
+            });
+            for r in 0..k {
+                let x = &rate[usize::from(r >= 2)];
+                let mut e = c6[r] - g6[r];
+                for c in 0..k {
+                    let m = if c >= r { m6[(c, r)] } else { m6[(r, c)] };
+                    e += m * x[c];
+                }
+                res[idx[r]] += e;
+            }
+        }
+        let (m, c, g) = self.link1_terms(q[0], Dual2::new(q[0], v[0], zero));
+        let a1 = if joints { alpha } else { 0.0 };
+        res[0] += m * (acc[0] + v[0] * a1) + c - g;
+        res[0] -= f[0];
+        res[1] -= f[1];
+        let stiffness = &self.stiffness;
+        for_each_in_pattern(n, |i, c| {
+            let kic = stiffness[(i, c)];
+            if kic != 0.0 {
+                res[i] += (v[c] * beta + q[c]) * kic;
+            }
         });
     }
 
@@ -228,6 +301,7 @@ impl Model {
             acc[i] = 0.0;
         }
         self.residual_into(q, v, acc, f, &mut work, &mut res);
+        self.evaluate_into(q, v, &mut work);
         let mff = DMatrix::from_fn(free.len(), free.len(), |r, c| work.mass[(free[r], free[c])]);
         let rhs = DVector::from_fn(free.len(), |r, _| -res[free[r]]);
         let sol = mff.cholesky()?.solve(&rhs);

@@ -60,6 +60,37 @@ proptest! {
         prop_assert!(d <= bound, "fast vs finite differences {d:e} > {bound:e}");
     }
 
+    /// The residual, formed element by element without assembling M, equals the assembled
+    /// eq. 2: M(Q)·Q̈ + C·Q̇ + D·Q̇ + K·Q − G − F from `Model::evaluate`, D = α·M + β·K (α·M on
+    /// the elastic block only when `damping.joints = false`), to rounding.
+    #[test]
+    fn residual_equals_assembled_equations(c in case_strategy(), acc in prop::collection::vec(-5.0f64..5.0, 16)) {
+        let m = &c.model;
+        let n = m.dofs();
+        let acc: Vec<f64> = (0..n).map(|i| acc[i % acc.len()]).collect();
+        let f = [0.3, -0.2];
+        let mut work = Evaluation::zeros(n);
+        let mut r = DVector::zeros(n);
+        m.residual_into(&c.q, &c.qd, &acc, f, &mut work, &mut r);
+        let e = m.evaluate(&c.q, &c.qd);
+        let (alpha, beta, joints) = m.damping.map_or((0.0, 0.0, true), |d| (d.alpha, d.beta, d.joints));
+        let mut want = DVector::zeros(n);
+        let mut scale = 0.0f64;
+        for i in 0..n {
+            let mut x = e.coriolis[i] - e.gravity[i] - if i < 2 { f[i] } else { 0.0 };
+            scale = scale.max(e.coriolis[i].abs()).max(e.gravity[i].abs());
+            for k in 0..n {
+                let a = if joints || (i >= 2 && k >= 2) { alpha } else { 0.0 };
+                let term = e.mass[(i, k)] * (acc[k] + a * c.qd[k]) + m.stiffness[(i, k)] * (c.q[k] + beta * c.qd[k]);
+                x += term;
+                scale = scale.max(term.abs());
+            }
+            want[i] = x;
+        }
+        let d = (&r - &want).abs().max();
+        prop_assert!(d <= ROUNDING * scale.max(1e-300), "{d:e} against a scale {scale:e}");
+    }
+
     /// The fast kinetic energies (T, T_e) of the bookkeeping equal the directly evaluated
     /// energy (higher quadrature), with all rates and with the joint rates zeroed.
     #[test]

@@ -331,6 +331,7 @@ impl<'a> Simulation<'a> {
             let mut res = DVector::zeros(n);
             self.model
                 .residual_into(&s.q, &s.v, &s.acc, [0.0; 2], &mut work, &mut res);
+            self.model.evaluate_into(&s.q, &s.v, &mut work);
             let mff =
                 DMatrix::from_fn(free.len(), free.len(), |r, c| work.mass[(free[r], free[c])]);
             let chol = mff.cholesky().ok_or(SimError::SingularInitial)?;
