@@ -9,7 +9,7 @@
 use crate::ad::{Real, seed};
 use crate::model::Model;
 use crate::model::mass::{Evaluation, for_each_in_pattern};
-use nalgebra::{DMatrix, DVector, SVector};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use num_dual::{Derivative, Dual2, Dual64, DualSVec64};
 
 /// Weights (w_q, w_v, w_a) of the combination w_q·∂r/∂Q + w_v·∂r/∂Q̇ + w_a·∂r/∂Q̈ that
@@ -22,6 +22,48 @@ pub struct JacobianWeights {
     pub v: f64,
     /// w_a (dimensionless).
     pub a: f64,
+}
+
+/// Element j's rows of eq. 2 over its k local coordinates (k = 6, or 2 for the rigid robot):
+/// e_r = Σ_c M_rc·(Q̈_c + α_rc·Q̇_c) + (C·Q̇)_r − G_r, α_rc = α but 0 on a joint row or column
+/// when `joints` (damping.joints) is false; `blocks` = (M lower triangle, C·Q̇, G) of
+/// [`Model::element_blocks`], `la`, `lv` the local Q̈, Q̇. Shared by the residual and by the
+/// nested-dual Newton matrix.
+fn element_rows<T: Real>(
+    (m6, c6, g6): &(SMatrix<T, 6, 6>, SVector<T, 6>, SVector<T, 6>),
+    la: &[T; 6],
+    lv: &[T; 6],
+    k: usize,
+    (alpha, joints): (f64, bool),
+) -> [T; 6] {
+    let zero = T::from(0.0);
+    // (Q̈ + α·Q̇) on the local columns, for the joint rows (0) and the elastic rows (1)
+    let rate: [[T; 6]; 2] = std::array::from_fn(|elastic_row| {
+        std::array::from_fn(|c| {
+            if c >= k {
+                zero
+            } else {
+                let a = if joints || (elastic_row == 1 && c >= 2) {
+                    alpha
+                } else {
+                    0.0
+                };
+                la[c] + lv[c] * a
+            }
+        })
+    });
+    std::array::from_fn(|r| {
+        if r >= k {
+            return zero;
+        }
+        let x = &rate[usize::from(r >= 2)];
+        let mut e = c6[r] - g6[r];
+        for c in 0..k {
+            let m = if c >= r { m6[(c, r)] } else { m6[(r, c)] };
+            e += m * x[c];
+        }
+        e
+    })
 }
 
 impl Model {
@@ -37,13 +79,25 @@ impl Model {
         work: &mut Evaluation<T>,
         res: &mut DVector<T>,
     ) {
-        let (alpha, beta, joints) = self
-            .damping
-            .map_or((0.0, 0.0, true), |d| (d.alpha, d.beta, d.joints));
         if self.stiffening.is_none() {
-            return self.residual_by_elements(q, v, acc, f, (alpha, beta, joints), res);
+            return self.residual_by_elements(q, v, acc, f, self.damping_terms(), res);
         }
         self.evaluate_into(q, v, work);
+        self.assembled_residual(work, q, v, acc, f, res);
+    }
+
+    /// r from an evaluation `work` of M, C·Q̇ and G at (`q`, `v`) ([`Model::evaluate_into`]):
+    /// the products with M's and K's patterns (the assembled form of eq. 2).
+    fn assembled_residual<T: Real>(
+        &self,
+        work: &Evaluation<T>,
+        q: &[T],
+        v: &[T],
+        acc: &[T],
+        f: [T; 2],
+        res: &mut DVector<T>,
+    ) {
+        let (alpha, beta, joints) = self.damping_terms();
         for i in 0..res.len() {
             res[i] = work.coriolis[i] - work.gravity[i];
         }
@@ -60,6 +114,12 @@ impl Model {
             let kic = k[(i, c)];
             res[i] += m[(i, c)] * (acc[c] + v[c] * a) + (v[c] * beta + q[c]) * kic;
         });
+    }
+
+    /// (α, β, damping.joints) of the Rayleigh damping; (0, 0, true) without damping.
+    fn damping_terms(&self) -> (f64, f64, bool) {
+        self.damping
+            .map_or((0.0, 0.0, true), |d| (d.alpha, d.beta, d.joints))
     }
 
     /// [`Model::residual_into`] without geometric stiffening, element by element: each
@@ -91,30 +151,12 @@ impl Model {
                     std::array::from_fn(|c| Dual2::new(q[o + c], v[o + c], zero)),
                 )
             });
-            let (m6, c6, g6) = self.element_blocks(j, &frames, local);
-            // (Q̈ + α·Q̇) on the local columns, α on the joint ones only if damping.joints
-            let rate: [[T; 6]; 2] = std::array::from_fn(|joint_part| {
-                std::array::from_fn(|c| {
-                    if c >= k {
-                        zero
-                    } else {
-                        let a = if joints || (joint_part == 1 && c >= 2) {
-                            alpha
-                        } else {
-                            0.0
-                        };
-                        acc[idx[c]] + v[idx[c]] * a
-                    }
-                })
-            });
+            let blocks = self.element_blocks(j, &frames, local);
+            let la = std::array::from_fn(|c| if c < k { acc[idx[c]] } else { zero });
+            let lv = std::array::from_fn(|c| if c < k { v[idx[c]] } else { zero });
+            let e = element_rows(&blocks, &la, &lv, k, (alpha, joints));
             for r in 0..k {
-                let x = &rate[usize::from(r >= 2)];
-                let mut e = c6[r] - g6[r];
-                for c in 0..k {
-                    let m = if c >= r { m6[(c, r)] } else { m6[(r, c)] };
-                    e += m * x[c];
-                }
-                res[idx[r]] += e;
+                res[idx[r]] += e[r];
             }
         }
         let (m, c, g) = self.link1_terms(q[0], Dual2::new(q[0], v[0], zero));
@@ -155,9 +197,7 @@ impl Model {
             return self.residual_jacobian_by_columns(q, v, acc, w, out);
         }
         for_each_in_pattern(n, |i, k| out[(i, k)] = 0.0);
-        let (alpha, beta, joints) = self
-            .damping
-            .map_or((0.0, 0.0, true), |d| (d.alpha, d.beta, d.joints));
+        let (alpha, beta, joints) = self.damping_terms();
         // Local column c of an element: the outer dual seeded along (w_q, w_v, w_a)·e_c.
         let lift = |x: f64, c: usize, wt: f64| {
             let e = SVector::<f64, 6>::from_fn(|r, _| if r == c { wt } else { 0.0 });
@@ -189,19 +229,10 @@ impl Model {
                     std::array::from_fn(|c| Dual2::new(lq[2 + c], lv[2 + c], zero)),
                 )
             });
-            let (m6, c6, g6) = self.element_blocks(j, &frames, local);
-            for r in 0..k {
-                let mut e = c6[r] - g6[r];
-                for c in 0..k {
-                    let m = if c >= r { m6[(c, r)] } else { m6[(r, c)] };
-                    let a = if joints || (r >= 2 && c >= 2) {
-                        alpha
-                    } else {
-                        0.0
-                    };
-                    e += m * (la[c] + lv[c] * a);
-                }
-                if let Some(d) = e.eps.0 {
+            let blocks = self.element_blocks(j, &frames, local);
+            let e = element_rows(&blocks, &la, &lv, k, (alpha, joints));
+            for (r, er) in e.iter().enumerate().take(k) {
+                if let Some(d) = &er.eps.0 {
                     for c in 0..k {
                         out[(idx[r], idx[c])] += d[c];
                     }
@@ -294,19 +325,63 @@ impl Model {
         f: [f64; 2],
         free: &[usize],
     ) -> Option<()> {
+        self.acceleration_system(q, v, acc, free)?.solve(f, acc)
+    }
+
+    /// The system M_ff·Q̈_f = −r(Q, Q̇, Q̈ with Q̈_f = 0, F = 0)_f + E_f·F for the accelerations
+    /// of the `free` coordinates at (`q`, `v`), the others' accelerations taken from `acc`:
+    /// one evaluation of M, C·Q̇ and G, and the factor of M_ff. `None` if M_ff is singular.
+    /// Solve it for any joint force with [`AccelerationSystem::solve`].
+    pub fn acceleration_system(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        acc: &[f64],
+        free: &[usize],
+    ) -> Option<AccelerationSystem> {
         let n = self.dofs();
         let mut work = Evaluation::zeros(n);
         let mut res = DVector::zeros(n);
+        let mut a0 = acc.to_vec();
         for &i in free {
-            acc[i] = 0.0;
+            a0[i] = 0.0;
         }
-        self.residual_into(q, v, acc, f, &mut work, &mut res);
         self.evaluate_into(q, v, &mut work);
+        self.assembled_residual(&work, q, v, &a0, [0.0; 2], &mut res);
         let mff = DMatrix::from_fn(free.len(), free.len(), |r, c| work.mass[(free[r], free[c])]);
-        let rhs = DVector::from_fn(free.len(), |r, _| -res[free[r]]);
-        let sol = mff.cholesky()?.solve(&rhs);
-        for (r, &i) in free.iter().enumerate() {
-            acc[i] = sol[r];
+        Some(AccelerationSystem {
+            free: free.to_vec(),
+            res0: DVector::from_fn(free.len(), |r, _| res[free[r]]),
+            chol: mff.cholesky()?,
+        })
+    }
+}
+
+/// The factored system of [`Model::acceleration_system`], for any joint force.
+#[derive(Clone, Debug)]
+pub struct AccelerationSystem {
+    free: Vec<usize>,
+    /// r at Q̈_f = 0 without the joint forces, on the free rows.
+    res0: DVector<f64>,
+    chol: nalgebra::Cholesky<f64, nalgebra::Dyn>,
+}
+
+impl AccelerationSystem {
+    /// Writes the free coordinates' accelerations under joint forces `f` \[N or N·m\] into
+    /// `acc`; `None` if they are not finite.
+    pub fn solve(&self, f: [f64; 2], acc: &mut [f64]) -> Option<()> {
+        let mut rhs = -&self.res0;
+        for (r, &i) in self.free.iter().enumerate() {
+            if i < 2 {
+                rhs[r] += f[i];
+            }
+        }
+        self.chol.solve_mut(&mut rhs);
+        if rhs.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        for (r, &i) in self.free.iter().enumerate() {
+            acc[i] = rhs[r];
         }
         Some(())
     }

@@ -484,29 +484,53 @@ fn bisection_self_check(
 ) -> String {
     use flexlink::inverse::replay;
     let reach = (m.geometry.l1 + m.geometry.l2).max(1.0);
-    let k = replay::REFINE;
-    match replay::refined_difference(m, o, traj, settings, method) {
+    let d = replay::refined_difference(m, o, traj, settings, method).map_err(|e| e.to_string());
+    let shown = report_self_check(
+        s,
+        d,
+        reach,
+        "the run",
+        "the rows are not what the forces do to that accuracy; raise solver.substeps",
+    );
+    format!(
+        ", {} substeps per grid step, refined replay difference (substeps x{}) {shown}",
+        settings.substeps,
+        replay::REFINE
+    )
+}
+
+/// The self-check's summary value ("{d} m" or "failed"), with a one-line warning on stderr when
+/// the refined replay differs from `what` by more than `replay::SELF_CHECK_WARNING` of `reach`
+/// (then naming the `consequence`), or failed.
+fn report_self_check(
+    s: &Scene,
+    d: std::result::Result<f64, String>,
+    reach: f64,
+    what: &str,
+    consequence: &str,
+) -> String {
+    use flexlink::inverse::replay::{REFINE, SELF_CHECK_WARNING};
+    match d {
         Ok(d) => {
-            if d > replay::SELF_CHECK_WARNING * reach {
+            if d > SELF_CHECK_WARNING * reach {
                 eprintln!(
-                    "flexlink: warning: {}: the refined replay (substeps x{k}) differs from the run by {d:e} m at the tip: the rows are not what the forces do to that accuracy; raise solver.substeps",
+                    "flexlink: warning: {}: the refined replay (substeps x{REFINE}) differs from {what} by {d:e} m at the tip: {consequence}",
                     s.source
                 );
             }
-            format!(
-                ", {} substeps per grid step, refined replay difference (substeps x{k}) {d:e} m",
-                settings.substeps
-            )
+            format!("{d:e} m")
         }
         Err(e) => {
+            let why = if e.is_empty() {
+                String::new()
+            } else {
+                format!(": {e}")
+            };
             eprintln!(
-                "flexlink: warning: {}: the refined replay (substeps x{k}) failed: {e}",
+                "flexlink: warning: {}: the refined replay (substeps x{REFINE}) failed{why}",
                 s.source
             );
-            format!(
-                ", {} substeps per grid step, refined replay difference (substeps x{k}) failed",
-                settings.substeps
-            )
+            "failed".to_string()
         }
     }
 }
@@ -552,26 +576,13 @@ fn horizon(
         .iter()
         .map(|r| r.w_tip.abs())
         .fold(0.0, f64::max);
-    let refined = match h.refined_difference {
-        Some(d) => {
-            if d > horizon::SELF_CHECK_WARNING * reach {
-                eprintln!(
-                    "flexlink: warning: {}: the refined replay (substeps x{}) differs from the solver's run by {d:e} m at the tip: the forces rely on integration error; raise solver.horizon_substeps",
-                    s.source,
-                    horizon::REFINE
-                );
-            }
-            format!("{d:e} m")
-        }
-        None => {
-            eprintln!(
-                "flexlink: warning: {}: the refined replay (substeps x{}) failed",
-                s.source,
-                horizon::REFINE
-            );
-            "failed".to_string()
-        }
-    };
+    let refined = report_self_check(
+        s,
+        h.refined_difference.ok_or_else(String::new),
+        reach,
+        "the solver's run",
+        "the forces rely on integration error; raise solver.horizon_substeps",
+    );
     let mut extra = format!(
         ", solver horizon: {} ({} iterations, {} of them in the coarse phase at {} substeps, {} runs), forces computed with {substeps} substeps per grid step (replay: flexlink simulate SCENE --forces OUT.csv --substeps {substeps}), cost {:e} -> {:e} m^2, max tip error after 0.5 s {:e} m, max |w_tip| {:e} m, refined replay difference (substeps x{}) {}",
         h.stop.name(),

@@ -144,12 +144,9 @@ pub const MU_INITIAL: f64 = 1e-4;
 pub const MU_MIN: f64 = 1e-10;
 /// μ beyond which no descent is left (stalled).
 pub const MU_MAX: f64 = 1e8;
-/// The self-check's refinement of the substeps: 2 (the step halved).
-pub const REFINE: usize = 2;
-/// A refined-replay tip difference above this fraction of the reach (1e-3: 1 mm on the 1 m
-/// arms of Table 2, half the 2 mm target) is worth a warning: the solution then
-/// relies on integration error.
-pub const SELF_CHECK_WARNING: f64 = 1e-3;
+/// The self-check's refinement of the substeps and its warning threshold, shared with the
+/// paper's algorithm ([`super::replay`]).
+pub use super::replay::{REFINE, SELF_CHECK_WARNING};
 
 /// The reference of the force penalty.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

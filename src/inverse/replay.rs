@@ -16,12 +16,14 @@ use crate::rigid::rigid_trajectory;
 use crate::simulate::{Grid, JointDrive, SimError, Simulation, forces::ForceInput};
 use crate::trajectory::Trajectory;
 
-/// The refinement of the substeps: 2 (the step halved).
+/// The refinement of the substeps of both inverse solvers' self-checks: 2 (the step halved).
 pub const REFINE: usize = 2;
 
-/// A refined-replay tip difference above this fraction of the robot's reach, max(1 m, L1 + L2)
-/// (1e-3: 1 mm on Table 2's 1 m arms, about 1e-3 of their paths' size), is worth a warning:
-/// the run's rows are then not what its forces do, to that accuracy.
+/// A refined-replay tip difference above this fraction of the robot's reach (1e-3: 1 mm on
+/// Table 2's 1 m arms, about 1e-3 of their paths' size and half the horizon issue's 2 mm
+/// target) is worth a warning: the rows are then not what the forces do to that accuracy
+/// (for the horizon solver: its solution relies on integration error). Used by both inverse
+/// solvers' self-checks.
 pub const SELF_CHECK_WARNING: f64 = 1e-3;
 
 /// Why the self-check could not be made.

@@ -19,9 +19,7 @@ pub mod forces;
 use crate::expr::Expr;
 use crate::integrate::{Counters, State, StepContext, StepError, Stepper};
 use crate::model::Model;
-use crate::model::mass::Evaluation;
 use forces::ForceInput;
-use nalgebra::{DMatrix, DVector};
 
 /// Margin \[relative to L2\] by which d2 must pass a node's threshold before a release fires:
 /// 1e-10·L2 keeps a node just captured at d2 ≈ L2 − k·le (located to 1e-12·L2) from being
@@ -219,9 +217,7 @@ struct RestartCache {
     v: Vec<f64>,
     acc: Vec<f64>,
     free: Vec<usize>,
-    /// r at Q̈_f = 0 without the joint forces, on the free rows.
-    res0: DVector<f64>,
-    chol: nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    system: crate::dynamics::AccelerationSystem,
 }
 
 impl<'a> Simulation<'a> {
@@ -309,10 +305,10 @@ impl<'a> Simulation<'a> {
         }
     }
 
-    /// Restarts the state at `s`: consistent accelerations on the free set under `force`,
-    /// M_ff·Q̈_f = −r(Q, Q̇, Q̈ with Q̈_f = 0, F = 0)_f + E_f·F, and a = Q̈.
+    /// Restarts the state at `s`: consistent accelerations on the free set under `force`
+    /// ([`Model::acceleration_system`]), and a = Q̈.
     ///
-    /// The factor of M_ff and the force-free residual are kept for the last state restarted,
+    /// The system is kept for the last state restarted,
     /// so the trials of an inverse solver from one state under different forces cost a
     /// triangular solve each; the arithmetic is the same on a hit as on a miss, so a replay
     /// restarts bit for bit as its trial did.
@@ -326,39 +322,23 @@ impl<'a> Simulation<'a> {
             c.t == s.t && c.free == free && c.q == s.q && c.v == s.v && c.acc == s.acc
         });
         if !hit {
-            let n = self.model.dofs();
-            let mut work = Evaluation::zeros(n);
-            let mut res = DVector::zeros(n);
-            self.model
-                .residual_into(&s.q, &s.v, &s.acc, [0.0; 2], &mut work, &mut res);
-            self.model.evaluate_into(&s.q, &s.v, &mut work);
-            let mff =
-                DMatrix::from_fn(free.len(), free.len(), |r, c| work.mass[(free[r], free[c])]);
-            let chol = mff.cholesky().ok_or(SimError::SingularInitial)?;
+            let system = self
+                .model
+                .acceleration_system(&s.q, &s.v, &s.acc, &free)
+                .ok_or(SimError::SingularInitial)?;
             self.restart_cache = Some(RestartCache {
                 t: s.t,
                 q: s.q.clone(),
                 v: s.v.clone(),
                 acc: s.acc.clone(),
-                res0: DVector::from_fn(free.len(), |r, _| res[free[r]]),
                 free,
-                chol,
+                system,
             });
         }
         let c = self.restart_cache.as_ref().expect("filled above");
-        let mut rhs = -&c.res0;
-        for (r, &i) in c.free.iter().enumerate() {
-            if i < 2 {
-                rhs[r] += force[i];
-            }
-        }
-        c.chol.solve_mut(&mut rhs);
-        for (r, &i) in c.free.iter().enumerate() {
-            s.acc[i] = rhs[r];
-        }
-        if s.acc.iter().any(|x| !x.is_finite()) {
-            return Err(SimError::SingularInitial);
-        }
+        c.system
+            .solve(force, &mut s.acc)
+            .ok_or(SimError::SingularInitial)?;
         s.a = s.acc.clone();
         Ok(())
     }
