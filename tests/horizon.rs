@@ -694,3 +694,41 @@ fn pre_actuation_starts_differ_as_documented() {
 fn tmp(name: &str) -> PathBuf {
     common::temp_file("horizon", name)
 }
+
+/// The grid step map with one linearization for all of a step's 8 substeps (applied as a power
+/// of the substep's augmented map) against the exact substep-by-substep map: they differ only
+/// by the staleness of R_Q, R_V over the step, a small fraction of each column.
+#[test]
+fn block_power_map_is_close_to_the_exact_map() {
+    let (m, s, f, dt, _) = state_after("cpr.toml", 30);
+    let n = m.dofs();
+    let drive = JointDrive::Forces(ForceInput::Zero);
+    let mut sim = Simulation::new(&m, &drive);
+    let mut probe = s.clone();
+    sim.start(&mut probe, f).unwrap();
+    let mut ga = GeneralizedAlpha::new(0.9);
+    let coeffs = ga.coefficients();
+    let mut rec = Recorder {
+        inner: &mut ga,
+        calls: vec![],
+        on: true,
+    };
+    let tr = sim.trial(&mut rec, &s, s.t + dt, 8, f).unwrap();
+    let calls = std::mem::take(&mut rec.calls);
+    assert_eq!(calls.len(), 8);
+    let mut free = vec![0, 1];
+    free.extend(2 + 2 * tr.clamped..n);
+    let space = Space::new(free.clone(), n);
+    let exact = grid_step_map(&m, coeffs, &space, &s, &calls, &tr.state, &free, 1).unwrap();
+    let block = grid_step_map(&m, coeffs, &space, &s, &calls, &tr.state, &free, 8).unwrap();
+    for (x, y, what) in [(&exact.0, &block.0, "A"), (&exact.1, &block.1, "B")] {
+        for c in 0..x.ncols() {
+            let scale = x.column(c).amax();
+            let diff = (x.column(c) - y.column(c)).amax();
+            assert!(
+                diff <= 0.02 * scale + 1e-12,
+                "{what} column {c}: {diff:e} of {scale:e}"
+            );
+        }
+    }
+}

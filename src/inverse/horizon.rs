@@ -37,22 +37,30 @@
 //! t_0 … t_m (row 0's force is F^r(0) as SPEC §4 fixes it); the pre-actuation forces are
 //! reported in [`HorizonOutcome::pre`].
 //!
-//! # Jacobian
+//! # Linearization
 //! Not finite differences of whole runs: each grid step's linearized map
 //! dx_j = A_j·dx_{j−1} + B_j·dF_j is the product of the linearized generalized-α substeps (and
-//! hub events) that the simulator took ([`linearize`]). Forward sensitivities Φ_j = ∂x_j/∂F
-//! (4u × 2P, u the free coordinates; only the 2j columns of F_1…F_j are non-zero — the causal
-//! block-lower-triangular structure) give the tip Jacobian row blocks ∂χ^C(t_i)/∂F =
-//! (∂χ/∂Q)·Φ_i, and the dense normal equations (2P × 2P) are solved by Cholesky.
+//! hub events) that the simulator took ([`linearize`]), and ∂χ^C/∂x is the tip Jacobian at
+//! the measured grid points.
 //!
 //! # Iteration and stopping rule
-//! Levenberg–Marquardt from F = F^r: (JᵀJ + WᵀW + μ·diag)·δ = −g; a step is accepted only if
-//! the simulator's cost decreases (so the accepted costs decrease monotonically), then
-//! μ ← μ·max(1/3, 1 − (2ρ − 1)³) with ρ the gain ratio (actual over the linear model's
-//! predicted decrease) and ν ← 2, else μ ← ν·μ, ν ← 2ν and retry (Nielsen's update). It stops when an accepted step lowers the cost by less than
+//! Levenberg–Marquardt from F = F^r, each step the minimizer of the linearized cost plus the
+//! stage-wise Marquardt damping μ·diag(Q_uu), found by a Riccati recursion over the causal
+//! structure ([`riccati`]; equal to the dense damped normal equations
+//! (JᵀJ + WᵀW + Λ)·δ = −g, in O(P·d³) instead of O(P²·d + P³)). The trial run is
+//! **closed-loop** (iLQR, Li & Todorov 2004): F_j = F̄_j + k_j + K_j·(z_{j−1} − z̄_{j−1}), the
+//! recursion's feedback gains applied to the trial's own deviation from the linearized run,
+//! which keeps the open-loop-unstable arm near the linearization where the open-loop step
+//! would drift off it; the forces it holds are the trial's forces (written and replayed
+//! open-loop like any others). A trial whose cost so far exceeds the current cost is stopped
+//! there. A step is accepted only if the simulator's cost decreases (so the accepted costs
+//! decrease monotonically), then μ ← μ·max(1/3, 1 − (2ρ − 1)³) with ρ the gain ratio (actual
+//! over the linear model's predicted decrease) and ν ← 2, else μ ← ν·μ, ν ← 2ν and retry
+//! (Nielsen's update). It stops when an accepted step lowers the cost by less than
 //! [`COST_TOLERANCE`] relative (converged), when μ exceeds [`MU_MAX`] (no descent left at the
-//! accuracy of the Jacobian: stalled), or at the iteration cap (`solver.horizon_max_iterations`,
-//! default [`DEFAULT_MAX_ITERATIONS`]); each iteration is one Jacobian.
+//! accuracy of the linearization: stalled), or at the iteration cap
+//! (`solver.horizon_max_iterations`, default [`DEFAULT_MAX_ITERATIONS`]); each iteration is
+//! one linearization.
 //!
 //! Two phases when the substeps K ≥ 2·[`COARSEN`]: Levenberg–Marquardt first runs on the same
 //! problem integrated with ⌈K/[`COARSEN`]⌉ substeps (iterations about four times cheaper; it
@@ -74,6 +82,7 @@
 //! on integration error cannot pass silently.
 
 pub mod linearize;
+pub mod riccati;
 
 use super::bisection::row;
 use super::{InverseOutcome, InverseRow};
@@ -86,6 +95,7 @@ use crate::simulate::{JointDrive, SimError, Simulation, forces::ForceInput};
 use crate::trajectory::Trajectory;
 use linearize::{Call, Recorder, Space, grid_step_map, tip_jacobian};
 use nalgebra::DMatrix;
+use riccati::Lq;
 
 /// Default λ \[1\] (see the module docs): 1e-5 — with the default smooth reference, a force
 /// increment of one RMS rigid force over one grid step costs as much as a tip error of
@@ -116,9 +126,11 @@ pub fn default_substeps(automatic: usize, dt: f64) -> usize {
 /// Evaluations of the residual Jacobians R_Q, R_V per grid step in the linearization
 /// ([`linearize::grid_step_map`]'s `refresh` = ⌈substeps / this⌉): each is reused over its
 /// block of substeps, an approximation of relative size the state's change over the block
-/// (Δt/2 on the Table 2 grids) that leaves the Gauss–Newton iteration inexact but the cost
-/// exact; the linearization then costs about as much as a rollout.
-pub const LINEARIZATIONS_PER_STEP: usize = 10;
+/// that leaves the Gauss–Newton iteration inexact but the cost exact. 5 (every 8 substeps at
+/// K = 40): on C_PR at 30 + 30 iterations 1 per step stops early at 32.9 mm max tip error
+/// (converged to the inexact model), 2 per step ends at 17.2 mm (21 s, loaded), 5 at 3.4 mm (22 s), 10 at 2.9 mm
+/// (35 s, loaded), 40 (exact) at 2.6 mm (57 s) (README).
+pub const LINEARIZATIONS_PER_STEP: usize = 5;
 
 /// The coarse phase integrates with ⌈K / this⌉ substeps (K the solver's, when K ≥ 2·this):
 /// 4, four times cheaper iterations that do most of the descent.
@@ -281,11 +293,32 @@ pub struct HorizonOutcome {
     pub rollouts: usize,
 }
 
-/// One forward run: the states at the grid points and, when recorded, the steps taken.
+/// One forward run: the states at the grid points, the forces it held and, when recorded,
+/// the steps taken.
 struct Run {
     states: Vec<State>,
+    forces: Vec<[f64; 2]>,
     calls: Vec<Vec<Call>>,
     clamped: Vec<usize>,
+}
+
+/// The held force of a grid step from its index, the state and the force held before it.
+type Control<'c> = dyn FnMut(usize, &State, [f64; 2]) -> [f64; 2] + 'c;
+
+/// Why a rollout ended early.
+enum Stopped {
+    /// The simulator failed.
+    Failed(SimError),
+    /// The cost so far exceeded the rollout's limit.
+    Exceeded,
+}
+
+/// A run linearized: the sensitivity space, the grid step maps and the measured tips.
+struct Linear {
+    space: Space,
+    maps: Vec<(DMatrix<f64>, DMatrix<f64>)>,
+    tips: Vec<Option<(DMatrix<f64>, [f64; 2])>>,
+    penalty: Vec<[f64; 2]>,
 }
 
 /// The fixed parts of the problem.
@@ -310,13 +343,21 @@ impl Problem<'_> {
         self.times.len() - 1
     }
 
+    /// A forward run of the whole horizon: the held force of grid step j + 1 (0-based j) is
+    /// `control(j, x_j, F_j)` — the state at grid index j and the force held before it (the
+    /// start force for j = 0).
+    ///
+    /// With a `limit` \[m²\] the run stops as [`Stopped::Exceeded`] as soon as the cost of the
+    /// rows and forces so far exceeds it (a sum of squares only grows, so such a trial cannot
+    /// be accepted; this keeps a wild trial from being integrated to its end).
     fn rollout(
         &self,
         stepper: &mut GeneralizedAlpha,
-        forces: &[[f64; 2]],
+        control: &mut Control<'_>,
         substeps: usize,
         record: bool,
-    ) -> (Run, Option<SimError>) {
+        limit: Option<f64>,
+    ) -> (Run, Option<Stopped>) {
         let drive = JointDrive::Forces(ForceInput::Zero);
         let mut sim = Simulation::new(self.model, &drive);
         stepper.reset();
@@ -328,30 +369,74 @@ impl Problem<'_> {
         let mut s = self.start.clone();
         let mut run = Run {
             states: vec![],
+            forces: vec![],
             calls: vec![vec![]],
             clamped: vec![0],
         };
         if let Err(e) = sim.start(&mut s, self.start_force) {
-            return (run, Some(e));
+            return (run, Some(Stopped::Failed(e)));
         }
         run.states.push(s.clone());
-        for (j, f) in forces.iter().enumerate() {
-            match sim.trial(&mut rec, &s, self.times[j + 1], substeps, *f) {
+        let mut measured = self.measured.iter().peekable();
+        let mut partial = 0.0;
+        let mut prev = self.start_force;
+        for j in 0..self.unknowns() {
+            let f = control(j, &s, prev);
+            match sim.trial(&mut rec, &s, self.times[j + 1], substeps, f) {
                 Ok(trial) => {
                     sim.commit(&trial);
                     run.calls.push(std::mem::take(&mut rec.calls));
                     run.clamped.push(trial.clamped);
+                    run.forces.push(f);
                     s = trial.state;
                     run.states.push(s.clone());
+                    let refv = match self.regularization {
+                        Regularization::Rigid => self.reference[j],
+                        Regularization::Smooth => prev,
+                    };
+                    prev = f;
+                    if let Some(limit) = limit {
+                        for k in 0..2 {
+                            partial += (self.weights[k] * (f[k] - refv[k])).powi(2);
+                        }
+                        while let Some(&&(i, chi, _)) = measured.peek() {
+                            if i > j + 1 {
+                                break;
+                            }
+                            let tip = self.model.tip(&run.states[i].q);
+                            partial += (chi[0] - tip[0]).powi(2) + (chi[1] - tip[1]).powi(2);
+                            measured.next();
+                        }
+                        if partial > limit || partial.is_nan() {
+                            return (run, Some(Stopped::Exceeded));
+                        }
+                    }
                 }
-                Err(e) => return (run, Some(e)),
+                Err(e) => return (run, Some(Stopped::Failed(e))),
             }
         }
         (run, None)
     }
 
+    /// The open-loop run of `forces`.
+    fn open_loop(
+        &self,
+        stepper: &mut GeneralizedAlpha,
+        forces: &[[f64; 2]],
+        substeps: usize,
+        record: bool,
+    ) -> (Run, Option<SimError>) {
+        let (run, stop) = self.rollout(stepper, &mut |j, _, _| forces[j], substeps, record, None);
+        let failure = match stop {
+            Some(Stopped::Failed(e)) => Some(e),
+            _ => None,
+        };
+        (run, failure)
+    }
+
     /// The residual vector r = (χ − χ^C at the measured rows; the weighted force penalty).
-    fn residual(&self, run: &Run, forces: &[[f64; 2]]) -> Vec<f64> {
+    fn residual(&self, run: &Run) -> Vec<f64> {
+        let forces = &run.forces;
         let mut r = Vec::with_capacity(2 * self.measured.len() + 2 * forces.len());
         for &(k, chi, _) in &self.measured {
             let tip = self.model.tip(&run.states[k].q);
@@ -379,9 +464,10 @@ impl Problem<'_> {
         f
     }
 
-    /// The tip Jacobian ∂χ^C/∂F (2·measured × 2P) of a recorded run; `None` if a step's
+    /// The linearization of a recorded run with residuals `r`: the grid step maps on the union
+    /// of its free sets and the tip Jacobians at the measured indices; `None` if a step's
     /// matrix is singular.
-    fn jacobian(&self, run: &Run, coefficients: [f64; 4]) -> Option<DMatrix<f64>> {
+    fn linearize(&self, run: &Run, r: &[f64], coefficients: [f64; 4]) -> Option<Linear> {
         let model = self.model;
         let n = model.dofs();
         let p = self.unknowns();
@@ -400,13 +486,9 @@ impl Problem<'_> {
         }
         let space = Space::new((0..n).filter(|&i| union[i]).collect(), n);
         let (u, d) = (space.len(), space.dim());
-        let nv = 2 * p;
-        let mut phi = DMatrix::<f64>::zeros(d, nv);
-        let mut tmp = DMatrix::<f64>::zeros(d, nv);
-        let mut jac = DMatrix::<f64>::zeros(2 * self.measured.len(), nv);
-        let mut next_measured = 0;
+        let mut maps = Vec::with_capacity(p);
         for j in 1..=p {
-            let (ag, bg) = grid_step_map(
+            maps.push(grid_step_map(
                 model,
                 coefficients,
                 &space,
@@ -415,70 +497,55 @@ impl Problem<'_> {
                 &run.states[j],
                 &self.free_after(run.clamped[j]),
                 self.refresh,
-            )?;
-            let active = 2 * (j - 1);
-            if active > 0 {
-                tmp.columns_mut(0, active)
-                    .gemm(1.0, &ag, &phi.columns(0, active), 0.0);
-                phi.columns_mut(0, active)
-                    .copy_from(&tmp.columns(0, active));
-            }
-            phi.columns_mut(active, 2).copy_from(&bg);
-            while next_measured < self.measured.len() && self.measured[next_measured].0 == j {
-                let t = tip_jacobian(model, &run.states[j].q, &space);
-                jac.view_mut((2 * next_measured, 0), (2, 2 * j)).gemm(
-                    1.0,
-                    &t,
-                    &phi.view((0, 0), (u, 2 * j)),
-                    0.0,
-                );
-                next_measured += 1;
-            }
+            )?);
         }
-        Some(jac)
+        let mut tips = vec![None; p + 1];
+        for (k, &(i, _, _)) in self.measured.iter().enumerate() {
+            let t = tip_jacobian(model, &run.states[i].q, &space);
+            let mut c = DMatrix::zeros(2, d);
+            c.columns_mut(0, u).copy_from(&t);
+            tips[i] = Some((c, [r[2 * k], r[2 * k + 1]]));
+        }
+        let ntip = 2 * self.measured.len();
+        let penalty = (0..p)
+            .map(|j| [r[ntip + 2 * j], r[ntip + 2 * j + 1]])
+            .collect();
+        Some(Linear {
+            space,
+            maps,
+            tips,
+            penalty,
+        })
     }
 
-    /// WᵀW of the force penalty (2P × 2P).
-    fn penalty_hessian(&self) -> DMatrix<f64> {
-        let nv = 2 * self.unknowns();
-        let mut h = DMatrix::zeros(nv, nv);
-        let p = self.unknowns();
-        for j in 0..p {
-            for k in 0..2 {
-                let w2 = self.weights[k] * self.weights[k];
-                let i = 2 * j + k;
-                match self.regularization {
-                    Regularization::Rigid => h[(i, i)] += w2,
-                    Regularization::Smooth => {
-                        h[(i, i)] += w2;
-                        if j > 0 {
-                            let i0 = i - 2;
-                            h[(i0, i0)] += w2;
-                            h[(i0, i)] -= w2;
-                            h[(i, i0)] -= w2;
-                        }
-                    }
-                }
-            }
+    /// The deviation z_j = (x_j − x̄_j on the space, F_j − F̄_j) of a state and the force held
+    /// before it from the linearized run's.
+    fn deviation(
+        &self,
+        lin: &Linear,
+        base: &Run,
+        j: usize,
+        s: &State,
+        prev: [f64; 2],
+    ) -> nalgebra::DVector<f64> {
+        let u = lin.space.len();
+        let d = lin.space.dim();
+        let mut z = nalgebra::DVector::zeros(d + 2);
+        let b = &base.states[j];
+        for (p, &c) in lin.space.coords.iter().enumerate() {
+            z[p] = s.q[c] - b.q[c];
+            z[u + p] = s.v[c] - b.v[c];
+            z[2 * u + p] = s.acc[c] - b.acc[c];
+            z[3 * u + p] = s.a[c] - b.a[c];
         }
-        h
-    }
-
-    /// Wᵀρ: the penalty's part of the gradient from the penalty residuals ρ.
-    fn penalty_gradient(&self, rho: &[f64]) -> Vec<f64> {
-        let p = self.unknowns();
-        let mut g = vec![0.0; 2 * p];
-        for j in 0..p {
-            for k in 0..2 {
-                let i = 2 * j + k;
-                let w = self.weights[k];
-                g[i] += w * rho[i];
-                if self.regularization == Regularization::Smooth && j + 1 < p {
-                    g[i] -= w * rho[i + 2];
-                }
-            }
-        }
-        g
+        let fb = if j == 0 {
+            self.start_force
+        } else {
+            base.forces[j - 1]
+        };
+        z[d] = prev[0] - fb[0];
+        z[d + 1] = prev[1] - fb[1];
+        z
     }
 }
 
@@ -531,10 +598,7 @@ impl Problem<'_> {
         progress: &mut dyn FnMut(usize, f64),
     ) -> Lm {
         let k = self.substeps;
-        let p = self.unknowns();
-        let pen = self.penalty_hessian();
-        let ntip = 2 * self.measured.len();
-        let (mut run, failure) = self.rollout(stepper, forces, k, true);
+        let (mut run, failure) = self.open_loop(stepper, forces, k, true);
         out.rollouts += 1;
         if failure.is_some() {
             return Lm {
@@ -543,7 +607,7 @@ impl Problem<'_> {
                 failure,
             };
         }
-        let mut r = self.residual(&run, forces);
+        let mut r = self.residual(&run);
         let mut cost = norm2(&r);
         out.costs.clear();
         out.costs.push(cost);
@@ -552,57 +616,49 @@ impl Problem<'_> {
         let mut it = 0;
         out.stop = Stop::IterationCap;
         'outer: while it < cap {
-            let Some(jac) = self.jacobian(&run, coefficients) else {
+            let Some(lin) = self.linearize(&run, &r, coefficients) else {
                 out.stop = Stop::Stalled;
                 break;
             };
             it += 1;
             out.iterations += 1;
-            // Normal equations: N = JᵀJ + WᵀW, g = −Jᵀe + Wᵀρ.
-            // (Jᵀ formed explicitly: `&jt * &jac` takes nalgebra's blocked product, about
-            // 7× faster than `jac.tr_mul(&jac)` at 802 × 1200.)
-            let jt = jac.transpose();
-            let nmat = &jt * &jac + &pen;
-            let e = nalgebra::DVector::from_column_slice(&r[..ntip]);
-            let mut g = -(jac.tr_mul(&e));
-            for (gi, wi) in g.iter_mut().zip(self.penalty_gradient(&r[ntip..])) {
-                *gi += wi;
-            }
-            let dmax = nmat.diagonal().max().max(f64::MIN_POSITIVE);
+            let lq = Lq {
+                maps: &lin.maps,
+                tips: &lin.tips,
+                weights: self.weights,
+                penalty: &lin.penalty,
+                smooth: self.regularization == Regularization::Smooth,
+            };
             loop {
-                let mut a = nmat.clone();
-                for i in 0..2 * p {
-                    a[(i, i)] += mu * (nmat[(i, i)] + 1e-12 * dmax);
-                }
-                let step = a.cholesky().map(|c| c.solve(&(-&g)));
-                // The linear model's decrease −2gᵀδ − δᵀNδ, for the gain ratio.
-                let predicted = step
-                    .as_ref()
-                    .map_or(0.0, |d| -2.0 * g.dot(d) - d.dot(&(&nmat * d)));
-                let accepted = step.and_then(|delta| {
-                    let trial: Vec<[f64; 2]> = forces
-                        .iter()
-                        .enumerate()
-                        .map(|(j, f)| [f[0] + delta[2 * j], f[1] + delta[2 * j + 1]])
-                        .collect();
-                    let (tr, fail) = self.rollout(stepper, &trial, k, true);
+                let policy = lq.solve(mu);
+                let predicted = policy.as_ref().map_or(0.0, |p| p.predicted);
+                let accepted = policy.and_then(|pol| {
+                    // The closed-loop forward run (see `riccati`), stopped as soon as its cost
+                    // exceeds the current one.
+                    let mut control = |j: usize, s: &State, prev: [f64; 2]| {
+                        let z = self.deviation(&lin, &run, j, s, prev);
+                        let kz = &pol.gains[j] * z;
+                        let (fb, ff) = (run.forces[j], pol.feedforward[j]);
+                        [fb[0] + ff[0] + kz[0], fb[1] + ff[1] + kz[1]]
+                    };
+                    let (tr, fail) = self.rollout(stepper, &mut control, k, true, Some(cost));
                     out.rollouts += 1;
                     if fail.is_some() {
                         return None;
                     }
-                    let rt = self.residual(&tr, &trial);
+                    let rt = self.residual(&tr);
                     let ct = norm2(&rt);
-                    (ct.is_finite() && ct < cost).then_some((trial, tr, rt, ct))
+                    (ct.is_finite() && ct < cost).then_some((tr, rt, ct))
                 });
                 match accepted {
-                    Some((trial, tr, rt, ct)) => {
+                    Some((tr, rt, ct)) => {
                         let rel = (cost - ct) / cost;
                         let gain = if predicted > 0.0 {
                             (cost - ct) / predicted
                         } else {
                             0.0
                         };
-                        *forces = trial;
+                        forces.clone_from(&tr.forces);
                         run = tr;
                         r = rt;
                         cost = ct;
@@ -811,6 +867,7 @@ pub fn solve(
     };
     let mut run = Run {
         states: vec![],
+        forces: vec![],
         calls: vec![],
         clamped: vec![],
     };
@@ -876,7 +933,7 @@ pub fn solve(
     }
     // Self-check: the same forces with the substeps refined.
     let mut fine = GeneralizedAlpha::new(settings.rho_inf);
-    let (refined, fail) = problem.rollout(&mut fine, &forces, fine_k * REFINE, false);
+    let (refined, fail) = problem.open_loop(&mut fine, &forces, fine_k * REFINE, false);
     out.rollouts += 1;
     if fail.is_none() {
         out.refined_difference = Some(

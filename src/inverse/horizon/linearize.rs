@@ -361,6 +361,35 @@ fn apply_step(
     Some(())
 }
 
+/// Blocks of at least this many substeps with one linearization are applied by repeated
+/// squaring of their augmented map (fewer operations than substep by substep from 4 on).
+const BLOCK_POWER_MIN: usize = 4;
+
+/// Whether two substeps are the same step up to the rounding of their end times (the
+/// substep times t_{i−1} + k·Δt/K give steps that differ in the last bits).
+fn same_step(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
+}
+
+/// M^r by repeated squaring (r ≥ 1).
+fn matrix_power(mut m: DMatrix<f64>, mut r: usize) -> DMatrix<f64> {
+    let mut acc: Option<DMatrix<f64>> = None;
+    loop {
+        if r & 1 == 1 {
+            acc = Some(match acc {
+                None => m.clone(),
+                Some(a) => &a * &m,
+            });
+        }
+        r >>= 1;
+        if r == 0 {
+            break;
+        }
+        m = &m * &m;
+    }
+    acc.unwrap_or(m)
+}
+
 /// The linearized map (A, B) of one grid step under a held force: the recorded steps `calls`
 /// from `x0` to `end` chained (the formulas of `apply_step` on \[A | B\], the identity and zero at the
 /// start), with an event map wherever a recorded input differs from the state reached before
@@ -396,14 +425,18 @@ pub fn grid_step_map(
     };
     let mut current = x0;
     let mut lin: Option<Linearization> = None;
-    for (k, call) in calls.iter().enumerate() {
+    // Consecutive substeps with the same linearization are one constant map T (with its
+    // force column b): a block of r of them is applied as [T b; 0 I]^r by repeated squaring.
+    let mut k = 0;
+    while k < calls.len() {
+        let call = &calls[k];
         if call.input != *current {
             let (a, b) = event_map(model, &call.input, &call.free, space)?;
             event(&mut x, &a, &b);
         }
         let stale = lin
             .as_ref()
-            .is_none_or(|l| k % refresh == 0 || l.free != call.free || l.h != call.h);
+            .is_none_or(|l| k % refresh == 0 || l.free != call.free || !same_step(l.h, call.h));
         if stale {
             let at = if refresh == 1 {
                 &call.output
@@ -418,12 +451,57 @@ pub fn grid_step_map(
                 call.h,
             )?);
         }
-        apply_step(coefficients, lin.as_ref()?, space, &mut x)?;
-        current = &call.output;
+        let l = lin.as_ref()?;
+        // The block: up to the next refresh, free-set or step change, or event.
+        let mut r = 1;
+        while k + r < calls.len()
+            && (k + r) % refresh != 0
+            && calls[k + r].input == calls[k + r - 1].output
+            && calls[k + r].free == l.free
+            && same_step(calls[k + r].h, l.h)
+        {
+            r += 1;
+        }
+        if r < BLOCK_POWER_MIN {
+            for _ in 0..r {
+                apply_step(coefficients, l, space, &mut x)?;
+            }
+        } else {
+            let mut t = DMatrix::<f64>::zeros(d, d + 2);
+            t.view_mut((0, 0), (d, d)).fill_with_identity();
+            apply_step(coefficients, l, space, &mut t)?;
+            let mut aug = DMatrix::<f64>::identity(d + 2, d + 2);
+            aug.view_mut((0, 0), (d, d + 2)).copy_from(&t);
+            let power = matrix_power(aug, r);
+            // Y = [X; 0 I] ← power·Y: X ← P_xx·X + [0 | P_xf].
+            let mut y = power.view((0, 0), (d, d)) * &x;
+            let mut yb = y.columns_mut(d, 2);
+            yb += power.view((0, d), (d, 2));
+            x = y;
+        }
+        k += r;
+        current = &calls[k - 1].output;
     }
     if *end != *current {
         let (a, b) = event_map(model, end, end_free, space)?;
         event(&mut x, &a, &b);
     }
     Some((x.columns(0, d).into_owned(), x.columns(d, 2).into_owned()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matrix_power_is_the_repeated_product() {
+        let m = DMatrix::from_fn(5, 5, |i, j| ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.45);
+        let mut naive = m.clone();
+        for r in 1..=13 {
+            let p = matrix_power(m.clone(), r);
+            let scale = naive.amax().max(1.0);
+            assert!((&p - &naive).amax() <= 1e-13 * scale, "r = {r}");
+            naive = &naive * &m;
+        }
+    }
 }
