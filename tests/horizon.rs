@@ -52,7 +52,7 @@ fn state_after(scene: &str, k: usize) -> (Model, State, [f64; 2], f64, usize) {
 
 /// One grid step of the simulator from `s` under `f`, with a fresh stepper (full Newton from
 /// the start, so the step is converged far below the differences' resolution).
-fn sim_step(m: &Model, s: &State, f: [f64; 2], dt: f64, rho: f64) -> State {
+fn sim_step(m: &Model, s: &State, f: [f64; 2], dt: f64, rho: f64, substeps: usize) -> State {
     let drive = JointDrive::Forces(ForceInput::Zero);
     let mut sim = Simulation::new(m, &drive);
     let mut s0 = s.clone();
@@ -60,7 +60,7 @@ fn sim_step(m: &Model, s: &State, f: [f64; 2], dt: f64, rho: f64) -> State {
     let mut probe = s.clone();
     sim.start(&mut probe, f).unwrap();
     let mut ga = GeneralizedAlpha::new(rho);
-    let tr = sim.trial(&mut ga, &s0, s0.t + dt, 2, f).unwrap();
+    let tr = sim.trial(&mut ga, &s0, s0.t + dt, substeps, f).unwrap();
     if std::env::var("HZ_DEBUG").is_ok() {
         use flexlink::integrate::Stepper;
         eprintln!("sim_step counters {:?}", ga.counters());
@@ -86,7 +86,7 @@ const RATE_TOL: f64 = 1e-3;
 /// of the column's size).
 const JAC_TOL: f64 = 1e-6;
 
-fn check_step_map(scene: &str, k: usize) {
+fn check_step_map(scene: &str, k: usize, substeps: usize, event_tol: Option<f64>) {
     let (m, s, f, dt, _) = state_after(scene, k);
     let rho = 0.9;
     let n = m.dofs();
@@ -101,8 +101,11 @@ fn check_step_map(scene: &str, k: usize) {
         calls: vec![],
         on: true,
     };
-    let tr = sim.trial(&mut rec, &s, s.t + dt, 2, f).unwrap();
+    let tr = sim.trial(&mut rec, &s, s.t + dt, substeps, f).unwrap();
     let calls = std::mem::take(&mut rec.calls);
+    if event_tol.is_some() {
+        assert!(!tr.events.is_empty(), "{scene} step {k}: no hub event");
+    }
     let mut free = vec![0, 1];
     free.extend(2 + 2 * tr.clamped..n);
     let mut union: Vec<usize> = calls.iter().flat_map(|c| c.free.clone()).collect();
@@ -146,8 +149,8 @@ fn check_step_map(scene: &str, k: usize) {
         fp[c] += hf;
         fm[c] -= hf;
         let (xp, xm) = (
-            pack(&sim_step(&m, &s, fp, dt, rho)),
-            pack(&sim_step(&m, &s, fm, dt, rho)),
+            pack(&sim_step(&m, &s, fp, dt, rho, substeps)),
+            pack(&sim_step(&m, &s, fm, dt, rho, substeps)),
         );
         let fd: Vec<f64> = xp
             .iter()
@@ -158,7 +161,7 @@ fn check_step_map(scene: &str, k: usize) {
             b.column(c).as_slice(),
             &fd,
             format!("dx/dF{}", c + 1),
-            JAC_TOL,
+            event_tol.unwrap_or(JAC_TOL),
         );
     }
     // State columns: Q, Q̇, Q̈, a of each free coordinate of the step.
@@ -189,7 +192,7 @@ fn check_step_map(scene: &str, k: usize) {
                     _ => &mut st.a,
                 };
                 v[i] += d;
-                pack(&sim_step(&m, &st, f, dt, rho))
+                pack(&sim_step(&m, &st, f, dt, rho, substeps))
             };
             let (xp, xm) = (shift(hx), shift(-hx));
             let fd: Vec<f64> = xp
@@ -197,7 +200,7 @@ fn check_step_map(scene: &str, k: usize) {
                 .zip(&xm)
                 .map(|(p, q)| (p - q) / (2.0 * hx))
                 .collect();
-            let tol = if blk == 0 { JAC_TOL } else { RATE_TOL };
+            let tol = event_tol.unwrap_or(if blk == 0 { JAC_TOL } else { RATE_TOL });
             check(
                 a.column(blk * u + p).as_slice(),
                 &fd,
@@ -213,9 +216,24 @@ fn check_step_map(scene: &str, k: usize) {
 /// 0.3 s of rigid forcing (a deformed, moving state).
 #[test]
 fn step_map_matches_central_differences_cpr() {
-    check_step_map("cpr.toml", 0);
-    check_step_map("cpr.toml", 30);
+    check_step_map("cpr.toml", 0, 2, None);
+    check_step_map("cpr.toml", 30, 2, None);
 }
+
+/// Across a hub capture (PP, the grid step from t = 1.24 s under the rigid forces, 40
+/// substeps) the map includes the event time's dependence on the state (the saltation term,
+/// `linearize`'s `event_time_correction`); without it the d2 and force columns were wrong by
+/// their own size (relative error 1.0), with it they agree with central differences to 3 %.
+/// Tolerance 5e-2 of each column: the term uses generalized-α's algorithmic accelerations on
+/// both sides of the event for the rates' time derivatives, a first-order approximation of the
+/// discrete step's own dependence on its length.
+#[test]
+fn step_map_across_a_hub_capture_pp() {
+    check_step_map("pp.toml", 124, 40, Some(EVENT_TOL));
+}
+
+/// See [`step_map_across_a_hub_capture_pp`].
+const EVENT_TOL: f64 = 5e-2;
 
 fn col(header: &[String], name: &str) -> usize {
     header.iter().position(|h| h == name).unwrap()

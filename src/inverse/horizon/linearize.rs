@@ -30,9 +30,12 @@
 //! A capture or release between two accepted steps (the recorded input differs from the last
 //! output) is linearized as: Q, Q̇ of the coordinates free after the event pass through, the
 //! others are zero; Q̈ = a are the restart's consistent accelerations,
-//! M·dQ̈ = E·dF − R_Q·dQ − R_V·dQ̇. The sensitivity of the event *time* to the state is neglected (the Jacobian is then
-//! inexact and the Gauss–Newton iteration an inexact Newton; the cost is always that of the
-//! real simulator).
+//! M·dQ̈ = E·dF − R_Q·dQ − R_V·dQ̇; before it, the event time's dependence on the state (the
+//! saltation term, `event_time_correction`: dτ = −dq2/q̇2 moves the switch from the pre- to
+//! the post-event dynamics, (Q̈⁻ − Q̈⁺)·dτ on the Q̇ rows). Without that term the map of a step
+//! with a capture was wrong by the size of its d2 and force columns (PP, `tests/horizon.rs`),
+//! and the horizon solver stalled on PP at 40 substeps. A jump of the held force (the exact
+//! hold's restart: Q, Q̇ and the free set unchanged) is a restart with no event time.
 
 use crate::dynamics::JacobianWeights;
 use crate::integrate::generalized_alpha::GeneralizedAlpha;
@@ -361,6 +364,51 @@ fn apply_step(
     Some(())
 }
 
+/// Whether the restart from `pre` (free set `pre_free`, if known) to `post` is a hub event (a
+/// capture zeroes a node's displacements and rates; a release frees a node) rather than the
+/// restart of the accelerations at a jump of the held force (Q and Q̇ unchanged, same free set).
+fn is_hub_event(
+    pre: &State,
+    pre_free: Option<&[usize]>,
+    post: &State,
+    post_free: &[usize],
+) -> bool {
+    pre.q != post.q || pre.v != post.v || pre_free.is_some_and(|f| f != post_free)
+}
+
+/// The event-time part of a hub event's linearization (the saltation term), applied to the
+/// chained map `x` at the event: the event happens when d2 = q2 reaches a node's position, so a
+/// deviation dq2 at the event moves its time by dτ = −dq2 / q̇2; the arm then runs under the
+/// post-event dynamics dτ longer (or shorter) than the nominal run, which changes the
+/// post-event state at a fixed time by (R·f⁻ − f⁺)·dτ, f = (Q̇, Q̈) the state's rate before and
+/// after the event and R the reset (the captured node's coordinates zeroed). On the Q rows the
+/// two rates are equal (Q̇ passes through, the captured node's is zero on both sides), so the
+/// term is (Q̈⁻ − Q̈⁺)·dτ on the Q̇ rows of the coordinates free after the event. Skipped at a
+/// grazing event (|q̇2| ≤ 1e-12 m/s), where the event time is not differentiable.
+fn event_time_correction(
+    space: &Space,
+    pre: &State,
+    post: &State,
+    post_free: &[usize],
+    x: &mut DMatrix<f64>,
+) {
+    let v2 = pre.v[1];
+    let Some(p2) = space.pos[1] else { return };
+    if v2.abs() <= 1e-12 {
+        return;
+    }
+    let u = space.len();
+    let dtau = x.row(p2) * (-1.0 / v2);
+    for &c in post_free {
+        let Some(p) = space.pos[c] else { continue };
+        let jump = pre.acc[c] - post.acc[c];
+        if jump != 0.0 {
+            let mut row = x.row_mut(u + p);
+            row += &dtau * jump;
+        }
+    }
+}
+
 /// Blocks of at least this many substeps with one linearization are applied by repeated
 /// squaring of their augmented map (fewer operations than substep by substep from 4 on).
 const BLOCK_POWER_MIN: usize = 4;
@@ -424,6 +472,7 @@ pub fn grid_step_map(
         *x = y;
     };
     let mut current = x0;
+    let mut current_free: Option<&[usize]> = None;
     let mut lin: Option<Linearization> = None;
     // Consecutive substeps with the same linearization are one constant map T (with its
     // force column b): a block of r of them is applied as [T b; 0 I]^r by repeated squaring.
@@ -431,6 +480,9 @@ pub fn grid_step_map(
     while k < calls.len() {
         let call = &calls[k];
         if call.input != *current {
+            if is_hub_event(current, current_free, &call.input, &call.free) {
+                event_time_correction(space, current, &call.input, &call.free, &mut x);
+            }
             let (a, b) = event_map(model, &call.input, &call.free, space)?;
             event(&mut x, &a, &b);
         }
@@ -481,8 +533,12 @@ pub fn grid_step_map(
         }
         k += r;
         current = &calls[k - 1].output;
+        current_free = Some(&calls[k - 1].free);
     }
     if *end != *current {
+        if is_hub_event(current, current_free, end, end_free) {
+            event_time_correction(space, current, end, end_free, &mut x);
+        }
         let (a, b) = event_map(model, end, end_free, space)?;
         event(&mut x, &a, &b);
     }
