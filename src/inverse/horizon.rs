@@ -99,7 +99,7 @@ use riccati::Lq;
 
 /// Default λ \[1\] (see the module docs): 1e-5 — with the default smooth reference, a force
 /// increment of one RMS rigid force over one grid step costs as much as a tip error of
-/// √λ ≈ 3.2e-3 reach (3.2 mm on the 1 m arms of Table 2). Tuned on Table 2 at 40 substeps:
+/// √λ ≈ 3.2e-3 reach (3.2 mm on the 1 m arms of Table 2). Tuned on Table 2 at 40 substeps (with the open-loop trials of earlier revisions):
 /// on C_RP 1e-5 gives 0.72 mm max tip error (1e-3: 1.97 mm); on C_PR (single phase) 1e-5
 /// gives 33 mm, 1e-3 39 mm, 1e-7 47 mm (README).
 pub const DEFAULT_LAMBDA: f64 = 1e-5;
@@ -123,14 +123,28 @@ pub fn default_substeps(automatic: usize, dt: f64) -> usize {
     automatic.max(fine)
 }
 
-/// Evaluations of the residual Jacobians R_Q, R_V per grid step in the linearization
-/// ([`linearize::grid_step_map`]'s `refresh` = ⌈substeps / this⌉): each is reused over its
-/// block of substeps, an approximation of relative size the state's change over the block
-/// that leaves the Gauss–Newton iteration inexact but the cost exact. 5 (every 8 substeps at
-/// K = 40): on C_PR at 30 + 30 iterations 1 per step stops early at 32.9 mm max tip error
-/// (converged to the inexact model), 2 per step ends at 17.2 mm (21 s, loaded), 5 at 3.4 mm (22 s), 10 at 2.9 mm
-/// (35 s, loaded), 40 (exact) at 2.6 mm (57 s) (README).
-pub const LINEARIZATIONS_PER_STEP: usize = 5;
+/// The longest time \[s\] over which the linearization reuses one evaluation of the residual
+/// Jacobians R_Q, R_V ([`linearize::grid_step_map`]'s `refresh` = [`refresh_substeps`]): 2 ms.
+/// Each evaluation is reused over its block of substeps, an approximation of relative size the
+/// state's change over the block that leaves the Gauss–Newton iteration inexact but the cost
+/// exact. On C_PR (m = 400, K = 40, 30 + 30 iterations) one evaluation per 10 ms grid step
+/// stops early at 32.9 mm max tip error (converged to the inexact model), 5 ms ends at 17.2 mm
+/// (21 s), 2 ms at 3.4 mm (22 s), 1 ms at 2.9 mm (35 s), every substep (exact) at 2.6 mm (57 s)
+/// (runs sharing the machine; README). A time, not a count per grid step, so that a coarser
+/// grid (m = 100: 40 ms steps) is linearized as finely.
+pub const LINEARIZATION_INTERVAL: f64 = 2e-3;
+
+/// Substeps per evaluation of R_Q, R_V for `substeps` substeps per grid step of `dt` \[s\]:
+/// the most whose span stays within [`LINEARIZATION_INTERVAL`], at least 1.
+pub fn refresh_substeps(dt: f64, substeps: usize) -> usize {
+    let h = dt / substeps.max(1) as f64;
+    if h.is_nan() || h <= 0.0 {
+        return 1;
+    }
+    ((LINEARIZATION_INTERVAL / h) * (1.0 + 1e-9))
+        .floor()
+        .clamp(1.0, 1e6) as usize
+}
 
 /// The coarse phase integrates with ⌈K / this⌉ substeps (K the solver's, when K ≥ 2·this):
 /// 4, four times cheaper iterations that do most of the descent.
@@ -141,7 +155,7 @@ pub const COARSEN: usize = 4;
 pub const COARSE_TOLERANCE: f64 = 1e-4;
 
 /// Default continuation windows W (`solver.horizon_continuation`): 1, none. On C_PR (K = 40)
-/// W = 4 ends far worse than none (60.5 mm max tip error against 22.3 mm): each prefix's
+/// W = 4 ended far worse than none (open-loop trials of earlier revisions) (60.5 mm max tip error against 22.3 mm): each prefix's
 /// solution leaves the unstable link deformed at its end, the extension then starts from a
 /// cost of 0.27 … 12 m², and Levenberg–Marquardt settles in a basin with |w_tip| up to 3.6 m.
 pub const DEFAULT_CONTINUATION: usize = 1;
@@ -173,7 +187,7 @@ impl Regularization {
     /// The default reference (`solver.horizon_regularization` absent): [`Regularization::Smooth`]
     /// — a penalty on the increments keeps the held forces from chattering at the grid
     /// frequency, which excites link 2's high modes where the integration is least accurate
-    /// (on C_PR the rigid reference's solution replays 23 mm off at doubled substeps, the
+    /// (measured with the open-loop trials of earlier revisions: on C_PR the rigid reference's solution replays 23 mm off at doubled substeps, the
     /// smooth one's 0.56 mm).
     pub const DEFAULT: Regularization = Regularization::Smooth;
     /// The names a scene may give `solver.horizon_regularization`.
@@ -200,8 +214,8 @@ pub enum PreStart {
 
 impl PreStart {
     /// The default (`solver.pre_actuation_start` absent): [`PreStart::Path`] — on C_PR
-    /// (K = 40) T_pre = 2 s from the path gives 0.21 mm max tip error, while from rest the arm
-    /// swings wildly before t = 0 (T_pre = 1 s at K = 10: 160 mm, |w_tip| 4.8 m; README).
+    /// (K = 40) T_pre = 2 s from the path gives 0.105 mm max tip error, while from rest (open-loop
+    /// trials of earlier revisions) the arm swings wildly before t = 0 (T_pre = 1 s at K = 10: 160 mm, |w_tip| 4.8 m; README).
     pub const DEFAULT: PreStart = PreStart::Path;
     /// From the scene's `solver.pre_actuation_start`.
     pub fn from_name(name: &str) -> Option<PreStart> {
@@ -578,7 +592,7 @@ impl Problem<'_> {
             weights: self.weights,
             regularization: self.regularization,
             substeps,
-            refresh: substeps.div_ceil(LINEARIZATIONS_PER_STEP),
+            refresh: refresh_substeps(self.times[1] - self.times[0], substeps),
         }
     }
 
@@ -853,7 +867,7 @@ pub fn solve(
         weights: [lw / scale[0], lw / scale[1]],
         regularization: settings.regularization,
         substeps: settings.substeps.max(1),
-        refresh: settings.substeps.max(1).div_ceil(LINEARIZATIONS_PER_STEP),
+        refresh: refresh_substeps(dt, settings.substeps.max(1)),
     };
     let p = problem.unknowns();
     let mut stepper = GeneralizedAlpha::new(settings.rho_inf);
@@ -905,7 +919,7 @@ pub fn solve(
     for (phase, &k) in phases.iter().enumerate() {
         let last = phase + 1 == phases.len();
         problem.substeps = k;
-        problem.refresh = k.div_ceil(LINEARIZATIONS_PER_STEP);
+        problem.refresh = refresh_substeps(dt, k);
         let tolerance = if last {
             COST_TOLERANCE
         } else {
