@@ -751,15 +751,16 @@ fn block_power_map_is_close_to_the_exact_map() {
     }
 }
 
-/// The linearization's refresh is a time (2 ms), not a count per grid step: 8 substeps of
-/// 0.25 ms on a 10 ms grid at 40 substeps and on a 40 ms grid at 160, 2 of 1 ms at 10, and at
-/// least one when a substep is longer than 2 ms.
+/// The linearization's refresh is a time (1 ms), not a count per grid step: 4 substeps of
+/// 0.25 ms on a 10 ms grid at 40 substeps and on a 40 ms grid at 160, 1 of 1 ms at 10, and at
+/// least one when a substep is longer than 1 ms.
 #[test]
-fn linearization_refresh_spans_two_milliseconds() {
+fn linearization_refresh_spans_one_millisecond() {
     use flexlink::inverse::horizon::refresh_substeps;
-    assert_eq!(refresh_substeps(0.01, 40), 8);
-    assert_eq!(refresh_substeps(0.04, 160), 8);
-    assert_eq!(refresh_substeps(0.01, 10), 2);
+    assert_eq!(refresh_substeps(0.01, 40), 4);
+    assert_eq!(refresh_substeps(0.04, 160), 4);
+    assert_eq!(refresh_substeps(0.01, 20), 2);
+    assert_eq!(refresh_substeps(0.01, 10), 1);
     assert_eq!(refresh_substeps(0.01, 3), 1);
     assert_eq!(refresh_substeps(0.05, 1), 1);
 }

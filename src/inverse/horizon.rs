@@ -124,15 +124,19 @@ pub fn default_substeps(automatic: usize, dt: f64) -> usize {
 }
 
 /// The longest time \[s\] over which the linearization reuses one evaluation of the residual
-/// Jacobians R_Q, R_V ([`linearize::grid_step_map`]'s `refresh` = [`refresh_substeps`]): 2 ms.
+/// Jacobians R_Q, R_V ([`linearize::grid_step_map`]'s `refresh` = [`refresh_substeps`]): 1 ms.
 /// Each evaluation is reused over its block of substeps, an approximation of relative size the
 /// state's change over the block that leaves the Gauss–Newton iteration inexact but the cost
-/// exact. On C_PR (m = 400, K = 40, 30 + 30 iterations) one evaluation per 10 ms grid step
-/// stops early at 32.9 mm max tip error (converged to the inexact model), 5 ms ends at 17.2 mm
-/// (21 s), 2 ms at 3.4 mm (22 s), 1 ms at 2.9 mm (35 s), every substep (exact) at 2.6 mm (57 s)
-/// (runs sharing the machine; README). A time, not a count per grid step, so that a coarser
-/// grid (m = 100: 40 ms steps) is linearized as finely.
-pub const LINEARIZATION_INTERVAL: f64 = 2e-3;
+/// exact — and the iteration is sensitive to it. Max tip error / self-check \[mm\] at K = 40,
+/// 30 + 30 iterations (README), on C_PR, C_PR undamped and C_PR with n = 8:
+/// 10 ms 32.9 (stops early, "converged" to the inexact model) on C_PR; 5 ms 17.2 on C_PR;
+/// 2 ms 3.4 / 0.11, 25 / 30 (stalled, forces on integration error), 13 / 0.17 (stalled);
+/// 1 ms 2.9 / 0.28, 10.0 / 0.17, 3.2 / 0.41; 0.5 ms 14.5 / 0.08, 9.2 / 0.09, 3.8 / 0.11;
+/// every substep (exact) 2.6 / 0.70, 3.3 / 0.51, 3.0 / 0.10 — not monotone (a nonconvex
+/// problem, stopped at its cap), 1 ms the cheapest that held all three within 10 mm, at about
+/// 1.6× the cost of 2 ms and half that of the exact linearization. A time, not a count per
+/// grid step, so that a coarser grid (m = 100: 40 ms steps) is linearized as finely.
+pub const LINEARIZATION_INTERVAL: f64 = 1e-3;
 
 /// Substeps per evaluation of R_Q, R_V for `substeps` substeps per grid step of `dt` \[s\]:
 /// the most whose span stays within [`LINEARIZATION_INTERVAL`], at least 1.
