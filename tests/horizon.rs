@@ -764,3 +764,46 @@ fn linearization_refresh_spans_one_millisecond() {
     assert_eq!(refresh_substeps(0.01, 3), 1);
     assert_eq!(refresh_substeps(0.05, 1), 1);
 }
+
+/// The tracking targets on the paper's C_PR at its own settings (m = 400, the default
+/// 40 substeps and 30 + 30 iterations, the fixed undeformed start): max tip error < 10 mm, and
+/// < 2 mm after the first 0.5 s, with the self-check (forces replayed at doubled substeps)
+/// under its 1 mm warning. The open-loop solver of earlier revisions ended at 32.9 mm here; the
+/// closed-loop one reaches 2.9 / 1.56 mm (README). About 30 s in release.
+#[test]
+fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
+    let out = tmp("cpr_targets.csv");
+    let o = bin()
+        .arg("inverse")
+        .arg(golden("cpr.toml"))
+        .arg("--solver")
+        .arg("horizon")
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let figure = |key: &str| -> f64 {
+        let at = stdout
+            .find(key)
+            .unwrap_or_else(|| panic!("{key} missing: {stdout}"));
+        stdout[at + key.len()..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let max = figure("max tip error ");
+    let after = figure("max tip error after 0.5 s ");
+    let check = figure("refined replay difference (substeps x2) ");
+    assert!(max < 0.010, "max tip error {max} m: {stdout}");
+    assert!(after < 0.002, "after 0.5 s {after} m: {stdout}");
+    assert!(check < 1e-3, "self-check {check} m: {stdout}");
+    let (header, rows) = read_csv(&out);
+    assert_eq!(rows.len(), 401);
+    let e = col(&header, "tip_error");
+    let csv_max = rows.iter().map(|r| r[e]).fold(0.0, f64::max);
+    assert!((csv_max - max).abs() <= 1e-12, "{csv_max} vs {max}");
+}
