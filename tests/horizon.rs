@@ -262,6 +262,22 @@ const SHORT_K: usize = 10;
 
 const HEADER: &str = "t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,tip_y,w_tip,slope_tip,delta,tip_error,iterations";
 
+/// `flexlink inverse SCENE --solver horizon -o OUT`, which must succeed; its stdout (the
+/// summary).
+fn inverse_horizon(scene: &Path, out: &Path) -> String {
+    let o = bin()
+        .arg("inverse")
+        .arg(scene)
+        .arg("--solver")
+        .arg("horizon")
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
 /// Largest tip error of a run written by `simulate --substeps SHORT_K` against the path of
 /// the short C_PR.
 fn open_loop_error(scene: &Path, forces: &Path) -> (Vec<[f64; 2]>, f64) {
@@ -309,17 +325,7 @@ const REPLAY_TOL: f64 = 1e-9;
 fn short_cpr_tracks_and_replays() {
     let scene = short_cpr("short.toml", "");
     let out = tmp("short_h.csv");
-    let o = bin()
-        .arg("inverse")
-        .arg(&scene)
-        .arg("--solver")
-        .arg("horizon")
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let stdout = String::from_utf8(o.stdout).unwrap();
+    let stdout = inverse_horizon(&scene, &out);
     for f in [
         "max delta",
         "max tip error",
@@ -773,17 +779,7 @@ fn linearization_refresh_spans_one_millisecond() {
 #[test]
 fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
     let out = tmp("cpr_targets.csv");
-    let o = bin()
-        .arg("inverse")
-        .arg(golden("cpr.toml"))
-        .arg("--solver")
-        .arg("horizon")
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let stdout = String::from_utf8(o.stdout).unwrap();
+    let stdout = inverse_horizon(&golden("cpr.toml"), &out);
     let figure = |key: &str| -> f64 {
         let at = stdout
             .find(key)

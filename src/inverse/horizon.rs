@@ -352,13 +352,18 @@ struct Problem<'a> {
     weights: [f64; 2],
     regularization: Regularization,
     substeps: usize,
-    /// Substeps per evaluation of the residual Jacobians in the linearization.
-    refresh: usize,
 }
 
 impl Problem<'_> {
     fn unknowns(&self) -> usize {
         self.times.len() - 1
+    }
+
+    /// Substeps per evaluation of the residual Jacobians in the linearization, at the current
+    /// substeps ([`refresh_substeps`] of the grid step).
+    fn refresh(&self) -> usize {
+        let dt = self.times.get(1).map_or(0.0, |t1| t1 - self.times[0]);
+        refresh_substeps(dt, self.substeps)
     }
 
     /// A forward run of the whole horizon: the held force of grid step j + 1 (0-based j) is
@@ -408,27 +413,20 @@ impl Problem<'_> {
                     run.forces.push(f);
                     s = trial.state;
                     run.states.push(s.clone());
-                    let refv = match self.regularization {
-                        Regularization::Rigid => self.reference[j],
-                        Regularization::Smooth => prev,
-                    };
-                    prev = f;
                     if let Some(limit) = limit {
-                        for k in 0..2 {
-                            partial += (self.weights[k] * (f[k] - refv[k])).powi(2);
-                        }
+                        partial += norm2(&self.penalty_residual(j, f, prev));
                         while let Some(&&(i, chi, _)) = measured.peek() {
                             if i > j + 1 {
                                 break;
                             }
-                            let tip = self.model.tip(&run.states[i].q);
-                            partial += (chi[0] - tip[0]).powi(2) + (chi[1] - tip[1]).powi(2);
+                            partial += norm2(&self.tip_residual(chi, &run.states[i]));
                             measured.next();
                         }
                         if partial > limit || partial.is_nan() {
                             return (run, Some(Stopped::Exceeded));
                         }
                     }
+                    prev = f;
                 }
                 Err(e) => return (run, Some(Stopped::Failed(e))),
             }
@@ -457,21 +455,36 @@ impl Problem<'_> {
         let forces = &run.forces;
         let mut r = Vec::with_capacity(2 * self.measured.len() + 2 * forces.len());
         for &(k, chi, _) in &self.measured {
-            let tip = self.model.tip(&run.states[k].q);
-            r.push(chi[0] - tip[0]);
-            r.push(chi[1] - tip[1]);
+            r.extend(self.tip_residual(chi, &run.states[k]));
         }
         for (j, f) in forces.iter().enumerate() {
-            let refv = match self.regularization {
-                Regularization::Rigid => self.reference[j],
-                Regularization::Smooth if j == 0 => self.start_force,
-                Regularization::Smooth => forces[j - 1],
+            let prev = if j == 0 {
+                self.start_force
+            } else {
+                forces[j - 1]
             };
-            for k in 0..2 {
-                r.push(self.weights[k] * (f[k] - refv[k]));
-            }
+            r.extend(self.penalty_residual(j, *f, prev));
         }
         r
+    }
+
+    /// χ − χ^C of a measured state (χ the path's point there).
+    fn tip_residual(&self, chi: [f64; 2], s: &State) -> [f64; 2] {
+        let tip = self.model.tip(&s.q);
+        [chi[0] - tip[0], chi[1] - tip[1]]
+    }
+
+    /// W·(F_j − R_j) of the force `f` held over grid step j + 1 (0-based j), `prev` the force
+    /// held before it (the start force for j = 0), the smooth reference's R_j.
+    fn penalty_residual(&self, j: usize, f: [f64; 2], prev: [f64; 2]) -> [f64; 2] {
+        let refv = match self.regularization {
+            Regularization::Rigid => self.reference[j],
+            Regularization::Smooth => prev,
+        };
+        [
+            self.weights[0] * (f[0] - refv[0]),
+            self.weights[1] * (f[1] - refv[1]),
+        ]
     }
 
     fn free_after(&self, clamped: usize) -> Vec<usize> {
@@ -514,7 +527,7 @@ impl Problem<'_> {
                 &run.calls[j],
                 &run.states[j],
                 &self.free_after(run.clamped[j]),
-                self.refresh,
+                self.refresh(),
             )?);
         }
         let mut tips = vec![None; p + 1];
@@ -596,7 +609,6 @@ impl Problem<'_> {
             weights: self.weights,
             regularization: self.regularization,
             substeps,
-            refresh: refresh_substeps(self.times[1] - self.times[0], substeps),
         }
     }
 
@@ -871,7 +883,6 @@ pub fn solve(
         weights: [lw / scale[0], lw / scale[1]],
         regularization: settings.regularization,
         substeps: settings.substeps.max(1),
-        refresh: refresh_substeps(dt, settings.substeps.max(1)),
     };
     let p = problem.unknowns();
     let mut stepper = GeneralizedAlpha::new(settings.rho_inf);
@@ -923,7 +934,6 @@ pub fn solve(
     for (phase, &k) in phases.iter().enumerate() {
         let last = phase + 1 == phases.len();
         problem.substeps = k;
-        problem.refresh = refresh_substeps(dt, k);
         let tolerance = if last {
             COST_TOLERANCE
         } else {
