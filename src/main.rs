@@ -141,6 +141,28 @@ fn load(path: &Path) -> Result<(Scene, Model)> {
     Ok((scene, model))
 }
 
+/// Checks, before a command runs, that each output file can be written: not a directory, in
+/// a directory that exists — so that a long solve does not end in "cannot write".
+fn check_outputs(paths: &[Option<&Path>]) -> Result<()> {
+    for p in paths.iter().flatten() {
+        if p.is_dir() {
+            return Err(anyhow!("cannot write {}: it is a directory", p.display()));
+        }
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            return Err(anyhow!(
+                "cannot write {}: no directory {}",
+                p.display(),
+                dir.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn write_out(output: Option<&Path>, text: &str) -> Result<()> {
     match output {
         Some(p) => std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display())),
@@ -618,6 +640,19 @@ fn horizon(
 }
 
 fn run(cli: Cli) -> Result<()> {
+    match &cli.command {
+        Command::Simulate { output, .. } | Command::Rigid { output, .. } => {
+            check_outputs(&[output.as_deref()])?
+        }
+        Command::Inverse { output, pre, .. } => {
+            check_outputs(&[output.as_deref(), pre.as_deref()])?
+        }
+        Command::Sweep { output, plot, .. } => {
+            check_outputs(&[output.as_deref(), plot.as_deref()])?
+        }
+        Command::Merge { output, plot, .. } => check_outputs(&[Some(output), plot.as_deref()])?,
+        _ => {}
+    }
     match cli.command {
         Command::Check { scene, json } => {
             let (s, m) = load(&scene)?;

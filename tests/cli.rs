@@ -286,3 +286,35 @@ fn simulate_bad_inputs_are_one_line_errors() {
     let n = std::fs::read_to_string(&out).unwrap().lines().count();
     assert!((50..=52).contains(&n), "rows written up to the stop: {n}");
 }
+
+/// An output that cannot be written is a one-line error naming it, given before the command
+/// runs (a horizon solve would otherwise end, after its run, in "cannot write"): a directory,
+/// and a file in a directory that does not exist, for `inverse`, `simulate` and `rigid`.
+#[test]
+fn unwritable_outputs_fail_before_the_run() {
+    let dir = std::env::temp_dir().join(format!("flexlink-cli-dir-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let missing = dir.join("no/such/dir/out.csv");
+    let scene = paper_scene("cpr.toml");
+    for target in [&dir, &missing] {
+        let msgs = [
+            run_err(
+                bin()
+                    .args(["inverse", "--solver", "horizon", "-o"])
+                    .arg(target)
+                    .arg(&scene),
+            ),
+            run_err(bin().args(["simulate", "-o"]).arg(target).arg(&scene)),
+            run_err(bin().args(["rigid", "-o"]).arg(target).arg(&scene)),
+        ];
+        for msg in msgs {
+            assert!(msg.contains(&target.display().to_string()), "{msg}");
+            let why = if target == &dir {
+                "it is a directory"
+            } else {
+                "no directory"
+            };
+            assert!(msg.contains(why), "{msg}");
+        }
+    }
+}

@@ -771,6 +771,39 @@ fn linearization_refresh_spans_one_millisecond() {
     assert_eq!(refresh_substeps(0.05, 1), 1);
 }
 
+/// A figure `key VALUE` of the inverse summary line.
+fn summary_figure(stdout: &str, key: &str) -> f64 {
+    let at = stdout
+        .find(key)
+        .unwrap_or_else(|| panic!("{key} missing: {stdout}"));
+    stdout[at + key.len()..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+/// Runs `inverse --solver horizon` on `scene` and checks the tracking targets: max tip
+/// error < 10 mm over the run, < 2 mm after its first 0.5 s, and the self-check (the forces
+/// replayed at doubled substeps) under its 1 mm warning; the CSV's `tip_error` column agrees
+/// with the summary. Returns the summary.
+fn assert_tracking_targets(scene: &Path, out: &Path) -> String {
+    let stdout = inverse_horizon(scene, out);
+    let max = summary_figure(&stdout, "max tip error ");
+    let after = summary_figure(&stdout, "max tip error after 0.5 s ");
+    let check = summary_figure(&stdout, "refined replay difference (substeps x2) ");
+    let name = scene.display();
+    assert!(max < 0.010, "{name}: max tip error {max} m: {stdout}");
+    assert!(after < 0.002, "{name}: after 0.5 s {after} m: {stdout}");
+    assert!(check < 1e-3, "{name}: self-check {check} m: {stdout}");
+    let (header, rows) = read_csv(out);
+    let e = col(&header, "tip_error");
+    let csv_max = rows.iter().map(|r| r[e]).fold(0.0, f64::max);
+    assert!((csv_max - max).abs() <= 1e-12, "{csv_max} vs {max}");
+    stdout
+}
+
 /// The tracking targets on the paper's C_PR at its own settings (m = 400, the default
 /// 40 substeps and 30 + 30 iterations, the fixed undeformed start): max tip error < 10 mm, and
 /// < 2 mm after the first 0.5 s, with the self-check (forces replayed at doubled substeps)
@@ -779,27 +812,39 @@ fn linearization_refresh_spans_one_millisecond() {
 #[test]
 fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
     let out = tmp("cpr_targets.csv");
-    let stdout = inverse_horizon(&golden("cpr.toml"), &out);
-    let figure = |key: &str| -> f64 {
-        let at = stdout
-            .find(key)
-            .unwrap_or_else(|| panic!("{key} missing: {stdout}"));
-        stdout[at + key.len()..]
-            .split_whitespace()
-            .next()
-            .unwrap()
-            .parse()
-            .unwrap()
-    };
-    let max = figure("max tip error ");
-    let after = figure("max tip error after 0.5 s ");
-    let check = figure("refined replay difference (substeps x2) ");
-    assert!(max < 0.010, "max tip error {max} m: {stdout}");
-    assert!(after < 0.002, "after 0.5 s {after} m: {stdout}");
-    assert!(check < 1e-3, "self-check {check} m: {stdout}");
-    let (header, rows) = read_csv(&out);
-    assert_eq!(rows.len(), 401);
-    let e = col(&header, "tip_error");
-    let csv_max = rows.iter().map(|r| r[e]).fold(0.0, f64::max);
-    assert!((csv_max - max).abs() <= 1e-12, "{csv_max} vs {max}");
+    assert_tracking_targets(&golden("cpr.toml"), &out);
+    assert_eq!(read_csv(&out).1.len(), 401);
+}
+
+/// Held-out scenes (not used to choose any default): C_RP without damping (α = β = 0) and the
+/// RR scene with n = 8 elements, each at its own settings from the fixed undeformed start, meet
+/// the tracking targets (README: 0.98 mm and 0.68 mm max tip error). About 25 s in
+/// release.
+#[test]
+fn held_out_rp_and_rr_variants_meet_the_tracking_targets() {
+    let variants = [
+        (
+            "crp.toml",
+            "crp_undamped.toml",
+            [
+                ("alpha = 0.005", "alpha = 0.0"),
+                ("beta = 0.007", "beta = 0.0"),
+            ],
+        ),
+        (
+            "rr.toml",
+            "rr_n8.toml",
+            [("elements = 5", "elements = 8"), ("", "")],
+        ),
+    ];
+    for (base, name, edits) in variants {
+        let mut text = std::fs::read_to_string(golden(base)).unwrap();
+        for (from, to) in edits.iter().filter(|e| !e.0.is_empty()) {
+            assert_eq!(text.matches(from).count(), 1, "{base}: {from}");
+            text = text.replace(from, to);
+        }
+        let scene = tmp(name);
+        std::fs::write(&scene, text).unwrap();
+        assert_tracking_targets(&scene, &tmp(&format!("{name}.csv")));
+    }
 }
