@@ -217,3 +217,45 @@ fn self_check_falls_with_the_square_of_the_step() {
         "differences {d:?}, ratio {ratio}"
     );
 }
+
+/// `inverse` gives the model-validity warning of `simulate` (link 2 turning faster than its
+/// first clamped frequency, where the linear beam without geometric stiffening softens and is
+/// not valid), for both solvers: the paper's algorithm on the RR scene whips link 2 past
+/// ω₁ ≈ 10.2 rad/s as it diverges, the whole-horizon solver's rates on the same scene stay
+/// near the path's (about 1.6 rad/s) and do not warn.
+#[test]
+fn inverse_warns_where_the_linear_beam_is_not_valid() {
+    let run = |solver: &str| {
+        let o = bin()
+            .args(["inverse", "--solver", solver, "-o"])
+            .arg(tmp(&format!("rr_{solver}.csv")))
+            .arg(golden("rr.toml"))
+            .output()
+            .unwrap();
+        String::from_utf8(o.stderr).unwrap()
+    };
+    let paper = run("bisection");
+    assert!(
+        paper
+            .lines()
+            .any(|l| l.starts_with("flexlink: warning:") && l.contains("first clamped frequency")),
+        "{paper}"
+    );
+    let horizon = run("horizon");
+    assert!(!horizon.contains("first clamped frequency"), "{horizon}");
+}
+
+/// Link 2's angle is φ = q1 (R joint 1) + q2 (R joint 2): its rate sums the revolute joints'.
+#[test]
+fn link2_rate_sums_the_revolute_joints() {
+    use flexlink::model::Model;
+    use flexlink::scene::Scene;
+    let rate = |name: &str| {
+        let m = Model::from_scene(&Scene::from_file(&golden(name)).unwrap()).unwrap();
+        flexlink::simulate::link2_rate(&m, [2.0, 3.0])
+    };
+    assert_eq!(rate("rr.toml"), 5.0);
+    assert_eq!(rate("crp.toml"), 2.0);
+    assert_eq!(rate("cpr.toml"), 3.0);
+    assert_eq!(rate("pp.toml"), 0.0);
+}

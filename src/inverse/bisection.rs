@@ -334,6 +334,7 @@ pub(crate) fn row(
     InverseRow {
         t: r.t,
         q: [s.q[0], s.q[1]],
+        qd: [s.v[0], s.v[1]],
         q_rigid: r.state.q,
         f,
         f_rigid: r.f,

@@ -15,6 +15,9 @@ pub struct InverseRow {
     pub t: f64,
     /// Flexible joint coordinates reached at t_i.
     pub q: [f64; 2],
+    /// Their rates at t_i \[m/s or rad/s\] (not a CSV column; for the model-validity warning,
+    /// [`crate::simulate::spin_softening_warning`]).
+    pub qd: [f64; 2],
     /// Rigid IK at t_i.
     pub q_rigid: [f64; 2],
     /// Forces held over (t_{i−1}, t_i] (row 0: the rigid force at t = 0).

@@ -437,10 +437,9 @@ impl<'a> Simulation<'a> {
             if self.hub {
                 least_d2 = least_d2.min(s.q[1]);
             }
-            for k in 0..2 {
-                if model.is_revolute(k) && s.v[k].abs() > max_rate.0 {
-                    max_rate = (s.v[k].abs(), s.t);
-                }
+            let rate = link2_rate(model, [s.v[0], s.v[1]]).abs();
+            if rate > max_rate.0 {
+                max_rate = (rate, s.t);
             }
             progress(i);
         }
@@ -452,21 +451,8 @@ impl<'a> Simulation<'a> {
                 "d2 < 0: the tip was drawn back behind the hub (least d2 = {least_d2} m); every node was clamped there"
             ));
         }
-        if model.elements > 0
-            && max_rate.0 > 0.0
-            && model.is_revolute(1)
-            && !model.geometric_stiffening()
-        {
-            if let Ok(w) = crate::modes::natural_frequencies(model, s.q[0], s.q[1]) {
-                if let Some(&w1) = w.first() {
-                    if max_rate.0 > w1 {
-                        out.warnings.push(format!(
-                            "a joint rate reached {} rad/s at t = {} s, above link 2's first clamped frequency {w1} rad/s: without geometric stiffening the linear beam model is not valid there",
-                            max_rate.0, max_rate.1
-                        ));
-                    }
-                }
-            }
+        if let Some(w) = spin_softening_warning(model, max_rate, [s.q[0], s.q[1]]) {
+            out.warnings.push(w);
         }
         out.counters = stepper.counters();
         out.last = s;
@@ -718,4 +704,32 @@ impl<'a> Simulation<'a> {
         out.dissipation += 0.5 * h * (pa.1 + pb.1);
         self.power = Some(pb);
     }
+}
+
+/// Link 2's angular velocity \[rad/s\] from the joint rates `v`: the frame-2 angle is
+/// φ = q1 (R joint 1) + q2 (R joint 2) ([`crate::kinematics`]), so φ̇ sums the revolute
+/// joints' rates (0 for PP).
+pub fn link2_rate(model: &Model, v: [f64; 2]) -> f64 {
+    (0..2).filter(|&k| model.is_revolute(k)).map(|k| v[k]).sum()
+}
+
+/// The model-validity warning of a run whose largest |φ̇| of link 2 ([`link2_rate`]) was
+/// `max_rate` = (|φ̇| \[rad/s\], t \[s\]): without geometric stiffening the linear
+/// floating-frame beam softens under rotation (k − m·φ̇², Kane, Ryan & Banerjee 1987) and is
+/// not valid once link 2 turns faster than its first clamped frequency ω₁ (at the joint
+/// coordinates `q`, the run's last). `None` when it does not apply (no elastic coordinates,
+/// stiffening on) or the rate stayed below ω₁.
+pub fn spin_softening_warning(model: &Model, max_rate: (f64, f64), q: [f64; 2]) -> Option<String> {
+    if model.elements == 0 || max_rate.0 <= 0.0 || model.geometric_stiffening() {
+        return None;
+    }
+    let w1 = *crate::modes::natural_frequencies(model, q[0], q[1])
+        .ok()?
+        .first()?;
+    (max_rate.0 > w1).then(|| {
+        format!(
+            "link 2 turned at {} rad/s at t = {} s, above its first clamped frequency {w1} rad/s: without geometric stiffening the linear beam model is not valid there",
+            max_rate.0, max_rate.1
+        )
+    })
 }
