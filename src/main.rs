@@ -389,16 +389,9 @@ fn inverse(
     if let Some(extra) = &extra {
         summary.push_str(extra);
     }
-    // The model-validity warning of `simulate`, on the rows' joint rates (grid points).
-    let mut max_rate = (0.0, 0.0);
-    for r in &o.rows {
-        let rate = flexlink::simulate::link2_rate(&m, r.qd).abs();
-        if rate > max_rate.0 {
-            max_rate = (rate, r.t);
-        }
-    }
+    // The model-validity warning of `simulate` (InverseOutcome::max_link2_rate).
     if let Some(last) = o.rows.last() {
-        if let Some(w) = flexlink::simulate::spin_softening_warning(&m, max_rate, last.q) {
+        if let Some(w) = flexlink::simulate::spin_softening_warning(&m, o.max_link2_rate, last.q) {
             eprintln!("flexlink: warning: {}: {w}", s.source);
         }
     }

@@ -111,6 +111,7 @@ pub fn solve(
         failed_steps: 0,
         forward_integrations: 0,
         failure: None,
+        max_link2_rate: (0.0, 0.0),
     };
     let rigid = model.rigid();
     let rows = match rigid_trajectory(
@@ -138,6 +139,7 @@ pub fn solve(
         return out;
     }
     out.rows.push(row(model, &s, r0, r0.f, trajectory, 0, 0));
+    out.note_rate(model, &s);
     for i in 1..=settings.steps {
         match step(
             model,
@@ -162,6 +164,7 @@ pub fn solve(
                 };
                 sim.commit(&trial);
                 s = trial.state;
+                out.note_rate(model, &s);
                 out.rows.push(row(
                     model,
                     &s,
@@ -334,7 +337,6 @@ pub(crate) fn row(
     InverseRow {
         t: r.t,
         q: [s.q[0], s.q[1]],
-        qd: [s.v[0], s.v[1]],
         q_rigid: r.state.q,
         f,
         f_rigid: r.f,

@@ -755,6 +755,7 @@ pub fn solve(
             failed_steps: 0,
             forward_integrations: 0,
             failure: None,
+            max_link2_rate: (0.0, 0.0),
         },
         iterations: 0,
         coarse_iterations: 0,
@@ -994,6 +995,13 @@ fn finish(
     n_pre: usize,
 ) {
     out.inverse.forward_integrations = out.rollouts * p;
+    for s in run
+        .states
+        .iter()
+        .chain(run.calls.iter().flatten().map(|c| &c.output))
+    {
+        out.inverse.note_rate(model, s);
+    }
     out.inverse.rows = rows_of(
         model,
         trajectory,

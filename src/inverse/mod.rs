@@ -15,9 +15,6 @@ pub struct InverseRow {
     pub t: f64,
     /// Flexible joint coordinates reached at t_i.
     pub q: [f64; 2],
-    /// Their rates at t_i \[m/s or rad/s\] (not a CSV column; for the model-validity warning,
-    /// [`crate::simulate::spin_softening_warning`]).
-    pub qd: [f64; 2],
     /// Rigid IK at t_i.
     pub q_rigid: [f64; 2],
     /// Forces held over (t_{i−1}, t_i] (row 0: the rigid force at t = 0).
@@ -86,6 +83,21 @@ pub struct InverseOutcome {
     pub forward_integrations: usize,
     /// Why it stopped early, if it did.
     pub failure: Option<InverseError>,
+    /// The largest angular rate of link 2 over the run's states, (|φ̇| \[rad/s\], t \[s\])
+    /// ([`crate::simulate::link2_rate`]; for the model-validity warning
+    /// [`crate::simulate::spin_softening_warning`]): at the grid points for the paper's
+    /// algorithm, at every substep (pre-actuation included) for the whole-horizon solver.
+    pub max_link2_rate: (f64, f64),
+}
+
+impl InverseOutcome {
+    /// Raises [`InverseOutcome::max_link2_rate`] to the rate of `s` if it is larger.
+    pub(crate) fn note_rate(&mut self, model: &crate::model::Model, s: &crate::integrate::State) {
+        let rate = crate::simulate::link2_rate(model, [s.v[0], s.v[1]]).abs();
+        if rate > self.max_link2_rate.0 {
+            self.max_link2_rate = (rate, s.t);
+        }
+    }
 }
 
 impl InverseOutcome {
