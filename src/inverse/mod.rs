@@ -98,9 +98,6 @@ impl InverseOutcome {
             self.max_link2_rate = (rate, s.t);
         }
     }
-}
-
-impl InverseOutcome {
     /// max δ over the rows \[m\].
     pub fn max_delta(&self) -> f64 {
         self.rows.iter().map(|r| r.delta).fold(0.0, f64::max)
