@@ -174,6 +174,14 @@ pub const MU_INITIAL: f64 = 1e-4;
 pub const MU_MIN: f64 = 1e-10;
 /// μ beyond which no descent is left (stalled).
 pub const MU_MAX: f64 = 1e8;
+/// The coarse phase's forces are reported as not carried over to the solver's substeps when
+/// they cost more than this factor (4) times their coarse cost there
+/// ([`HorizonOutcome::coarse_transfer`]). On the runs of README ("Robustness, validity and
+/// held-out scenes") every one that missed the targets on C_PR had a factor of 7–250 (λ = 1e-4:
+/// 7; T_pre = 3 s: 18; T_pre = 0.5 s: 60; λ = 1e-6: 250), the coarse solution resting on its
+/// integration error, while those that met them had 1.0–1.8 (C_PR at the defaults 1.8; RR,
+/// PP, C_PR with T_pre = 2 s about 1).
+pub const TRANSFER_WARNING: f64 = 4.0;
 /// The self-check's refinement of the substeps and its warning threshold, shared with the
 /// paper's algorithm ([`super::replay`]).
 pub use super::replay::{REFINE, SELF_CHECK_WARNING};
@@ -309,6 +317,9 @@ pub struct HorizonOutcome {
     pub refined_difference: Option<f64>,
     /// Forward runs of the whole horizon (the last is the self-check).
     pub rollouts: usize,
+    /// With a coarse phase: its final cost at its own substeps and the cost of the same forces
+    /// at the solver's \[m²\] (the final phase's start; see [`TRANSFER_WARNING`]).
+    pub coarse_transfer: Option<(f64, f64)>,
 }
 
 /// One forward run: the states at the grid points, the forces it held and, when recorded,
@@ -764,6 +775,7 @@ pub fn solve(
         pre: vec![],
         refined_difference: None,
         rollouts: 0,
+        coarse_transfer: None,
     };
     let rigid = model.rigid();
     let m = settings.steps;
@@ -932,6 +944,7 @@ pub fn solve(
             f[1] += shift[1];
         }
     }
+    let mut coarse_end = None;
     for (phase, &k) in phases.iter().enumerate() {
         let last = phase + 1 == phases.len();
         problem.substeps = k;
@@ -949,8 +962,13 @@ pub fn solve(
             &mut out,
             progress,
         );
-        if !last {
+        if last {
+            if let Some(c) = coarse_end {
+                out.coarse_transfer = out.costs.first().map(|&f| (c, f));
+            }
+        } else {
             out.coarse_iterations += lm.iterations;
+            coarse_end = out.costs.last().copied();
         }
         run = lm.run;
         if let Some(e) = lm.failure {
