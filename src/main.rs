@@ -630,14 +630,6 @@ fn horizon(
             ", coarse phase cost {c:e} m^2 at {} substeps, its forces {f:e} m^2 at {substeps}",
             substeps.div_ceil(horizon::COARSEN)
         ));
-        if f > horizon::TRANSFER_WARNING * c {
-            eprintln!(
-                "flexlink: warning: {}: the coarse phase's forces cost {:.1} times more at {substeps} substeps than at {}: its solution rested on its integration error, and the final phase started far from it (README: such runs ended in poor basins; pre-actuation of 1.5-2 s helped)",
-                s.source,
-                f / c,
-                substeps.div_ceil(horizon::COARSEN)
-            );
-        }
     }
     if !h.pre.is_empty() {
         let fmax = |k: usize| h.pre.iter().map(|(_, f)| f[k].abs()).fold(0.0, f64::max);

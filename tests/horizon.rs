@@ -814,12 +814,10 @@ fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
     let out = tmp("cpr_targets.csv");
     let stdout = assert_tracking_targets(&golden("cpr.toml"), &out);
     assert_eq!(read_csv(&out).1.len(), 401);
-    // Its coarse phase carried over (README: a factor of 1.8).
+    // The coarse phase's forces at 40 substeps are where the final phase starts.
     let (c, f) = coarse_transfer(&stdout);
-    assert!(
-        f < flexlink::inverse::horizon::TRANSFER_WARNING * c,
-        "{c} -> {f}: {stdout}"
-    );
+    assert!(c > 0.0 && c.is_finite(), "{stdout}");
+    assert_eq!(f, summary_figure(&stdout, ", cost "), "{stdout}");
 }
 
 /// The summary's coarse-phase figures: its final cost at its substeps and its forces' cost at
@@ -829,45 +827,6 @@ fn coarse_transfer(stdout: &str) -> (f64, f64) {
         summary_figure(stdout, "coarse phase cost "),
         summary_figure(stdout, "its forces "),
     )
-}
-
-/// A coarse phase whose forces do not carry over to the solver's substeps is reported: C_PR
-/// at λ = 1e-6 (README's sensitivity table: 35 mm, self-check 5.6 mm), whose coarse solution
-/// costs 4.5e-2 m² at 10 substeps and 11.5 m² at 40, gets the warning, and the summary shows
-/// the two costs. About 27 s in release.
-#[test]
-fn a_coarse_phase_that_does_not_carry_over_is_reported() {
-    let text = std::fs::read_to_string(golden("cpr.toml")).unwrap();
-    assert_eq!(text.matches("[solver]\n").count(), 1);
-    let scene = tmp("cpr_lambda_1e-6.toml");
-    std::fs::write(
-        &scene,
-        text.replace("[solver]\n", "[solver]\nhorizon_lambda = 1e-6\n"),
-    )
-    .unwrap();
-    let o = bin()
-        .args(["inverse", "--solver", "horizon", "-o"])
-        .arg(tmp("cpr_lambda_1e-6.csv"))
-        .arg(&scene)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (stdout, stderr) = (
-        String::from_utf8(o.stdout).unwrap(),
-        String::from_utf8(o.stderr).unwrap(),
-    );
-    let (c, f) = coarse_transfer(&stdout);
-    assert!(
-        f > flexlink::inverse::horizon::TRANSFER_WARNING * c,
-        "{c} -> {f}"
-    );
-    assert!(
-        stderr
-            .lines()
-            .any(|l| l.starts_with("flexlink: warning:")
-                && l.contains("the coarse phase's forces cost")),
-        "{stderr}"
-    );
 }
 
 /// Held-out scenes (not used to choose any default): C_RP without damping (α = β = 0) and the

@@ -174,14 +174,6 @@ pub const MU_INITIAL: f64 = 1e-4;
 pub const MU_MIN: f64 = 1e-10;
 /// μ beyond which no descent is left (stalled).
 pub const MU_MAX: f64 = 1e8;
-/// The coarse phase's forces are reported as not carried over to the solver's substeps when
-/// they cost more than this factor (4) times their coarse cost there
-/// ([`HorizonOutcome::coarse_transfer`]). On the runs of README ("Robustness, validity and
-/// held-out scenes") every one that missed the targets on C_PR had a factor of 7–250 (λ = 1e-4:
-/// 7; T_pre = 3 s: 18; T_pre = 0.5 s: 60; λ = 1e-6: 250), the coarse solution resting on its
-/// integration error, while those that met them had 1.0–1.8 (C_PR at the defaults 1.8; RR,
-/// PP, C_PR with T_pre = 2 s about 1).
-pub const TRANSFER_WARNING: f64 = 4.0;
 /// The self-check's refinement of the substeps and its warning threshold, shared with the
 /// paper's algorithm ([`super::replay`]).
 pub use super::replay::{REFINE, SELF_CHECK_WARNING};
@@ -318,7 +310,9 @@ pub struct HorizonOutcome {
     /// Forward runs of the whole horizon (the last is the self-check).
     pub rollouts: usize,
     /// With a coarse phase: its final cost at its own substeps and the cost of the same forces
-    /// at the solver's \[m²\] (the final phase's start; see [`TRANSFER_WARNING`]).
+    /// at the solver's \[m²\] (the final phase's start). On C_PR every run that missed the
+    /// targets had a factor of 7–250 between them, but so had held-out runs that met them
+    /// easily (RR, n = 8: 52 at a cost of 7e-6 m²), so it is reported, not judged (README).
     pub coarse_transfer: Option<(f64, f64)>,
 }
 
