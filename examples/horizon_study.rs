@@ -1,5 +1,6 @@
 //! Convergence and timing study of the whole-horizon inverse (README, "Whole-horizon
 //! inverse"): `cargo run --release --example horizon_study -- SCENE K LAMBDA CAP [PRE [REG [W]]]`
+//! (REG `rigid` or `smooth`, default the CLI's, `Regularization::DEFAULT`)
 //! prints each accepted Levenberg–Marquardt cost with its wall time, then the figures of the
 //! solve at K substeps per grid step (tip error max / after 0.5 s / RMS, max |w_tip|, the
 //! refined replay difference). `PRE_START=rest` starts a pre-actuated solve at rest (default:
@@ -25,7 +26,7 @@ fn main() {
         substeps: a[2].parse().expect("K"),
         rho_inf: sv.rho_inf,
         lambda: a[3].parse().expect("LAMBDA"),
-        regularization: a.get(6).map_or(Regularization::Rigid, |r| {
+        regularization: a.get(6).map_or(Regularization::DEFAULT, |r| {
             Regularization::from_name(r).expect("REG: rigid or smooth")
         }),
         pre_actuation: a.get(5).map_or(0.0, |p| p.parse().expect("PRE")),
