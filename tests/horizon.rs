@@ -815,18 +815,10 @@ fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
     let stdout = assert_tracking_targets(&golden("cpr.toml"), &out);
     assert_eq!(read_csv(&out).1.len(), 401);
     // The coarse phase's forces at 40 substeps are where the final phase starts.
-    let (c, f) = coarse_transfer(&stdout);
+    let c = summary_figure(&stdout, "coarse phase cost ");
     assert!(c > 0.0 && c.is_finite(), "{stdout}");
+    let f = summary_figure(&stdout, "its forces ");
     assert_eq!(f, summary_figure(&stdout, ", cost "), "{stdout}");
-}
-
-/// The summary's coarse-phase figures: its final cost at its substeps and its forces' cost at
-/// the solver's.
-fn coarse_transfer(stdout: &str) -> (f64, f64) {
-    (
-        summary_figure(stdout, "coarse phase cost "),
-        summary_figure(stdout, "its forces "),
-    )
 }
 
 /// Held-out scenes (not used to choose any default): C_RP without damping (α = β = 0) and the

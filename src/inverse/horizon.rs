@@ -99,9 +99,10 @@ use riccati::Lq;
 
 /// Default λ \[1\] (see the module docs): 1e-5 — with the default smooth reference, a force
 /// increment of one RMS rigid force over one grid step costs as much as a tip error of
-/// √λ ≈ 3.2e-3 reach (3.2 mm on the 1 m arms of Table 2). Tuned on Table 2 at 40 substeps (with the open-loop trials of earlier revisions):
-/// on C_RP 1e-5 gives 0.72 mm max tip error (1e-3: 1.97 mm); on C_PR (single phase) 1e-5
-/// gives 33 mm, 1e-3 39 mm, 1e-7 47 mm (README).
+/// √λ ≈ 3.2e-3 reach (3.2 mm on the 1 m arms of Table 2). Tuned on Table 2 at 40 substeps
+/// with the open-loop trials of earlier revisions: on C_RP 1e-5 gave 0.72 mm max tip error
+/// (1e-3: 1.97 mm); on C_PR (single phase) 1e-5 33 mm, 1e-3 39 mm, 1e-7 47 mm. With the
+/// closed-loop solver C_PR is sensitive to it (1e-6 and 1e-4: 35 mm; README).
 pub const DEFAULT_LAMBDA: f64 = 1e-5;
 /// The largest integration substep the default [`default_substeps`] allows \[s\]: 0.25 ms,
 /// 40 substeps on the 10 ms grids of Table 2. From the README's convergence study on C_PR:
@@ -159,8 +160,9 @@ pub const COARSEN: usize = 4;
 pub const COARSE_TOLERANCE: f64 = 1e-4;
 
 /// Default continuation windows W (`solver.horizon_continuation`): 1, none. On C_PR (K = 40)
-/// W = 4 ended far worse than none (open-loop trials of earlier revisions) (60.5 mm max tip error against 22.3 mm): each prefix's
-/// solution leaves the unstable link deformed at its end, the extension then starts from a
+/// W = 4 ended far worse than none (with the open-loop trials of earlier revisions: 60.5 mm
+/// max tip error against 22.3 mm): each prefix's solution leaves the unstable link deformed at
+/// its end, the extension then starts from a
 /// cost of 0.27 … 12 m², and Levenberg–Marquardt settles in a basin with |w_tip| up to 3.6 m.
 pub const DEFAULT_CONTINUATION: usize = 1;
 /// Default iteration cap (per phase): 30.
@@ -191,8 +193,8 @@ impl Regularization {
     /// The default reference (`solver.horizon_regularization` absent): [`Regularization::Smooth`]
     /// — a penalty on the increments keeps the held forces from chattering at the grid
     /// frequency, which excites link 2's high modes where the integration is least accurate
-    /// (measured with the open-loop trials of earlier revisions: on C_PR the rigid reference's solution replays 23 mm off at doubled substeps, the
-    /// smooth one's 0.56 mm).
+    /// (measured with the open-loop trials of earlier revisions: on C_PR the rigid reference's
+    /// solution replays 23 mm off at doubled substeps, the smooth one's 0.56 mm).
     pub const DEFAULT: Regularization = Regularization::Smooth;
     /// The names a scene may give `solver.horizon_regularization`.
     pub const NAMES: &'static [&'static str] = &["rigid", "smooth"];
@@ -218,8 +220,9 @@ pub enum PreStart {
 
 impl PreStart {
     /// The default (`solver.pre_actuation_start` absent): [`PreStart::Path`] — on C_PR
-    /// (K = 40) T_pre = 2 s from the path gives 0.105 mm max tip error, while from rest (open-loop
-    /// trials of earlier revisions) the arm swings wildly before t = 0 (T_pre = 1 s at K = 10: 160 mm, |w_tip| 4.8 m; README).
+    /// (K = 40) T_pre = 2 s from the path gives 0.105 mm max tip error, while from rest (with
+    /// the open-loop trials of earlier revisions) the arm swings wildly before t = 0
+    /// (T_pre = 1 s at K = 10: 160 mm, |w_tip| 4.8 m; README).
     pub const DEFAULT: PreStart = PreStart::Path;
     /// From the scene's `solver.pre_actuation_start`.
     pub fn from_name(name: &str) -> Option<PreStart> {
@@ -463,14 +466,19 @@ impl Problem<'_> {
             r.extend(self.tip_residual(chi, &run.states[k]));
         }
         for (j, f) in forces.iter().enumerate() {
-            let prev = if j == 0 {
-                self.start_force
-            } else {
-                forces[j - 1]
-            };
-            r.extend(self.penalty_residual(j, *f, prev));
+            r.extend(self.penalty_residual(j, *f, self.held_before(forces, j)));
         }
         r
+    }
+
+    /// The force held before grid step j + 1 (0-based j) under `forces`: F_j, or the start
+    /// force for j = 0.
+    fn held_before(&self, forces: &[[f64; 2]], j: usize) -> [f64; 2] {
+        if j == 0 {
+            self.start_force
+        } else {
+            forces[j - 1]
+        }
     }
 
     /// χ − χ^C of a measured state (χ the path's point there).
@@ -574,11 +582,7 @@ impl Problem<'_> {
             z[2 * u + p] = s.acc[c] - b.acc[c];
             z[3 * u + p] = s.a[c] - b.a[c];
         }
-        let fb = if j == 0 {
-            self.start_force
-        } else {
-            base.forces[j - 1]
-        };
+        let fb = self.held_before(&base.forces, j);
         z[d] = prev[0] - fb[0];
         z[d + 1] = prev[1] - fb[1];
         z
@@ -693,7 +697,6 @@ impl Problem<'_> {
                         } else {
                             0.0
                         };
-                        forces.clone_from(&tr.forces);
                         run = tr;
                         r = rt;
                         cost = ct;
@@ -721,6 +724,7 @@ impl Problem<'_> {
                 }
             }
         }
+        forces.clone_from(&run.forces);
         Lm {
             run,
             iterations: it,

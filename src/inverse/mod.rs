@@ -93,10 +93,7 @@ pub struct InverseOutcome {
 impl InverseOutcome {
     /// Raises [`InverseOutcome::max_link2_rate`] to the rate of `s` if it is larger.
     pub(crate) fn note_rate(&mut self, model: &crate::model::Model, s: &crate::integrate::State) {
-        let rate = crate::simulate::link2_rate(model, [s.v[0], s.v[1]]).abs();
-        if rate > self.max_link2_rate.0 {
-            self.max_link2_rate = (rate, s.t);
-        }
+        crate::simulate::raise_link2_rate(&mut self.max_link2_rate, model, s);
     }
     /// max δ over the rows \[m\].
     pub fn max_delta(&self) -> f64 {

@@ -437,10 +437,7 @@ impl<'a> Simulation<'a> {
             if self.hub {
                 least_d2 = least_d2.min(s.q[1]);
             }
-            let rate = link2_rate(model, [s.v[0], s.v[1]]).abs();
-            if rate > max_rate.0 {
-                max_rate = (rate, s.t);
-            }
+            raise_link2_rate(&mut max_rate, model, &s);
             progress(i);
         }
         if let Some(w) = energy_balance_warning(&out) {
@@ -711,6 +708,15 @@ impl<'a> Simulation<'a> {
 /// joints' rates (0 for PP).
 pub fn link2_rate(model: &Model, v: [f64; 2]) -> f64 {
     (0..2).filter(|&k| model.is_revolute(k)).map(|k| v[k]).sum()
+}
+
+/// Raises `max` = (|φ̇| \[rad/s\], t \[s\]), the largest link-2 rate of a run so far, to that of
+/// the state `s` if it is larger.
+pub(crate) fn raise_link2_rate(max: &mut (f64, f64), model: &Model, s: &State) {
+    let rate = link2_rate(model, [s.v[0], s.v[1]]).abs();
+    if rate > max.0 {
+        *max = (rate, s.t);
+    }
 }
 
 /// The model-validity warning of a run whose largest |φ̇| of link 2 ([`link2_rate`]) was

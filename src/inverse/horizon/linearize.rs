@@ -42,7 +42,7 @@ use crate::integrate::generalized_alpha::GeneralizedAlpha;
 use crate::integrate::{Counters, State, StepContext, StepError, Stepper};
 use crate::model::Model;
 use crate::model::mass::Evaluation;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DMatrixView};
 
 /// One integrator step the simulator accepted.
 #[derive(Clone, Debug)]
@@ -438,6 +438,16 @@ fn matrix_power(mut m: DMatrix<f64>, mut r: usize) -> DMatrix<f64> {
     acc.unwrap_or(m)
 }
 
+/// X = \[A_g | B_g\] ← \[a·A_g | a·B_g + b\]: a map (a, b) applied after the grid step's
+/// map so far (a restart, or a block of substeps).
+fn affine(x: &mut DMatrix<f64>, a: DMatrixView<'_, f64>, b: DMatrixView<'_, f64>) {
+    let d = x.nrows();
+    let mut y = a * &*x;
+    let mut yb = y.columns_mut(d, 2);
+    yb += b;
+    *x = y;
+}
+
 /// The linearized map (A, B) of one grid step under a held force: the recorded steps `calls`
 /// from `x0` to `end` chained (the formulas of `apply_step` on \[A | B\], the identity and zero at the
 /// start), with an event map wherever a recorded input differs from the state reached before
@@ -465,30 +475,37 @@ pub fn grid_step_map(
     let d = space.dim();
     let mut x = DMatrix::<f64>::zeros(d, d + 2);
     x.view_mut((0, 0), (d, d)).fill_with_identity();
-    let event = |x: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>| {
-        let mut y = a * &*x;
-        let mut yb = y.columns_mut(d, 2);
-        yb += b;
-        *x = y;
+    // The restart from `pre` (free set `pre_free`) to `post`: the event time's term if it is a
+    // hub event, then the restart's map.
+    let restart = |x: &mut DMatrix<f64>,
+                   pre: &State,
+                   pre_free: Option<&[usize]>,
+                   post: &State,
+                   post_free: &[usize]|
+     -> Option<()> {
+        if is_hub_event(pre, pre_free, post, post_free) {
+            event_time_correction(space, pre, post, post_free, x);
+        }
+        let (a, b) = event_map(model, post, post_free, space)?;
+        affine(x, a.as_view(), b.as_view());
+        Some(())
     };
     let mut current = x0;
     let mut current_free: Option<&[usize]> = None;
     let mut lin: Option<Linearization> = None;
+    // Whether a substep can share the linearization `l` (same free set and step).
+    let shares = |l: &Linearization, c: &Call| l.free == c.free && same_step(l.h, c.h);
     // Consecutive substeps with the same linearization are one constant map T (with its
     // force column b): a block of r of them is applied as [T b; 0 I]^r by repeated squaring.
     let mut k = 0;
     while k < calls.len() {
         let call = &calls[k];
         if call.input != *current {
-            if is_hub_event(current, current_free, &call.input, &call.free) {
-                event_time_correction(space, current, &call.input, &call.free, &mut x);
-            }
-            let (a, b) = event_map(model, &call.input, &call.free, space)?;
-            event(&mut x, &a, &b);
+            restart(&mut x, current, current_free, &call.input, &call.free)?;
         }
         let stale = lin
             .as_ref()
-            .is_none_or(|l| k % refresh == 0 || l.free != call.free || !same_step(l.h, call.h));
+            .is_none_or(|l| k % refresh == 0 || !shares(l, call));
         if stale {
             let at = if refresh == 1 {
                 &call.output
@@ -509,8 +526,7 @@ pub fn grid_step_map(
         while k + r < calls.len()
             && (k + r) % refresh != 0
             && calls[k + r].input == calls[k + r - 1].output
-            && calls[k + r].free == l.free
-            && same_step(calls[k + r].h, l.h)
+            && shares(l, &calls[k + r])
         {
             r += 1;
         }
@@ -525,22 +541,18 @@ pub fn grid_step_map(
             let mut aug = DMatrix::<f64>::identity(d + 2, d + 2);
             aug.view_mut((0, 0), (d, d + 2)).copy_from(&t);
             let power = matrix_power(aug, r);
-            // Y = [X; 0 I] ← power·Y: X ← P_xx·X + [0 | P_xf].
-            let mut y = power.view((0, 0), (d, d)) * &x;
-            let mut yb = y.columns_mut(d, 2);
-            yb += power.view((0, d), (d, 2));
-            x = y;
+            affine(
+                &mut x,
+                power.view((0, 0), (d, d)),
+                power.view((0, d), (d, 2)),
+            );
         }
         k += r;
         current = &calls[k - 1].output;
         current_free = Some(&calls[k - 1].free);
     }
     if *end != *current {
-        if is_hub_event(current, current_free, end, end_free) {
-            event_time_correction(space, current, end, end_free, &mut x);
-        }
-        let (a, b) = event_map(model, end, end_free, space)?;
-        event(&mut x, &a, &b);
+        restart(&mut x, current, current_free, end, end_free)?;
     }
     Some((x.columns(0, d).into_owned(), x.columns(d, 2).into_owned()))
 }
