@@ -1,5 +1,7 @@
 //! Criterion benchmarks of the model: M(Q) together with C·Q̇ (issue "core": < 5 µs at n = 5 on
-//! one core, linear in n), and the literal reference path for comparison.
+//! one core, linear in n), and the literal reference path for comparison; the residual of the
+//! equations of motion and its Jacobians R_Q, R_V (the forward integrator's Newton matrix, and
+//! the whole-horizon inverse's linearization) at n = 5.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use flexlink::kinematics::Geometry;
@@ -63,5 +65,28 @@ fn mass_and_coriolis(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, mass_and_coriolis);
+fn residual(c: &mut Criterion) {
+    use flexlink::dynamics::JacobianWeights;
+    use nalgebra::{DMatrix, DVector};
+    let model = cpr(5);
+    let (q, qd) = state(&model);
+    let n = model.dofs();
+    let acc: Vec<f64> = (0..n).map(|i| 0.1 * (i as f64).cos()).collect();
+    let mut work = Evaluation::zeros(n);
+    let mut res = DVector::zeros(n);
+    c.bench_function("residual_n5", |b| {
+        b.iter(|| model.residual_into(black_box(&q), &qd, &acc, [1.0, 2.0], &mut work, &mut res))
+    });
+    let mut out = DMatrix::zeros(n, n);
+    let w = JacobianWeights {
+        q: 1.0,
+        v: 0.0,
+        a: 0.0,
+    };
+    c.bench_function("residual_jacobian_n5", |b| {
+        b.iter(|| model.residual_jacobian(black_box(&q), &qd, &acc, w, &mut out))
+    });
+}
+
+criterion_group!(benches, mass_and_coriolis, residual);
 criterion_main!(benches);

@@ -9,7 +9,7 @@
 use crate::ad::{Real, seed};
 use crate::model::Model;
 use crate::model::mass::{Evaluation, for_each_in_pattern};
-use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, SVector};
 use num_dual::{Derivative, Dual2, Dual64, DualSVec64};
 
 /// Weights (w_q, w_v, w_a) of the combination w_q·∂r/∂Q + w_v·∂r/∂Q̇ + w_a·∂r/∂Q̈ that
@@ -22,48 +22,6 @@ pub struct JacobianWeights {
     pub v: f64,
     /// w_a (dimensionless).
     pub a: f64,
-}
-
-/// Element j's rows of eq. 2 over its k local coordinates (k = 6, or 2 for the rigid robot):
-/// e_r = Σ_c M_rc·(Q̈_c + α_rc·Q̇_c) + (C·Q̇)_r − G_r, α_rc = α but 0 on a joint row or column
-/// when `joints` (damping.joints) is false; `blocks` = (M lower triangle, C·Q̇, G) of
-/// [`Model::element_blocks`], `la`, `lv` the local Q̈, Q̇. Shared by the residual and by the
-/// nested-dual Newton matrix.
-fn element_rows<T: Real>(
-    (m6, c6, g6): &(SMatrix<T, 6, 6>, SVector<T, 6>, SVector<T, 6>),
-    la: &[T; 6],
-    lv: &[T; 6],
-    k: usize,
-    (alpha, joints): (f64, bool),
-) -> [T; 6] {
-    let zero = T::from(0.0);
-    // (Q̈ + α·Q̇) on the local columns, for the joint rows (0) and the elastic rows (1)
-    let rate: [[T; 6]; 2] = std::array::from_fn(|elastic_row| {
-        std::array::from_fn(|c| {
-            if c >= k {
-                zero
-            } else {
-                let a = if joints || (elastic_row == 1 && c >= 2) {
-                    alpha
-                } else {
-                    0.0
-                };
-                la[c] + lv[c] * a
-            }
-        })
-    });
-    std::array::from_fn(|r| {
-        if r >= k {
-            return zero;
-        }
-        let x = &rate[usize::from(r >= 2)];
-        let mut e = c6[r] - g6[r];
-        for c in 0..k {
-            let m = if c >= r { m6[(c, r)] } else { m6[(r, c)] };
-            e += m * x[c];
-        }
-        e
-    })
 }
 
 impl Model {
@@ -123,9 +81,9 @@ impl Model {
     }
 
     /// [`Model::residual_into`] without geometric stiffening, element by element: each
-    /// element's contribution M_j·(Q̈ + α·Q̇) + (C·Q̇)_j − G_j from its local blocks
-    /// ([`Model::element_blocks`], the same num-dual kernels as [`Model::evaluate_into`]) goes
-    /// straight into its six rows, without assembling M; then link 1, the forces and
+    /// element's contribution M_j·(Q̈ + α·Q̇) + (C·Q̇)_j − G_j as Σ μ·Jᵀ·(J·(Q̈ + α·Q̇) + a_c − g)
+    /// over its points ([`Model::element_forces`], the points and num-dual kinematics of
+    /// [`Model::evaluate_into`]) goes straight into its six rows, without forming M; then link 1, the forces and
     /// K·(Q + β·Q̇). Equal to the assembled form to rounding (`tests/model.rs`).
     fn residual_by_elements<T: Real>(
         &self,
@@ -151,10 +109,9 @@ impl Model {
                     std::array::from_fn(|c| Dual2::new(q[o + c], v[o + c], zero)),
                 )
             });
-            let blocks = self.element_blocks(j, &frames, local);
             let la = std::array::from_fn(|c| if c < k { acc[idx[c]] } else { zero });
             let lv = std::array::from_fn(|c| if c < k { v[idx[c]] } else { zero });
-            let e = element_rows(&blocks, &la, &lv, k, (alpha, joints));
+            let e = self.element_forces(j, &frames, local, (&la, &lv, k), (alpha, joints));
             for r in 0..k {
                 res[idx[r]] += e[r];
             }
@@ -229,8 +186,7 @@ impl Model {
                     std::array::from_fn(|c| Dual2::new(lq[2 + c], lv[2 + c], zero)),
                 )
             });
-            let blocks = self.element_blocks(j, &frames, local);
-            let e = element_rows(&blocks, &la, &lv, k, (alpha, joints));
+            let e = self.element_forces(j, &frames, local, (&la, &lv, k), (alpha, joints));
             for (r, er) in e.iter().enumerate().take(k) {
                 if let Some(d) = &er.eps.0 {
                     for c in 0..k {

@@ -234,8 +234,13 @@ fn implicit_agrees_with_explicit_reference() {
     let peak = exact.rows.iter().fold(0.0f64, |a, r| a.max(r.w_tip.abs()));
     assert!(peak > 1e-3, "the case must deflect: {peak}");
     // 1 ms (the arm's scene step) within 1 % of the peak deflection, and 1/16 of it within
-    // 1e-5 (h² convergence; Newton's tolerance and the reference lie below 1e-8 m).
-    for (steps, tol) in [(2000, 1e-2), (32000, 1e-5)] {
+    // 2e-5, at least 20 times closer than at 1 ms. Measured: 4.2e-6 m at 1 ms, 1.25e-6 at
+    // 1/4 ms, 8.2e-8 and 9.4e-8 at 1/16 ms with two evaluation orders of the residual that
+    // agree to rounding (Newton's tolerance summed over 32 000 steps moves it by ~1e-8, so
+    // the bound leaves room for that), a factor of 45–51 from 1 ms; not yet the asymptotic
+    // 256 of h² (the damped high modes of ρ∞ = 0.9 are still pre-asymptotic at 1/4 ms).
+    let mut first = None;
+    for (steps, tol) in [(2000, 1e-2), (32000, 2e-5)] {
         let o = run(&m, &torques(), ga(0.9), 2.0, steps);
         let every = steps / 200;
         eprintln!(
@@ -263,6 +268,13 @@ fn implicit_agrees_with_explicit_reference() {
             worst < tol * peak,
             "m = {steps}: tip error {worst} vs peak deflection {peak}"
         );
+        if let Some(coarse) = first {
+            assert!(
+                worst * 20.0 < coarse,
+                "m = {steps}: tip error {worst}, not 20 times below the 1 ms step's {coarse}"
+            );
+        }
+        first.get_or_insert(worst);
     }
 }
 

@@ -117,13 +117,13 @@ fn check_step_map(scene: &str, k: usize, substeps: usize, event_tol: Option<f64>
     let (a, b) = grid_step_map(&m, coeffs, &space, &s, &calls, &tr.state, &free, 1).unwrap();
     // The linearized map must be of the simulator's own step: the recorded end is its end.
     assert_eq!(calls.last().unwrap().output.q, tr.state.q);
+    assert_eq!((a.nrows(), a.ncols(), b.nrows()), (2 * u, 2 * u, 2 * u));
+    // The grid state (Q, Q̇) the map acts on.
     let pack = |st: &State| {
-        let mut x = vec![0.0; 4 * u];
+        let mut x = vec![0.0; 2 * u];
         for (p, &i) in union.iter().enumerate() {
             x[p] = st.q[i];
             x[u + p] = st.v[i];
-            x[2 * u + p] = st.acc[i];
-            x[3 * u + p] = st.a[i];
         }
         x
     };
@@ -164,9 +164,34 @@ fn check_step_map(scene: &str, k: usize, substeps: usize, event_tol: Option<f64>
             event_tol.unwrap_or(JAC_TOL),
         );
     }
-    // State columns: Q, Q̇, Q̈, a of each free coordinate of the step.
+    // State columns: Q, Q̇ of each free coordinate of the step; and Q̈, a, which the map
+    // leaves out because the trial restarts the accelerations: perturbing them must leave the
+    // step's end unchanged (to the differences' resolution, against the end's own scale).
     let x0 = pack(&s);
-    for blk in 0..4 {
+    let full = |st: &State| -> Vec<f64> { [&st.q[..], &st.v[..], &st.acc[..], &st.a[..]].concat() };
+    let (acc_scale, a_scale) = (
+        s.acc.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+        s.a.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+    );
+    let end0 = full(&sim_step(&m, &s, f, dt, rho, substeps));
+    let end_scale = end0.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for &i in &calls[0].free {
+        for (blk, scale) in [(2, acc_scale), (3, a_scale)] {
+            let mut st = s.clone();
+            let v = if blk == 2 { &mut st.acc } else { &mut st.a };
+            v[i] += 0.1 * scale.max(1.0);
+            let end = full(&sim_step(&m, &st, f, dt, rho, substeps));
+            let diff = end
+                .iter()
+                .zip(&end0)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(
+                diff <= 1e-12 * end_scale,
+                "{scene} step {k}: perturbing block {blk} of coordinate {i} moved the step's end by {diff:e}"
+            );
+        }
+    }
+    for blk in 0..2 {
         for (p, &i) in union.iter().enumerate() {
             if !calls[0].free.contains(&i) {
                 continue;
@@ -719,11 +744,11 @@ fn tmp(name: &str) -> PathBuf {
     common::temp_file("horizon", name)
 }
 
-/// The grid step map with one linearization for all of a step's 8 substeps (applied as a power
-/// of the substep's augmented map) against the exact substep-by-substep map: they differ only
-/// by the staleness of R_Q, R_V over the step, a small fraction of each column.
+/// The grid step map with one linearization for all of a step's 8 substeps against the exact
+/// substep-by-substep map: they differ only by the staleness of R_Q, R_V over the step, a
+/// small fraction of each column.
 #[test]
-fn block_power_map_is_close_to_the_exact_map() {
+fn refreshed_map_is_close_to_the_exact_map() {
     let (m, s, f, dt, _) = state_after("cpr.toml", 30);
     let n = m.dofs();
     let drive = JointDrive::Forces(ForceInput::Zero);

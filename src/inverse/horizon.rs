@@ -529,7 +529,7 @@ impl Problem<'_> {
             }
         }
         let space = Space::new((0..n).filter(|&i| union[i]).collect(), n);
-        let (u, d) = (space.len(), space.dim());
+        let (u, d) = (space.len(), space.grid_dim());
         let mut maps = Vec::with_capacity(p);
         for j in 1..=p {
             maps.push(grid_step_map(
@@ -562,8 +562,8 @@ impl Problem<'_> {
         })
     }
 
-    /// The deviation z_j = (x_j − x̄_j on the space, F_j − F̄_j) of a state and the force held
-    /// before it from the linearized run's.
+    /// The deviation z_j = (x_j − x̄_j, F_j − F̄_j) of a state and the force held before it
+    /// from the linearized run's, x = (Q, Q̇) on the space (the grid step maps' state).
     fn deviation(
         &self,
         lin: &Linear,
@@ -573,14 +573,12 @@ impl Problem<'_> {
         prev: [f64; 2],
     ) -> nalgebra::DVector<f64> {
         let u = lin.space.len();
-        let d = lin.space.dim();
+        let d = lin.space.grid_dim();
         let mut z = nalgebra::DVector::zeros(d + 2);
         let b = &base.states[j];
         for (p, &c) in lin.space.coords.iter().enumerate() {
             z[p] = s.q[c] - b.q[c];
             z[u + p] = s.v[c] - b.v[c];
-            z[2 * u + p] = s.acc[c] - b.acc[c];
-            z[3 * u + p] = s.a[c] - b.a[c];
         }
         let fb = self.held_before(&base.forces, j);
         z[d] = prev[0] - fb[0];

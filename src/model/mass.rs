@@ -61,6 +61,10 @@ pub(crate) struct Frames<T: Real> {
     pub q2a: Dual2<T>,
 }
 
+/// An element's four nodal values seeded on local columns 2–5 (for J) and as second-order
+/// duals along their rates (for a_c), as [`Model::element_blocks`] takes them.
+pub(crate) type Local<T> = ([DualSVec<T, 6>; 4], [Dual2<T>; 4]);
+
 /// One quadrature point's contribution μ·(JᵀJ, Jᵀa, Jᵀg) to an element's local blocks
 /// (Jᵀg skipped when `g` is zero: no gravity).
 #[inline(always)]
@@ -313,31 +317,30 @@ impl Model {
         }
     }
 
-    /// Element j's local blocks over Q_jg = (q1, q2, u_{2j−1}, …, u_{2j+2}): μ·JᵀJ (lower
-    /// triangle, \[kg…\]), μ·Jᵀa_c and μ·Jᵀg, payload included on the last element. `local`:
-    /// the element's nodal values seeded on local columns 2–5 and as second-order duals along
-    /// their rates; `None` for the rigid robot (one segment, no elastic coordinates).
-    #[allow(clippy::type_complexity)]
-    pub(crate) fn element_blocks<T: Real>(
+    /// Calls `f(r, a_c, μ)` at every quadrature point of link-2 element j (payload included on
+    /// the last element): r the point's base position as dual vectors over Q_jg =
+    /// (q1, q2, u_{2j−1}, …, u_{2j+2}) (J = ∂r/∂Q_jg in their parts), a_c its velocity-product
+    /// acceleration (the second-order dual along Q̇), μ its mass \[kg\]. `local`: the
+    /// element's nodal values seeded on local columns 2–5 and as second-order duals along their
+    /// rates; `None` for the rigid robot (one segment, no elastic coordinates).
+    #[inline(always)]
+    fn for_each_point<T: Real>(
         &self,
         j: usize,
         fr: &Frames<T>,
-        local: Option<([DualSVec<T, 6>; 4], [Dual2<T>; 4])>,
-    ) -> (SMatrix<T, 6, 6>, SVector<T, 6>, SVector<T, 6>) {
+        local: Option<Local<T>>,
+        mut f: impl FnMut(&[DualSVec<T, 6>; 2], [T; 2], f64),
+    ) {
         let zero = T::from(0.0);
         let geo = &self.geometry;
-        let gv = self.gravity.unwrap_or([0.0, 0.0]);
         let le = self.element_length();
         let (uj, ua) =
             local.unwrap_or_else(|| ([constant::<6, _>(zero); 4], [Dual2::from_re(zero); 4]));
-        let mut m6 = SMatrix::<T, 6, 6>::from_element(zero);
-        let mut c6 = SVector::<T, 6>::from_element(zero);
-        let mut g6 = SVector::<T, 6>::from_element(zero);
         let mut point = |s: f64, nn: &[f64; 4], mu: f64| {
             let rj = geo.link2_point(&fr.jac, fr.q2j, s, deflection(nn, &uj));
             // (the Dual2 along Q̇ gives a_c in its second-derivative part)
             let ra = geo.link2_point(&fr.acc, fr.q2a, s, deflection(nn, &ua));
-            add_point(&rj, [ra[0].v2, ra[1].v2], mu, gv, &mut m6, &mut c6, &mut g6);
+            f(&rj, [ra[0].v2, ra[1].v2], mu);
         };
         for (x, w, nn) in &self.quad2 {
             point((j - 1) as f64 * le + x, nn, self.m2 * w);
@@ -345,7 +348,82 @@ impl Model {
         if let (Some(mt), true) = (self.payload, j == self.elements.max(1)) {
             point(geo.l2, &[0.0, 0.0, 1.0, 0.0], mt);
         }
+    }
+
+    /// Element j's local blocks over Q_jg = (q1, q2, u_{2j−1}, …, u_{2j+2}): μ·JᵀJ (lower
+    /// triangle, \[kg…\]), μ·Jᵀa_c and μ·Jᵀg, payload included on the last element. `local` as
+    /// in [`Model::for_each_point`].
+    pub(crate) fn element_blocks<T: Real>(
+        &self,
+        j: usize,
+        fr: &Frames<T>,
+        local: Option<Local<T>>,
+    ) -> (SMatrix<T, 6, 6>, SVector<T, 6>, SVector<T, 6>) {
+        let zero = T::from(0.0);
+        let gv = self.gravity.unwrap_or([0.0, 0.0]);
+        let mut m6 = SMatrix::<T, 6, 6>::from_element(zero);
+        let mut c6 = SVector::<T, 6>::from_element(zero);
+        let mut g6 = SVector::<T, 6>::from_element(zero);
+        self.for_each_point(j, fr, local, |rj, ac, mu| {
+            add_point(rj, ac, mu, gv, &mut m6, &mut c6, &mut g6);
+        });
         (m6, c6, g6)
+    }
+
+    /// Element j's rows of the equations of motion (paper eq. 2) over its k local coordinates
+    /// Q_jg (k = 6, or 2 for the rigid robot), without forming its blocks:
+    ///
+    /// e = Σ_points μ·Jᵀ·(J·x + a_c − g) = M_j·x + (C·Q̇)_j − G_j, x = Q̈ + α·Q̇,
+    ///
+    /// (J·x + a_c is the point's acceleration r̈ when α = 0: d/dt ∂T/∂Q̇ − ∂T/∂Q = Σ μ·Jᵀ·r̈),
+    /// with α on a joint row or column only when `joints` (damping.joints) is true, so that the
+    /// joint rows and the elastic rows may see different x. `la`, `lv`: the local Q̈, Q̇ (zero
+    /// beyond k). Equal to M_j·x + C_j − G_j from [`Model::element_blocks`] in exact arithmetic
+    /// (`tests/model.rs` holds the residual equal to the assembled form to rounding), in about
+    /// half the operations: no 6 × 6 block, only a 2-vector per point.
+    pub(crate) fn element_forces<T: Real>(
+        &self,
+        j: usize,
+        fr: &Frames<T>,
+        local: Option<Local<T>>,
+        (la, lv, k): (&[T; 6], &[T; 6], usize),
+        (alpha, joints): (f64, bool),
+    ) -> [T; 6] {
+        let zero = T::from(0.0);
+        let gv = self.gravity.unwrap_or([0.0, 0.0]);
+        // x = Q̈ + α·Q̇ on the local columns, for the joint rows (0) and the elastic rows (1).
+        let x: [[T; 6]; 2] = std::array::from_fn(|elastic_row| {
+            std::array::from_fn(|c| {
+                let a = if joints || (elastic_row == 1 && c >= 2) {
+                    alpha
+                } else {
+                    0.0
+                };
+                if c < k { la[c] + lv[c] * a } else { zero }
+            })
+        });
+        let same = joints || alpha == 0.0;
+        let mut e = [zero; 6];
+        self.for_each_point(j, fr, local, |rj, ac, mu| {
+            let jx: [T; 6] = std::array::from_fn(|c| partial(&rj[0], c));
+            let jy: [T; 6] = std::array::from_fn(|c| partial(&rj[1], c));
+            // μ·(J·x + a_c − g) for one x.
+            let accel = |x: &[T; 6]| {
+                let (mut ax, mut ay) = (ac[0] - gv[0], ac[1] - gv[1]);
+                for c in 0..k {
+                    ax += jx[c] * x[c];
+                    ay += jy[c] * x[c];
+                }
+                (ax * mu, ay * mu)
+            };
+            let joint = accel(&x[0]);
+            let elastic = if same { joint } else { accel(&x[1]) };
+            for r in 0..k {
+                let (ax, ay) = if r < 2 { joint } else { elastic };
+                e[r] += jx[r] * ax + jy[r] * ay;
+            }
+        });
+        e
     }
 
     /// (T, T_e) \[J\]: the kinetic energy ½Σμ|ṙ|² at (`q`, `qd`) over the quadrature points of

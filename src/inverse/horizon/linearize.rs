@@ -22,9 +22,11 @@
 //! with R_Q = ∂r/∂Q, R_V = ∂r/∂Q̇ from [`Model::residual_jacobian`] (weights (1, 0, 0) and
 //! (0, 1, 0)), ∂r/∂Q̈ = M(Q) and E the joint rows (r = … − F). This gives the step's
 //! transition A and input B, dx_{n+1} = A·dx_n + B·dF. A grid step's map (Φ_j, B_j) of its K
-//! substeps is chained by applying these formulas to the 4u + 2 columns of \[Φ | B\]
-//! ([`grid_step_map`]), never forming a substep's 4u × 4u matrix; the residual Jacobians may be
-//! reused over a block of substeps (its `refresh`).
+//! substeps is chained by applying these formulas to the 2u + 2 columns of \[Φ | B\]
+//! ([`grid_step_map`]), never forming a substep's 4u × 4u matrix: the inputs are the grid
+//! point's (Q, Q̇) and the held force, since each grid step starts with a restart of the
+//! accelerations. The residual Jacobians may be reused over a block of substeps (its
+//! `refresh`).
 //!
 //! # Hub events (P joint 2)
 //! A capture or release between two accepted steps (the recorded input differs from the last
@@ -42,7 +44,7 @@ use crate::integrate::generalized_alpha::GeneralizedAlpha;
 use crate::integrate::{Counters, State, StepContext, StepError, Stepper};
 use crate::model::Model;
 use crate::model::mass::Evaluation;
-use nalgebra::{DMatrix, DMatrixView};
+use nalgebra::DMatrix;
 
 /// One integrator step the simulator accepted.
 #[derive(Clone, Debug)]
@@ -134,9 +136,14 @@ impl Space {
     pub fn is_empty(&self) -> bool {
         self.coords.is_empty()
     }
-    /// Size of the state vector, 4·u.
+    /// Size of the integrator's state vector (Q, Q̇, Q̈, a), 4·u.
     pub fn dim(&self) -> usize {
         4 * self.coords.len()
+    }
+    /// Size of the grid-point state (Q, Q̇) the grid step maps act on, 2·u (see
+    /// [`grid_step_map`]).
+    pub fn grid_dim(&self) -> usize {
+        2 * self.coords.len()
     }
 }
 
@@ -409,50 +416,36 @@ fn event_time_correction(
     }
 }
 
-/// Blocks of at least this many substeps with one linearization are applied by repeated
-/// squaring of their augmented map (fewer operations than substep by substep from 4 on).
-const BLOCK_POWER_MIN: usize = 4;
-
 /// Whether two substeps are the same step up to the rounding of their end times (the
 /// substep times t_{i−1} + k·Δt/K give steps that differ in the last bits).
 fn same_step(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
-/// M^r by repeated squaring (r ≥ 1).
-fn matrix_power(mut m: DMatrix<f64>, mut r: usize) -> DMatrix<f64> {
-    let mut acc: Option<DMatrix<f64>> = None;
-    loop {
-        if r & 1 == 1 {
-            acc = Some(match acc {
-                None => m.clone(),
-                Some(a) => &a * &m,
-            });
-        }
-        r >>= 1;
-        if r == 0 {
-            break;
-        }
-        m = &m * &m;
-    }
-    acc.unwrap_or(m)
-}
-
-/// X = \[A_g | B_g\] ← \[a·A_g | a·B_g + b\]: a map (a, b) applied after the grid step's
-/// map so far (a restart, or a block of substeps).
-fn affine(x: &mut DMatrix<f64>, a: DMatrixView<'_, f64>, b: DMatrixView<'_, f64>) {
-    let d = x.nrows();
+/// X = \[A_g | B_g\] ← \[a·A_g | a·B_g + b\]: a map (a, b) of the integrator's state (a
+/// restart) applied after the grid step's map so far (its last two columns the force's).
+fn affine(x: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
+    let cols = x.ncols();
     let mut y = a * &*x;
-    let mut yb = y.columns_mut(d, 2);
+    let mut yb = y.columns_mut(cols - 2, 2);
     yb += b;
     *x = y;
 }
 
-/// The linearized map (A, B) of one grid step under a held force: the recorded steps `calls`
-/// from `x0` to `end` chained (the formulas of `apply_step` on \[A | B\], the identity and zero at the
-/// start), with an event map wherever a recorded input differs from the state reached before
-/// it, and at the end if `end` differs from the last output (`end_free`: the free set after
-/// it). `None` if a step's matrix is singular.
+/// The linearized map (A, B) of one grid step under a held force, on the grid-point state
+/// (Q, Q̇) of the space (2u × 2u and 2u × 2): the recorded steps `calls` from `x0` to `end`
+/// chained (the formulas of `apply_step` on \[A | B\]), with a restart map wherever a recorded
+/// input differs from the state reached before it, and at the end if `end` differs from the
+/// last output (`end_free`: the free set after it). `None` if a step's matrix is singular.
+///
+/// A trial always restarts the accelerations at its start under its new held force
+/// ([`crate::simulate::Simulation::trial`]: Q̈ = a = the consistent accelerations of
+/// (Q, Q̇, F)), so the Q̈ and a that `x0` carries do not enter the step: the map starts from
+/// \[I; 0\] on (Q, Q̇) with that restart (applied even when it leaves the state unchanged to
+/// the last bit), carries the 2u + 2 columns through the substeps on the integrator's whole
+/// state (Q, Q̇, Q̈, a), and keeps the (Q, Q̇) rows at the end. The grid steps' Riccati
+/// recursion then runs on 2u + 2 instead of 4u + 2 (an eighth of the work); the reduction
+/// is exact (`tests/horizon.rs` checks that perturbing Q̈ or a leaves the step unchanged).
 ///
 /// `refresh` ≥ 1: the residual Jacobians R_Q, R_V (and M) are evaluated afresh every
 /// `refresh` substeps, at the end state of the middle substep of each block, and reused
@@ -472,9 +465,9 @@ pub fn grid_step_map(
     refresh: usize,
 ) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
     let refresh = refresh.max(1);
-    let d = space.dim();
-    let mut x = DMatrix::<f64>::zeros(d, d + 2);
-    x.view_mut((0, 0), (d, d)).fill_with_identity();
+    let (d, g) = (space.dim(), space.grid_dim());
+    let mut x = DMatrix::<f64>::zeros(d, g + 2);
+    x.view_mut((0, 0), (g, g)).fill_with_identity();
     // The restart from `pre` (free set `pre_free`) to `post`: the event time's term if it is a
     // hub event, then the restart's map.
     let restart = |x: &mut DMatrix<f64>,
@@ -487,7 +480,7 @@ pub fn grid_step_map(
             event_time_correction(space, pre, post, post_free, x);
         }
         let (a, b) = event_map(model, post, post_free, space)?;
-        affine(x, a.as_view(), b.as_view());
+        affine(x, &a, &b);
         Some(())
     };
     let mut current = x0;
@@ -495,12 +488,8 @@ pub fn grid_step_map(
     let mut lin: Option<Linearization> = None;
     // Whether a substep can share the linearization `l` (same free set and step).
     let shares = |l: &Linearization, c: &Call| l.free == c.free && same_step(l.h, c.h);
-    // Consecutive substeps with the same linearization are one constant map T (with its
-    // force column b): a block of r of them is applied as [T b; 0 I]^r by repeated squaring.
-    let mut k = 0;
-    while k < calls.len() {
-        let call = &calls[k];
-        if call.input != *current {
+    for (k, call) in calls.iter().enumerate() {
+        if k == 0 || call.input != *current {
             restart(&mut x, current, current_free, &call.input, &call.free)?;
         }
         let stale = lin
@@ -520,56 +509,15 @@ pub fn grid_step_map(
                 call.h,
             )?);
         }
-        let l = lin.as_ref()?;
-        // The block: up to the next refresh, free-set or step change, or event.
-        let mut r = 1;
-        while k + r < calls.len()
-            && (k + r) % refresh != 0
-            && calls[k + r].input == calls[k + r - 1].output
-            && shares(l, &calls[k + r])
-        {
-            r += 1;
-        }
-        if r < BLOCK_POWER_MIN {
-            for _ in 0..r {
-                apply_step(coefficients, l, space, &mut x)?;
-            }
-        } else {
-            let mut t = DMatrix::<f64>::zeros(d, d + 2);
-            t.view_mut((0, 0), (d, d)).fill_with_identity();
-            apply_step(coefficients, l, space, &mut t)?;
-            let mut aug = DMatrix::<f64>::identity(d + 2, d + 2);
-            aug.view_mut((0, 0), (d, d + 2)).copy_from(&t);
-            let power = matrix_power(aug, r);
-            affine(
-                &mut x,
-                power.view((0, 0), (d, d)),
-                power.view((0, d), (d, 2)),
-            );
-        }
-        k += r;
-        current = &calls[k - 1].output;
-        current_free = Some(&calls[k - 1].free);
+        apply_step(coefficients, lin.as_ref()?, space, &mut x)?;
+        current = &call.output;
+        current_free = Some(&call.free);
     }
     if *end != *current {
         restart(&mut x, current, current_free, end, end_free)?;
     }
-    Some((x.columns(0, d).into_owned(), x.columns(d, 2).into_owned()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn matrix_power_is_the_repeated_product() {
-        let m = DMatrix::from_fn(5, 5, |i, j| ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.45);
-        let mut naive = m.clone();
-        for r in 1..=13 {
-            let p = matrix_power(m.clone(), r);
-            let scale = naive.amax().max(1.0);
-            assert!((&p - &naive).amax() <= 1e-13 * scale, "r = {r}");
-            naive = &naive * &m;
-        }
-    }
+    Some((
+        x.view((0, 0), (g, g)).into_owned(),
+        x.view((0, g), (g, 2)).into_owned(),
+    ))
 }

@@ -39,7 +39,8 @@ use nalgebra::{DMatrix, DVector};
 
 /// The linearized problem about a run.
 pub struct Lq<'a> {
-    /// (A_j, B_j), j = 1…P at index j − 1: the grid step maps (d × d, d × 2).
+    /// (A_j, B_j), j = 1…P at index j − 1: the grid step maps (d × d, d × 2; d = 2u, the grid
+    /// state (Q, Q̇) of [`super::linearize::grid_step_map`]).
     pub maps: &'a [(DMatrix<f64>, DMatrix<f64>)],
     /// At the grid indices 0…P: the tip Jacobian C_i (2 × d) and residual e_i of a measured
     /// index, `None` otherwise.
