@@ -60,6 +60,33 @@ proptest! {
         prop_assert!(d <= bound, "fast vs finite differences {d:e} > {bound:e}");
     }
 
+    /// The one-pass tangent (M, R_Q, R_V from second- and third-order num-dual kinematics,
+    /// `dynamics::tangent`) equals, each on its own, num-dual through the residual column by
+    /// column (weights (1, 0, 0), (0, 1, 0)) and M of the energy's route, to rounding; with and
+    /// without gravity, on every configuration, damping (joints or not) and payload of the
+    /// strategy.
+    #[test]
+    fn tangent_equals_column_derivatives(c in case_strategy(), acc in prop::collection::vec(-5.0f64..5.0, 16),
+                                         gravity in prop::option::of((-10.0f64..10.0, -10.0f64..10.0))) {
+        let mut m = c.model.clone();
+        m.gravity = gravity.map(|(x, y)| [x, y]);
+        let n = m.dofs();
+        let acc: Vec<f64> = (0..n).map(|i| acc[i % acc.len()]).collect();
+        let mut t = flexlink::dynamics::tangent::Tangent::zeros(n);
+        m.residual_tangent(&c.q, &c.qd, &acc, &mut t);
+        let w = |q, v, a| JacobianWeights { q, v, a };
+        for (what, fast, weights) in [("R_Q", &t.rq, w(1.0, 0.0, 0.0)), ("R_V", &t.rv, w(0.0, 1.0, 0.0)), ("M", &t.mass, w(0.0, 0.0, 1.0))] {
+            let mut cols = DMatrix::zeros(n, n);
+            m.residual_jacobian_by_columns(&c.q, &c.qd, &acc, weights, &mut cols);
+            let scale = cols.abs().max().max(1e-300);
+            let e = (fast - &cols).abs().max() / scale;
+            prop_assert!(e <= ROUNDING, "{what}: tangent vs columns {e:e} (scale {scale:e})");
+        }
+        let mass = m.mass_matrix(&c.q);
+        let e = (&t.mass - &mass).abs().max() / mass.abs().max();
+        prop_assert!(e <= ROUNDING, "M: tangent vs evaluate {e:e}");
+    }
+
     /// The residual, formed element by element without assembling M, equals the assembled
     /// eq. 2: M(Q)·Q̈ + C·Q̇ + D·Q̇ + K·Q − G − F from `Model::evaluate`, D = α·M + β·K (α·M on
     /// the elastic block only when `damping.joints = false`), to rounding.

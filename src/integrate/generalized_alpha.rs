@@ -13,8 +13,9 @@
 //!
 //! Newton on Q̈_{n+1}: the iteration matrix S = ∂r/∂Q̈ + γ′·∂r/∂Q̇ + β′·∂r/∂Q with
 //! β′ = h²β(1−α_f)/(1−α_m), γ′ = hγ(1−α_f)/(1−α_m) is formed by num-dual
-//! ([`Model::residual_jacobian`]: element by element on nested duals, or one dual residual per
-//! column for the dense M of geometric stiffening), factored by LU, and reused across steps
+//! ([`Model::residual_jacobian`]: element by element from the one-pass tangent of
+//! [`crate::dynamics::tangent`], or one dual residual per column for the dense M of geometric
+//! stiffening), factored by LU, and reused across steps
 //! (modified Newton) while it converges well; it is re-formed when the step size or the free
 //! set changes, when an iteration contracts by less than half, or once when a step reaches
 //! [`SLOW_ITERATIONS`] iterations. Once a step's correction is below [`BROYDEN_START`] of the

@@ -333,20 +333,27 @@ impl Model {
     ) {
         let zero = T::from(0.0);
         let geo = &self.geometry;
-        let le = self.element_length();
         let (uj, ua) =
             local.unwrap_or_else(|| ([constant::<6, _>(zero); 4], [Dual2::from_re(zero); 4]));
-        let mut point = |s: f64, nn: &[f64; 4], mu: f64| {
+        self.for_each_mass_point(j, |s, nn, mu| {
             let rj = geo.link2_point(&fr.jac, fr.q2j, s, deflection(nn, &uj));
             // (the Dual2 along Q̇ gives a_c in its second-derivative part)
             let ra = geo.link2_point(&fr.acc, fr.q2a, s, deflection(nn, &ua));
             f(&rj, [ra[0].v2, ra[1].v2], mu);
-        };
+        });
+    }
+
+    /// Calls `f(s, N(s), μ)` at every mass point of link-2 element j (1-based; j = 1 for the
+    /// rigid robot): the Gauss points of M (material coordinate s \[m\], shape values, mass
+    /// \[kg\]), and the payload on the last element.
+    #[inline(always)]
+    pub(crate) fn for_each_mass_point(&self, j: usize, mut f: impl FnMut(f64, &[f64; 4], f64)) {
+        let le = self.element_length();
         for (x, w, nn) in &self.quad2 {
-            point((j - 1) as f64 * le + x, nn, self.m2 * w);
+            f((j - 1) as f64 * le + x, nn, self.m2 * w);
         }
         if let (Some(mt), true) = (self.payload, j == self.elements.max(1)) {
-            point(geo.l2, &[0.0, 0.0, 1.0, 0.0], mt);
+            f(self.geometry.l2, &[0.0, 0.0, 1.0, 0.0], mt);
         }
     }
 

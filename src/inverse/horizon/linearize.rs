@@ -19,8 +19,8 @@
 //!
 //! S·dQ̈_{n+1} = −(R_Q·P_Q + R_V·P_V)·dx_n + E·dF, S = M + γ′·R_V + β′·R_Q,
 //!
-//! with R_Q = ∂r/∂Q, R_V = ∂r/∂Q̇ from [`Model::residual_jacobian`] (weights (1, 0, 0) and
-//! (0, 1, 0)), ∂r/∂Q̈ = M(Q) and E the joint rows (r = … − F). This gives the step's
+//! with R_Q = ∂r/∂Q, R_V = ∂r/∂Q̇ and ∂r/∂Q̈ = M(Q) from [`Model::residual_tangent`] and E
+//! the joint rows (r = … − F). This gives the step's
 //! transition A and input B, dx_{n+1} = A·dx_n + B·dF. A grid step's map (Φ_j, B_j) of its K
 //! substeps is chained by applying these formulas to the 2u + 2 columns of \[Φ | B\]
 //! ([`grid_step_map`]), never forming a substep's 4u × 4u matrix: the inputs are the grid
@@ -39,11 +39,10 @@
 //! and the horizon solver stalled on PP at 40 substeps. A jump of the held force (the exact
 //! hold's restart: Q, Q̇ and the free set unchanged) is a restart with no event time.
 
-use crate::dynamics::JacobianWeights;
+use crate::dynamics::tangent::Tangent;
 use crate::integrate::generalized_alpha::GeneralizedAlpha;
 use crate::integrate::{Counters, State, StepContext, StepError, Stepper};
 use crate::model::Model;
-use crate::model::mass::Evaluation;
 use nalgebra::DMatrix;
 
 /// One integrator step the simulator accepted.
@@ -148,27 +147,18 @@ impl Space {
 }
 
 /// M, R_Q = ∂r/∂Q and R_V = ∂r/∂Q̇ on the free rows and columns at `st` (the joint forces
-/// drop out of the derivatives): [`Model::residual_jacobian`] with the weights (1, 0, 0) and
-/// (0, 1, 0), and M(Q) from one evaluation.
+/// drop out of the derivatives), from one evaluation of the residual's tangent
+/// ([`Model::residual_tangent`]).
 fn derivatives(
     model: &Model,
     st: &State,
     free: &[usize],
 ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
-    let n = model.dofs();
-    let mut full = DMatrix::zeros(n, n);
+    let mut t = Tangent::zeros(model.dofs());
+    model.residual_tangent(&st.q, &st.v, &st.acc, &mut t);
     let nf = free.len();
     let pick = |full: &DMatrix<f64>| DMatrix::from_fn(nf, nf, |r, c| full[(free[r], free[c])]);
-    let w = |q, v, a| JacobianWeights { q, v, a };
-    model.residual_jacobian(&st.q, &st.v, &st.acc, w(1.0, 0.0, 0.0), &mut full);
-    let rq = pick(&full);
-    full.fill(0.0);
-    model.residual_jacobian(&st.q, &st.v, &st.acc, w(0.0, 1.0, 0.0), &mut full);
-    let rv = pick(&full);
-    let mut work = Evaluation::<f64>::zeros(n);
-    model.evaluate_into(&st.q, &st.v, &mut work);
-    let m = pick(&work.mass);
-    (m, rq, rv)
+    (pick(&t.mass), pick(&t.rq), pick(&t.rv))
 }
 
 /// The force columns E: 1 on the free joint rows.

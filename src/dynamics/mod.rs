@@ -3,14 +3,17 @@
 //! r(Q, Q̇, Q̈) = M(Q)·Q̈ + C(Q,Q̇)·Q̇ + D(Q)·Q̇ + K·Q − G(Q) − F, F = \[f1, f2, 0, …, 0\],
 //! D = α·M + β·K (eq. 4; α·M on the elastic block only when `damping.joints = false`).
 //! Products use M's sparsity pattern (joint rows and columns, and the band of the elastic
-//! block), so a residual costs O(n). Generic in the scalar: num-dual differentiates the
-//! residual itself for the implicit integrator's Newton matrix.
+//! block), so a residual costs O(n). Generic in the scalar (num-dual differentiates the
+//! residual itself column by column, the independent route to its Jacobians); the Newton
+//! matrix and the whole-horizon linearization use the one-pass tangent of [`tangent`].
+
+pub mod tangent;
 
 use crate::ad::{Real, seed};
 use crate::model::Model;
 use crate::model::mass::{Evaluation, for_each_in_pattern};
-use nalgebra::{DMatrix, DVector, SVector};
-use num_dual::{Derivative, Dual2, Dual64, DualSVec64};
+use nalgebra::{DMatrix, DVector};
+use num_dual::{Dual2, Dual64};
 
 /// Weights (w_q, w_v, w_a) of the combination w_q·∂r/∂Q + w_v·∂r/∂Q̇ + w_a·∂r/∂Q̈ that
 /// [`Model::residual_jacobian`] forms (the generalized-α iteration matrix is (β′, γ′, 1)).
@@ -134,12 +137,8 @@ impl Model {
     /// into `out` (entries outside M's pattern are left untouched; `out` starts zeroed and is
     /// only ever filled here). The joint forces do not depend on the state, so they drop out.
     ///
-    /// Without geometric stiffening, element by element: element j's residual contribution
-    /// e_j = M_j·(Q̈ + α·Q̇) + (C·Q̇)_j − G_j depends on its six coordinates Q_jg alone, so it
-    /// is evaluated once on nested num-dual numbers whose outer dual vector carries the six
-    /// local columns seeded along (w_q, w_v, w_a); the linear terms K·Q + β·K·Q̇ add
-    /// (w_q + β·w_v)·K. Cost: about ten residuals' instructions (20 µs on C_PR against 1.4 µs for a
-    /// residual), whatever n. With stiffening (M dense
+    /// Without geometric stiffening, from the one-pass tangent ([`tangent`]: M, R_Q, R_V element
+    /// by element from second- and third-order num-dual kinematics); with stiffening (M dense
     /// through the foreshortening), one num-dual residual per column.
     pub fn residual_jacobian(
         &self,
@@ -149,62 +148,13 @@ impl Model {
         w: JacobianWeights,
         out: &mut DMatrix<f64>,
     ) {
-        let n = self.dofs();
         if self.stiffening.is_some() {
             return self.residual_jacobian_by_columns(q, v, acc, w, out);
         }
-        for_each_in_pattern(n, |i, k| out[(i, k)] = 0.0);
-        let (alpha, beta, joints) = self.damping_terms();
-        // Local column c of an element: the outer dual seeded along (w_q, w_v, w_a)·e_c.
-        let lift = |x: f64, c: usize, wt: f64| {
-            let e = SVector::<f64, 6>::from_fn(|r, _| if r == c { wt } else { 0.0 });
-            DualSVec64::<6>::new(x, Derivative::some(e))
-        };
-        let zero = DualSVec64::<6>::from(0.0);
-        let joint_q = [lift(q[0], 0, w.q), lift(q[1], 1, w.q)];
-        let joint_v = [lift(v[0], 0, w.v), lift(v[1], 1, w.v)];
-        let joint_a = [lift(acc[0], 0, w.a), lift(acc[1], 1, w.a)];
-        let frames = self.frames(joint_q, joint_v);
-        let elastic = self.elements > 0;
-        let k = if elastic { 6 } else { 2 };
-        for j in 1..=self.elements.max(1) {
-            let idx = [0, 1, 2 * j, 2 * j + 1, 2 * j + 2, 2 * j + 3];
-            // The element's six local values of one vector, seeded with weight `wt`.
-            let local_values = |x: &[f64], joint: &[DualSVec64<6>; 2], wt: f64| {
-                std::array::from_fn::<_, 6, _>(|c| match c {
-                    0 | 1 => joint[c],
-                    _ if elastic => lift(x[idx[c]], c, wt),
-                    _ => zero,
-                })
-            };
-            let lq = local_values(q, &joint_q, w.q);
-            let lv = local_values(v, &joint_v, w.v);
-            let la = local_values(acc, &joint_a, w.a);
-            let local = elastic.then(|| {
-                (
-                    std::array::from_fn(|c| seed::<6, _>(lq[2 + c], 2 + c)),
-                    std::array::from_fn(|c| Dual2::new(lq[2 + c], lv[2 + c], zero)),
-                )
-            });
-            let e = self.element_forces(j, &frames, local, (&la, &lv, k), (alpha, joints));
-            for (r, er) in e.iter().enumerate().take(k) {
-                if let Some(d) = &er.eps.0 {
-                    for c in 0..k {
-                        out[(idx[r], idx[c])] += d[c];
-                    }
-                }
-            }
-        }
-        // Link 1 acts on q1 alone.
-        let (m, c, g) = self.link1_terms(joint_q[0], Dual2::new(joint_q[0], joint_v[0], zero));
-        let a1 = if joints { alpha } else { 0.0 };
-        let e = m * (joint_a[0] + joint_v[0] * a1) + c - g;
-        if let Some(d) = e.eps.0 {
-            out[(0, 0)] += d[0];
-        }
-        let kw = w.q + beta * w.v;
-        let stiffness = &self.stiffness;
-        for_each_in_pattern(n, |i, c| out[(i, c)] += kw * stiffness[(i, c)]);
+        for_each_in_pattern(self.dofs(), |i, k| out[(i, k)] = 0.0);
+        self.tangent_entries(q, v, acc, |i, c, m, rq, rv| {
+            out[(i, c)] += w.a * m + w.q * rq + w.v * rv;
+        });
     }
 
     /// [`Model::residual_jacobian`] one column at a time: a first-order num-dual residual per

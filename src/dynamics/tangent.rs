@@ -1,0 +1,268 @@
+//! The tangent of the equations of motion in one pass: M = ∂r/∂Q̈, R_Q = ∂r/∂Q and R_V = ∂r/∂Q̇
+//! of the residual r of paper eq. 2 ([`super`]), from second- and third-order num-dual
+//! derivatives of the point kinematics.
+//!
+//! At a quadrature point of mass μ with base position r(Q) over the element's local coordinates
+//! Q_jg (J = ∂r/∂Q_jg, H_k the Hessian of component k), the element's rows are
+//! e = μ·Jᵀ·ρ, ρ = J·x + a_c − g, x = Q̈ + α·Q̇, a_c = (Q̇ᵀ·H_k·Q̇)_k (`Model::element_forces`;
+//! x differs between the joint and the elastic rows when `damping.joints` is false). Hence
+//!
+//! - ∂e_r/∂Q̈_m = μ·Σ_k J_kr·J_km (M, paper eq. 9);
+//! - ∂e_r/∂Q̇_m = μ·Σ_k J_kr·(2·(H_k·Q̇)_m + α_m·J_km);
+//! - ∂e_r/∂Q_m = μ·Σ_k (H_k,rm·ρ_k + J_kr·((H_k·x)_m + ∂a_c,k/∂Q_m)),
+//!
+//! plus K and β·K from the linear terms. H (and J) come from a second-order dual vector over
+//! Q_jg ([`Dual2SVec64`]) through the kinematics; a_c, H·Q̇ and the third-derivative term
+//! ∂a_c/∂Q from a first-order dual vector over Q_jg of second-order duals along Q̇
+//! (`DualSVec<Dual2_64, 6>`: its real part carries (r, ṙ, a_c), its derivatives their
+//! gradients). No nested 6 × 6 dual arithmetic: about a third of the operations of the
+//! nested-dual residual Jacobian it replaces. `tests/model.rs` holds all three against
+//! num-dual through the residual column by column, and against central differences.
+//!
+//! With geometric stiffening (M dense through the foreshortening) the tangent is formed column
+//! by column instead ([`Model::residual_jacobian_by_columns`]).
+
+use crate::model::Model;
+use crate::model::mass::{Evaluation, for_each_in_pattern};
+use nalgebra::{DMatrix, SMatrix, SVector};
+use num_dual::{Derivative, Dual2, Dual2_64, Dual2SVec64, DualSVec};
+
+use super::JacobianWeights;
+
+/// Second-order dual vector over an element's six local coordinates.
+type H6 = Dual2SVec64<6>;
+/// First-order dual vector over the six local coordinates of second-order duals along Q̇.
+type T6 = DualSVec<Dual2_64, 6>;
+
+/// M, R_Q, R_V on all 2n + 4 rows and columns (entries outside M's pattern stay zero).
+#[derive(Clone, Debug)]
+pub struct Tangent {
+    /// M = ∂r/∂Q̈ \[kg, kg·m, kg·m²\].
+    pub mass: DMatrix<f64>,
+    /// R_Q = ∂r/∂Q.
+    pub rq: DMatrix<f64>,
+    /// R_V = ∂r/∂Q̇.
+    pub rv: DMatrix<f64>,
+}
+
+impl Tangent {
+    /// Zeroed storage for `dofs` coordinates.
+    pub fn zeros(dofs: usize) -> Tangent {
+        Tangent {
+            mass: DMatrix::zeros(dofs, dofs),
+            rq: DMatrix::zeros(dofs, dofs),
+            rv: DMatrix::zeros(dofs, dofs),
+        }
+    }
+}
+
+/// One element's (or link 1's) local blocks of M, R_Q, R_V.
+struct Blocks {
+    m: SMatrix<f64, 6, 6>,
+    rq: SMatrix<f64, 6, 6>,
+    rv: SMatrix<f64, 6, 6>,
+}
+
+/// The local state of an element: x = Q̈ + α·Q̇ for the joint rows (0) and the elastic rows
+/// (1), the α of each column for either, and k, the local coordinates in use.
+struct LocalState {
+    x: [[f64; 6]; 2],
+    alpha: [[f64; 6]; 2],
+    k: usize,
+}
+
+fn h_seed(x: f64, i: usize) -> H6 {
+    H6::from_re(x).derivative(i)
+}
+
+fn t_seed(x: f64, rate: f64, i: usize) -> T6 {
+    let e = SVector::<Dual2_64, 6>::from_fn(|r, _| Dual2::from_re(if r == i { 1.0 } else { 0.0 }));
+    T6::new(Dual2::new(x, rate, 0.0), Derivative::some(e))
+}
+
+/// One point's μ-weighted contribution (the formulas of the module docs) to `b`.
+#[inline(always)]
+fn add_point(rh: &[H6; 2], rt: &[T6; 2], mu: f64, g: [f64; 2], ls: &LocalState, b: &mut Blocks) {
+    let k = ls.k;
+    let mut jac = [[0.0; 6]; 2];
+    let mut hess = [SMatrix::<f64, 6, 6>::zeros(); 2];
+    let mut ac = [0.0; 2];
+    let mut hv = [[0.0; 6]; 2];
+    let mut dac = [[0.0; 6]; 2];
+    for c in 0..2 {
+        if let Some(v1) = &rh[c].v1.0 {
+            jac[c] = std::array::from_fn(|m| v1[m]);
+        }
+        if let Some(v2) = &rh[c].v2.0 {
+            hess[c] = *v2;
+        }
+        ac[c] = rt[c].re.v2;
+        if let Some(e) = &rt[c].eps.0 {
+            hv[c] = std::array::from_fn(|m| e[m].v1);
+            dac[c] = std::array::from_fn(|m| e[m].v2);
+        }
+    }
+    for tau in 0..2 {
+        let rows = if tau == 0 { 0..k.min(2) } else { 2..k };
+        if rows.is_empty() {
+            continue;
+        }
+        let x = &ls.x[tau];
+        let al = &ls.alpha[tau];
+        // ρ = J·x + a_c − g and H·x, per component.
+        let mut rho = [0.0; 2];
+        let mut hx = [[0.0; 6]; 2];
+        for c in 0..2 {
+            rho[c] = ac[c] - g[c];
+            for l in 0..k {
+                rho[c] += jac[c][l] * x[l];
+            }
+            for m in 0..k {
+                let mut s = 0.0;
+                for l in 0..k {
+                    s += hess[c][(m, l)] * x[l];
+                }
+                hx[c][m] = s;
+            }
+        }
+        for r in rows {
+            for m in 0..k {
+                let (mut mm, mut q, mut v) = (0.0, 0.0, 0.0);
+                for c in 0..2 {
+                    let jr = jac[c][r];
+                    mm += jr * jac[c][m];
+                    q += hess[c][(r, m)] * rho[c] + jr * (hx[c][m] + dac[c][m]);
+                    v += jr * (2.0 * hv[c][m] + al[m] * jac[c][m]);
+                }
+                b.m[(r, m)] += mu * mm;
+                b.rq[(r, m)] += mu * q;
+                b.rv[(r, m)] += mu * v;
+            }
+        }
+    }
+}
+
+impl Model {
+    /// (M, R_Q, R_V) of the residual at (`q`, `v`, `acc`) into `out` (see the module docs; the
+    /// joint forces do not depend on the state and drop out).
+    pub fn residual_tangent(&self, q: &[f64], v: &[f64], acc: &[f64], out: &mut Tangent) {
+        if self.geometric_stiffening() {
+            let w = |q, v, a| JacobianWeights { q, v, a };
+            self.residual_jacobian_by_columns(q, v, acc, w(1.0, 0.0, 0.0), &mut out.rq);
+            self.residual_jacobian_by_columns(q, v, acc, w(0.0, 1.0, 0.0), &mut out.rv);
+            let mut work = Evaluation::<f64>::zeros(self.dofs());
+            self.evaluate_into(q, v, &mut work);
+            out.mass.copy_from(&work.mass);
+            return;
+        }
+        let n = self.dofs();
+        for_each_in_pattern(n, |i, c| {
+            out.mass[(i, c)] = 0.0;
+            out.rq[(i, c)] = 0.0;
+            out.rv[(i, c)] = 0.0;
+        });
+        self.tangent_entries(q, v, acc, |i, c, m, rq, rv| {
+            out.mass[(i, c)] += m;
+            out.rq[(i, c)] += rq;
+            out.rv[(i, c)] += rv;
+        });
+    }
+
+    /// Calls `f(i, c, M_ic, R_Q,ic, R_V,ic)` with every element's, link 1's and the linear
+    /// terms' contributions (several calls per entry; no geometric stiffening).
+    pub(crate) fn tangent_entries(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        acc: &[f64],
+        mut f: impl FnMut(usize, usize, f64, f64, f64),
+    ) {
+        let geo = &self.geometry;
+        let g = self.gravity.unwrap_or([0.0, 0.0]);
+        let (alpha, beta, joints) = self.damping_terms();
+        let alpha_of = |tau: usize, c: usize| {
+            if joints || (tau == 1 && c >= 2) {
+                alpha
+            } else {
+                0.0
+            }
+        };
+        let local_state = |idx: &[usize; 6], k: usize| {
+            let lv: [f64; 6] = std::array::from_fn(|c| if c < k { v[idx[c]] } else { 0.0 });
+            let la: [f64; 6] = std::array::from_fn(|c| if c < k { acc[idx[c]] } else { 0.0 });
+            let al: [[f64; 6]; 2] =
+                std::array::from_fn(|tau| std::array::from_fn(|c| alpha_of(tau, c)));
+            LocalState {
+                x: std::array::from_fn(|tau| std::array::from_fn(|c| la[c] + al[tau][c] * lv[c])),
+                alpha: al,
+                k,
+            }
+        };
+        let zero_blocks = || Blocks {
+            m: SMatrix::zeros(),
+            rq: SMatrix::zeros(),
+            rv: SMatrix::zeros(),
+        };
+        let mut emit = |b: &Blocks, idx: &[usize; 6], k: usize| {
+            for r in 0..k {
+                for c in 0..k {
+                    f(idx[r], idx[c], b.m[(r, c)], b.rq[(r, c)], b.rv[(r, c)]);
+                }
+            }
+        };
+        // Link 2, element by element.
+        let fh = geo.link2_frame(h_seed(q[0], 0), h_seed(q[1], 1));
+        let ft = geo.link2_frame(t_seed(q[0], v[0], 0), t_seed(q[1], v[1], 1));
+        let (q2h, q2t) = (h_seed(q[1], 1), t_seed(q[1], v[1], 1));
+        let elastic = self.elements > 0;
+        let k = if elastic { 6 } else { 2 };
+        for j in 1..=self.elements.max(1) {
+            let o = 2 * j;
+            let idx = [0, 1, o, o + 1, o + 2, o + 3];
+            let uh: [H6; 4] = std::array::from_fn(|c| {
+                if elastic {
+                    h_seed(q[o + c], 2 + c)
+                } else {
+                    H6::from_re(0.0)
+                }
+            });
+            let ut: [T6; 4] = std::array::from_fn(|c| {
+                if elastic {
+                    t_seed(q[o + c], v[o + c], 2 + c)
+                } else {
+                    T6::from_re(Dual2::from_re(0.0))
+                }
+            });
+            let ls = local_state(&idx, k);
+            let mut b = zero_blocks();
+            self.for_each_mass_point(j, |s, nn, mu| {
+                let rh = geo.link2_point(&fh, q2h, s, crate::beam::shape::deflection(nn, &uh));
+                let rt = geo.link2_point(&ft, q2t, s, crate::beam::shape::deflection(nn, &ut));
+                add_point(&rh, &rt, mu, g, &ls, &mut b);
+            });
+            emit(&b, &idx, k);
+        }
+        // Link 1, on q1 alone.
+        if self.m1 > 0.0 {
+            let idx = [0; 6];
+            let ls = local_state(&idx, 1);
+            let mut b = zero_blocks();
+            let (q1h, q1t) = (h_seed(q[0], 0), t_seed(q[0], v[0], 0));
+            for &(sigma, w) in &self.quad1 {
+                let mu = self.m1 / geo.l1 * w;
+                let rh = geo.link1_point(q1h, sigma);
+                let rt = geo.link1_point(q1t, sigma);
+                add_point(&rh, &rt, mu, g, &ls, &mut b);
+            }
+            emit(&b, &idx, 1);
+        }
+        // The linear terms K·Q + β·K·Q̇.
+        let stiffness = &self.stiffness;
+        for_each_in_pattern(self.dofs(), |i, c| {
+            let kic = stiffness[(i, c)];
+            if kic != 0.0 {
+                f(i, c, 0.0, kic, beta * kic);
+            }
+        });
+    }
+}
