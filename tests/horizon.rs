@@ -834,6 +834,12 @@ fn assert_tracking_targets(scene: &Path, out: &Path) -> String {
 /// < 2 mm after the first 0.5 s, with the self-check (forces replayed at doubled substeps)
 /// under its 1 mm warning. The open-loop solver of earlier revisions ended at 32.9 mm here; the
 /// closed-loop one reaches 2.9 / 1.56 mm (README). About 30 s in release.
+///
+/// Fragile by nature, and said so: this solve is chaotic in the rounding. Three builds that
+/// differ only in the order of floating-point operations gave 2.91 / 1.56, 2.22 / 0.66 and
+/// 3.53 / 1.76 mm (README, "Speed, and how much of C_PR's figure is rounding"). If a change
+/// that should not alter the physics moves it past 2 mm, compare the pre-actuated test below,
+/// which is not chaotic (0.105 mm in all three), before calling it a regression.
 #[test]
 fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
     let out = tmp("cpr_targets.csv");
@@ -844,6 +850,17 @@ fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
     assert!(c > 0.0 && c.is_finite(), "{stdout}");
     let f = summary_figure(&stdout, "its forces ");
     assert_eq!(f, summary_figure(&stdout, ", cost "), "{stdout}");
+}
+
+/// The tracking targets on C_PR with 2 s of pre-actuation from the path
+/// (`golden/scenes/horizon/cpr_pre.toml`, the remedy README recommends): far inside them, and
+/// unlike the fixed start not moved by rounding-level changes (0.105 mm max, 0.030 mm after
+/// 0.5 s in three builds that differ in the order of operations). About 20 s in release.
+#[test]
+fn cpr_pre_actuated_meets_the_tracking_targets() {
+    let out = tmp("cpr_pre_targets.csv");
+    assert_tracking_targets(&golden("horizon/cpr_pre.toml"), &out);
+    assert_eq!(read_csv(&out).1.len(), 401);
 }
 
 /// Held-out scenes (not used to choose any default): C_RP without damping (α = β = 0) and the
