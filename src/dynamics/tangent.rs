@@ -15,9 +15,12 @@
 //! Q_jg ([`Dual2SVec64`]) through the kinematics; a_c, H·Q̇ and the third-derivative term
 //! ∂a_c/∂Q from a first-order dual vector over Q_jg of second-order duals along Q̇
 //! (`DualSVec<Dual2_64, 6>`: its real part carries (r, ṙ, a_c), its derivatives their
-//! gradients). No nested 6 × 6 dual arithmetic: about a third of the operations of the
-//! nested-dual residual Jacobian it replaces. `tests/model.rs` holds all three against
-//! num-dual through the residual column by column, and against central differences.
+//! gradients). No nested dual vectors. All three matrices come from one evaluation of
+//! about 283 k instructions on C_PR (n = 5, callgrind). The nested-dual Jacobian it replaces
+//! took 226 k per weighted combination, so the horizon linearization (R_Q, R_V and M) costs
+//! 0.6× what it did, and the Newton matrix alone (one combination) 1.25×. `tests/model.rs`
+//! holds all three against num-dual through the residual column by column, and their
+//! combination against central differences.
 //!
 //! With geometric stiffening (M dense through the foreshortening) the tangent is formed column
 //! by column instead ([`Model::residual_jacobian_by_columns`]).
