@@ -11,7 +11,7 @@ pub mod tangent;
 
 use crate::ad::{Real, seed};
 use crate::model::Model;
-use crate::model::mass::{Evaluation, for_each_in_pattern};
+use crate::model::mass::{Evaluation, for_each_in_pattern, mass_damping};
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual2, Dual64};
 
@@ -67,11 +67,7 @@ impl Model {
         let m = &work.mass;
         let k = &self.stiffness;
         self.for_each_entry(res.len(), |i, c| {
-            let a = if joints || (i >= 2 && c >= 2) {
-                alpha
-            } else {
-                0.0
-            };
+            let a = mass_damping(alpha, joints, i >= 2, c);
             let kic = k[(i, c)];
             res[i] += m[(i, c)] * (acc[c] + v[c] * a) + (v[c] * beta + q[c]) * kic;
         });
@@ -120,7 +116,7 @@ impl Model {
             }
         }
         let (m, c, g) = self.link1_terms(q[0], Dual2::new(q[0], v[0], zero));
-        let a1 = if joints { alpha } else { 0.0 };
+        let a1 = mass_damping(alpha, joints, false, 0);
         res[0] += m * (acc[0] + v[0] * a1) + c - g;
         res[0] -= f[0];
         res[1] -= f[1];
@@ -203,9 +199,7 @@ impl Model {
     /// products with K (O(n)), and the gravity potential.
     pub fn energy_and_damping_power(&self, q: &[f64], v: &[f64]) -> (f64, f64) {
         let (t, te) = self.kinetic_energies(q, v);
-        let (alpha, beta, joints) = self
-            .damping
-            .map_or((0.0, 0.0, true), |d| (d.alpha, d.beta, d.joints));
+        let (alpha, beta, joints) = self.damping_terms();
         let (mut qkq, mut vkv) = (0.0, 0.0);
         let k = &self.stiffness;
         // K is zero in the joint rows and banded in the elastic block: inside M's pattern.

@@ -26,7 +26,7 @@
 //! by column instead ([`Model::residual_jacobian_by_columns`]).
 
 use crate::model::Model;
-use crate::model::mass::{Evaluation, for_each_in_pattern};
+use crate::model::mass::{Evaluation, for_each_in_pattern, mass_damping};
 use nalgebra::{DMatrix, SMatrix, SVector};
 use num_dual::{Derivative, Dual2, Dual2_64, Dual2SVec64, DualSVec};
 
@@ -183,18 +183,14 @@ impl Model {
         let geo = &self.geometry;
         let g = self.gravity.unwrap_or([0.0, 0.0]);
         let (alpha, beta, joints) = self.damping_terms();
-        let alpha_of = |tau: usize, c: usize| {
-            if joints || (tau == 1 && c >= 2) {
-                alpha
-            } else {
-                0.0
-            }
-        };
+        // The damping's α per local column, for the joint rows (0) and the elastic rows (1):
+        // the same for every element.
+        let al: [[f64; 6]; 2] = std::array::from_fn(|tau| {
+            std::array::from_fn(|c| mass_damping(alpha, joints, tau == 1, c))
+        });
         let local_state = |idx: &[usize; 6], k: usize| {
             let lv: [f64; 6] = std::array::from_fn(|c| if c < k { v[idx[c]] } else { 0.0 });
             let la: [f64; 6] = std::array::from_fn(|c| if c < k { acc[idx[c]] } else { 0.0 });
-            let al: [[f64; 6]; 2] =
-                std::array::from_fn(|tau| std::array::from_fn(|c| alpha_of(tau, c)));
             LocalState {
                 x: std::array::from_fn(|tau| std::array::from_fn(|c| la[c] + al[tau][c] * lv[c])),
                 alpha: al,

@@ -91,6 +91,19 @@ fn add_point<T: Real>(
     }
 }
 
+/// The coefficient of M_rc·Q̇_c in the damping α·M (paper eq. 4) for a joint row
+/// (`elastic_row` false) or an elastic row and column c: α, but 0 on a joint row or column when
+/// `joints` (damping.joints) is false. The one place this rule is written: the residual's
+/// element and assembled forms and its tangent use it.
+#[inline(always)]
+pub(crate) fn mass_damping(alpha: f64, joints: bool, elastic_row: bool, c: usize) -> f64 {
+    if joints || (elastic_row && c >= 2) {
+        alpha
+    } else {
+        0.0
+    }
+}
+
 /// Calls `f(i, k)` for every entry of M's sparsity pattern (size `n`): rows and columns 0 and 1,
 /// and |i − k| ≤ 3 among the elastic coordinates. O(n) entries.
 #[inline(always)]
@@ -401,11 +414,7 @@ impl Model {
         // x = Q̈ + α·Q̇ on the local columns, for the joint rows (0) and the elastic rows (1).
         let x: [[T; 6]; 2] = std::array::from_fn(|elastic_row| {
             std::array::from_fn(|c| {
-                let a = if joints || (elastic_row == 1 && c >= 2) {
-                    alpha
-                } else {
-                    0.0
-                };
+                let a = mass_damping(alpha, joints, elastic_row == 1, c);
                 if c < k { la[c] + lv[c] * a } else { zero }
             })
         });
