@@ -407,14 +407,6 @@ impl Stepper for GeneralizedAlpha {
             last = size;
         }
         self.update(s, h, &acc1, ctx.free, &mut out);
-        if std::env::var("GA_STEP").is_ok() {
-            eprintln!(
-                "ST t={t1:.8} it={iterations} jac={refreshes} q={:.9e} {:.9e} u={:.9e}",
-                out.q[0],
-                out.q[1],
-                out.q[2..].iter().map(|x| x * x).sum::<f64>().sqrt()
-            );
-        }
         // The joint rows at the returned state: those evaluated at the last iterate plus the
         // first-order change S·Δ of its (sub-tolerance) correction.
         let cache = self.cache.as_ref().expect("formed in the loop");

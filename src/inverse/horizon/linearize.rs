@@ -294,6 +294,45 @@ impl Linearization {
     }
 }
 
+/// Scratch matrices of [`apply_step`] (nf × columns each), kept across the substeps of a grid
+/// step so that a substep allocates nothing.
+struct Workspace {
+    pq: DMatrix<f64>,
+    pv: DMatrix<f64>,
+    xa: DMatrix<f64>,
+    xal: DMatrix<f64>,
+    z: DMatrix<f64>,
+}
+
+impl Workspace {
+    fn new() -> Workspace {
+        let e = || DMatrix::zeros(0, 0);
+        Workspace {
+            pq: e(),
+            pv: e(),
+            xa: e(),
+            xal: e(),
+            z: e(),
+        }
+    }
+
+    /// Gives every matrix the shape nf × cols (contents unspecified: `apply_step` writes
+    /// every entry before reading it).
+    fn shape(&mut self, nf: usize, cols: usize) {
+        for m in [
+            &mut self.pq,
+            &mut self.pv,
+            &mut self.xa,
+            &mut self.xal,
+            &mut self.z,
+        ] {
+            if m.shape() != (nf, cols) {
+                *m = DMatrix::zeros(nf, cols);
+            }
+        }
+    }
+}
+
 /// Applies one accepted generalized-α step's linearization to the columns of
 /// X = \[A_g | B_g\] (4u × (4u + 2), the grid step's map so far; the last two columns carry
 /// the held force's input, which enters every substep through E), without forming the step's
@@ -310,6 +349,7 @@ fn apply_step(
     lin: &Linearization,
     space: &Space,
     x: &mut DMatrix<f64>,
+    work: &mut Workspace,
 ) -> Option<()> {
     let [am, af, g, b] = coefficients;
     let h = lin.h;
@@ -327,10 +367,8 @@ fn apply_step(
         .iter()
         .map(|&i| space.pos[i])
         .collect::<Option<Vec<_>>>()?;
-    let mut pq = DMatrix::zeros(nf, cols);
-    let mut pv = DMatrix::zeros(nf, cols);
-    let mut xa = DMatrix::zeros(nf, cols);
-    let mut xal = DMatrix::zeros(nf, cols);
+    work.shape(nf, cols);
+    let Workspace { pq, pv, xa, xal, z } = work;
     for (r, &p) in pos.iter().enumerate() {
         for col in 0..cols {
             let (q0, v0, a0, al0) = (
@@ -345,7 +383,9 @@ fn apply_step(
             xal[(r, col)] = al0;
         }
     }
-    let mut z = -(&lin.gq * &pq) - &lin.gv * &pv;
+    // Z = −G_Q·P_Q·X − G_V·P_V·X, then + G_E on the force columns.
+    z.gemm(-1.0, &lin.gq, pq, 0.0);
+    z.gemm(-1.0, &lin.gv, pv, 1.0);
     let mut zb = z.columns_mut(cols - 2, 2);
     zb += &lin.ge;
     x.fill(0.0);
@@ -476,6 +516,7 @@ pub fn grid_step_map(
     let mut current = x0;
     let mut current_free: Option<&[usize]> = None;
     let mut lin: Option<Linearization> = None;
+    let mut work = Workspace::new();
     // Whether a substep can share the linearization `l` (same free set and step).
     let shares = |l: &Linearization, c: &Call| l.free == c.free && same_step(l.h, c.h);
     for (k, call) in calls.iter().enumerate() {
@@ -499,7 +540,7 @@ pub fn grid_step_map(
                 call.h,
             )?);
         }
-        apply_step(coefficients, lin.as_ref()?, space, &mut x)?;
+        apply_step(coefficients, lin.as_ref()?, space, &mut x, &mut work)?;
         current = &call.output;
         current_free = Some(&call.free);
     }
