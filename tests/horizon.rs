@@ -837,9 +837,13 @@ fn assert_tracking_targets(scene: &Path, out: &Path) -> String {
 ///
 /// Fragile by nature, and said so: this solve is chaotic in the rounding. Three builds that
 /// differ only in the order of floating-point operations gave 2.91 / 1.56, 2.22 / 0.66 and
-/// 3.53 / 1.76 mm (README, "Speed, and how much of C_PR's figure is rounding"). If a change
-/// that should not alter the physics moves it past 2 mm, compare the pre-actuated test below,
-/// which is not chaotic (0.105 mm in all three), before calling it a regression.
+/// 3.53 / 1.76 mm (README, "Speed, and how much of C_PR's figure is rounding"). Perturbing λ
+/// by k·1e-9 relative, k = 1…9, moved the figure after 0.5 s between 0.85 and 2.82 mm: one
+/// of those ten solves (k = 2) misses 2 mm, so a change to the order of operations alone fails
+/// this test about one time in ten. If a change that should not alter the physics moves it past
+/// 2 mm, rerun that perturbation study (README) and compare the pre-actuated test below, which
+/// is not chaotic (0.105 mm in all three builds and all perturbations), before calling it a
+/// regression.
 #[test]
 fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
     let out = tmp("cpr_targets.csv");

@@ -63,9 +63,12 @@
 //! one linearization.
 //!
 //! Two phases when the substeps K ≥ 2·[`COARSEN`]: Levenberg–Marquardt first runs on the same
-//! problem integrated with ⌈K/[`COARSEN`]⌉ substeps (iterations about four times cheaper; it
-//! ends at a relative decrease below [`COARSE_TOLERANCE`], when stalled, or at the cap), then
-//! from its forces at the full K (the stopping rule above). The cap applies to each phase.
+//! problem integrated with ⌈K/[`COARSEN`]⌉ substeps (its rollouts are four times cheaper, but
+//! its linearization evaluates the tangent every [`LINEARIZATION_INTERVAL`] as the final
+//! phase's does, so an iteration costs about 2/3 of a final one: 0.24 s against 0.37 s on C_PR
+//! at K = 40; it ends at a relative decrease below [`COARSE_TOLERANCE`], when stalled, or at
+//! the cap), then from its forces at the full K (the stopping rule above). The cap applies to
+//! each phase.
 //!
 //! # Continuation (optional)
 //! With W = `solver.horizon_continuation` > 1 ([`Settings::continuation`]), the prefixes
@@ -152,7 +155,8 @@ pub fn refresh_substeps(dt: f64, substeps: usize) -> usize {
 }
 
 /// The coarse phase integrates with ⌈K / this⌉ substeps (K the solver's, when K ≥ 2·this):
-/// 4, four times cheaper iterations that do most of the descent.
+/// 4: rollouts four times cheaper, iterations about 1.5× cheaper (the linearization evaluates as
+/// many tangents in both phases; module docs), and they do most of the descent.
 pub const COARSEN: usize = 4;
 /// The coarse phase ends when an accepted step lowers its cost by less than this (1e-4
 /// relative); the final phase at the full substeps then corrects the forces for the finer
