@@ -386,6 +386,25 @@ fn inverse(
         o.forward_integrations,
         wall
     );
+    let fm = o.force_maxima();
+    let unit = |k: usize| if m.is_revolute(k) { "N·m" } else { "N" };
+    for k in 0..2 {
+        summary.push_str(&format!(
+            ", max |f{j}| {:e} {u} (rigid {:e})",
+            fm.held[k],
+            fm.rigid[k],
+            j = k + 1,
+            u = unit(k)
+        ));
+    }
+    for k in 0..2 {
+        summary.push_str(&format!(
+            ", max |f{j} - f{j}_rigid| {:e} {u}",
+            fm.difference[k],
+            j = k + 1,
+            u = unit(k)
+        ));
+    }
     if let Some(extra) = &extra {
         summary.push_str(extra);
     }

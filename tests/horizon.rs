@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{bin, golden, read_csv};
+use common::{assert_force_maxima, bin, golden, read_csv, summary_figure};
 use flexlink::integrate::State;
 use flexlink::integrate::generalized_alpha::GeneralizedAlpha;
 use flexlink::inverse::horizon::linearize::{Recorder, Space, grid_step_map};
@@ -796,19 +796,6 @@ fn linearization_refresh_spans_one_millisecond() {
     assert_eq!(refresh_substeps(0.05, 1), 1);
 }
 
-/// A figure `key VALUE` of the inverse summary line.
-fn summary_figure(stdout: &str, key: &str) -> f64 {
-    let at = stdout
-        .find(key)
-        .unwrap_or_else(|| panic!("{key} missing: {stdout}"));
-    stdout[at + key.len()..]
-        .split_whitespace()
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap()
-}
-
 /// Runs `inverse --solver horizon` on `scene` and checks the tracking targets: max tip
 /// error < 10 mm over the run, < 2 mm after its first 0.5 s, and the self-check (the forces
 /// replayed at doubled substeps) under its 1 mm warning; the CSV's `tip_error` column agrees
@@ -826,6 +813,7 @@ fn assert_tracking_targets(scene: &Path, out: &Path) -> String {
     let e = col(&header, "tip_error");
     let csv_max = rows.iter().map(|r| r[e]).fold(0.0, f64::max);
     assert!((csv_max - max).abs() <= 1e-12, "{csv_max} vs {max}");
+    assert_force_maxima(&stdout, &header, &rows);
     stdout
 }
 

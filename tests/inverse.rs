@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{bin, golden, read_csv};
+use common::{assert_force_maxima, bin, golden, read_csv, summary_figure};
 use flexlink::inverse::bisection::delta;
 use std::path::PathBuf;
 
@@ -55,6 +55,7 @@ fn cpr_diverges_honestly_and_replays() {
     let (header, rows) = read_csv(&out);
     assert_eq!(header.join(","), HEADER);
     assert!(rows.len() >= 2);
+    assert_force_maxima(&stdout, &header, &rows);
     assert!(rows.iter().flatten().all(|x| x.is_finite()));
     for r in &rows[1..] {
         let (delta, iterations) = (r[13], r[15]);
@@ -131,8 +132,20 @@ fn rigid_robot_accepts_its_rigid_forces() {
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let (_, rows) = read_csv(&out);
+        let (header, rows) = read_csv(&out);
         assert!(rows.iter().all(|r| r[15] == 0.0), "rigid forces accepted");
+        // Accepting F^r at every step, the flexible-minus-rigid force is zero on every row,
+        // and the summary says so.
+        let stdout = String::from_utf8(o.stdout).unwrap();
+        assert_force_maxima(&stdout, &header, &rows);
+        for k in 1..=2 {
+            let d = summary_figure(&stdout, &format!("max |f{k} - f{k}_rigid| "));
+            assert_eq!(d, 0.0, "joint {k}: {stdout}");
+            assert!(
+                summary_figure(&stdout, &format!("max |f{k}| ")) > 0.0,
+                "{stdout}"
+            );
+        }
         drift.push(rows.last().unwrap()[14]);
         let replay = tmp(&format!("rr_rigid_replay_{steps}.csv"));
         let o = bin()

@@ -37,6 +37,18 @@ pub struct InverseRow {
     pub integrations: usize,
 }
 
+/// Per-joint force maxima of an inverse run ([`InverseOutcome::force_maxima`]) \[N for a P joint,
+/// N·m for an R joint\].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ForceMaxima {
+    /// max_i |F_k(t_i)|, the forces held.
+    pub held: [f64; 2],
+    /// max_i |F^r_k(t_i)|, the rigid inverse dynamics.
+    pub rigid: [f64; 2],
+    /// max_i |F_k(t_i) − F^r_k(t_i)|.
+    pub difference: [f64; 2],
+}
+
 /// Why an inverse run stopped early.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 #[non_exhaustive]
@@ -98,6 +110,20 @@ impl InverseOutcome {
     /// max δ over the rows \[m\].
     pub fn max_delta(&self) -> f64 {
         self.rows.iter().map(|r| r.delta).fold(0.0, f64::max)
+    }
+    /// Per joint, over the rows: the largest held force, the largest rigid force and the largest
+    /// difference between them — the flexible arm's joint forces against the rigid robot's
+    /// along the same path, and their difference (paper figs. 5–7) \[N or N·m\].
+    pub fn force_maxima(&self) -> ForceMaxima {
+        let mut m = ForceMaxima::default();
+        for r in &self.rows {
+            for k in 0..2 {
+                m.held[k] = m.held[k].max(r.f[k].abs());
+                m.rigid[k] = m.rigid[k].max(r.f_rigid[k].abs());
+                m.difference[k] = m.difference[k].max((r.f[k] - r.f_rigid[k]).abs());
+            }
+        }
+        m
     }
     /// max |Δχ| \[m\].
     pub fn max_tip_error(&self) -> f64 {

@@ -231,3 +231,53 @@ pub fn read_csv(p: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
         .collect();
     (header, rows)
 }
+
+/// A figure `key VALUE` of the inverse summary line.
+#[allow(dead_code)]
+pub fn summary_figure(stdout: &str, key: &str) -> f64 {
+    let at = stdout
+        .find(key)
+        .unwrap_or_else(|| panic!("{key} missing: {stdout}"));
+    stdout[at + key.len()..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .trim_end_matches([',', ')'])
+        .parse()
+        .unwrap_or_else(|e| panic!("{key}: {e}: {stdout}"))
+}
+
+/// The inverse summary's force maxima (`max |fk| VALUE UNIT (rigid VALUE)` and
+/// `max |fk - fk_rigid| VALUE UNIT`) are those of the written rows, to the last digit printed
+/// (the summary prints them in full).
+#[allow(dead_code)]
+pub fn assert_force_maxima(stdout: &str, header: &[String], rows: &[Vec<f64>]) {
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("column {name}"))
+    };
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+    for k in 1..=2 {
+        let (f, fr) = (col(&format!("f{k}")), col(&format!("f{k}_rigid")));
+        let max = |g: &dyn Fn(&Vec<f64>) -> f64| rows.iter().map(g).fold(0.0, f64::max);
+        let held = max(&|r| r[f].abs());
+        let rigid = max(&|r| r[fr].abs());
+        let diff = max(&|r| (r[f] - r[fr]).abs());
+        let key = format!("max |f{k}| ");
+        let s_held = summary_figure(stdout, &key);
+        let after = &stdout[stdout.find(&key).unwrap()..];
+        let s_rigid = summary_figure(after, "(rigid ");
+        let s_diff = summary_figure(stdout, &format!("max |f{k} - f{k}_rigid| "));
+        assert!(close(s_held, held), "max |f{k}| {s_held} vs rows {held}");
+        assert!(
+            close(s_rigid, rigid),
+            "rigid max |f{k}| {s_rigid} vs rows {rigid}"
+        );
+        assert!(
+            close(s_diff, diff),
+            "max |f{k} - f{k}_rigid| {s_diff} vs rows {diff}"
+        );
+    }
+}
