@@ -7,8 +7,8 @@
 //! - the paper's inverse algorithm: m ∈ {m₀/4, m₀/2, m₀, 2m₀} at ε₀, n₀ (`vary = steps`);
 //!   ε ∈ {1000ε₀, 100ε₀, 10ε₀} at m₀, n₀ (`vary = epsilon`); n ∈ {n₀ − 2, n₀ + 3} at m₀, ε₀
 //!   (`vary = elements`). Substeps as the solver runs them (scene, else the automatic rule).
-//! - the whole-horizon inverse (a dense least-squares solve of all the forces, seconds to a
-//!   minute per run): only the cheap m ∈ {min(m₀, 50), min(m₀, 100)} at n₀ (`vary = steps`),
+//! - the whole-horizon inverse (a least-squares solve of all the forces by Levenberg–Marquardt
+//!   over Riccati steps, seconds to a minute per run): only the cheap m ∈ {min(m₀, 50), min(m₀, 100)} at n₀ (`vary = steps`),
 //!   the iteration cap at most [`HORIZON_MAX_ITERATIONS`] per phase; ε does not apply (empty).
 //! - generalized-α (forward): m ∈ {m₀/2, m₀, 2m₀, 4m₀, 8m₀} with one integrator step per grid
 //!   step (h = T/m, so cost and error follow m), and n ∈ {n₀ − 2, n₀ + 3} at 2m₀.
