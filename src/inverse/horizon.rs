@@ -105,7 +105,8 @@ use riccati::Lq;
 /// √λ ≈ 3.2e-3 reach (3.2 mm on the 1 m arms of Table 2). Tuned on Table 2 at 40 substeps
 /// with the open-loop trials of earlier revisions: on C_RP 1e-5 gave 0.72 mm max tip error
 /// (1e-3: 1.97 mm); on C_PR (single phase) 1e-5 33 mm, 1e-3 39 mm, 1e-7 47 mm. With the
-/// closed-loop solver C_PR is sensitive to it (1e-6 and 1e-4: 35 mm; README).
+/// closed-loop solver C_PR is sensitive to it (1e-6 and 1e-4: 26–35 mm depending on the build,
+/// the fixed-start C_PR solve being chaotic in the rounding; README).
 pub const DEFAULT_LAMBDA: f64 = 1e-5;
 /// The largest integration substep the default [`default_substeps`] allows \[s\]: 0.25 ms,
 /// 40 substeps on the 10 ms grids of Table 2. From the README's convergence study on C_PR:
@@ -136,7 +137,8 @@ pub fn default_substeps(automatic: usize, dt: f64) -> usize {
 /// 10 ms 32.9 (stops early, "converged" to the inexact model) on C_PR; 5 ms 17.2 on C_PR;
 /// 2 ms 3.4 / 0.11, 25 / 30 (stalled, forces on integration error), 13 / 0.17 (stalled);
 /// 1 ms 2.9 / 0.28, 10.0 / 0.17, 3.2 / 0.41; 0.5 ms 14.5 / 0.08, 9.2 / 0.09, 3.8 / 0.11;
-/// every substep (exact) 2.6 / 0.70, 3.3 / 0.51, 3.0 / 0.10 — not monotone (a nonconvex
+/// every substep (exact) 2.6 / 0.70, 3.3 / 0.51, 3.0 / 0.10 (all of the second session's build;
+/// the C_PR figures move with the rounding, README) — not monotone (a nonconvex
 /// problem, stopped at its cap), 1 ms the cheapest that held all three within 10 mm, at about
 /// 1.6× the cost of 2 ms and half that of the exact linearization. A time, not a count per
 /// grid step, so that a coarser grid (m = 100: 40 ms steps) is linearized as finely.
