@@ -594,7 +594,16 @@ fn horizon(
     use flexlink::inverse::horizon;
     let settings = flexlink::run::horizon_settings(s, m, sv.steps)?;
     let substeps = settings.substeps;
-    let cap = settings.max_iterations;
+    // The iterations at most: the cap for each Levenberg–Marquardt solve, i.e. each
+    // continuation prefix and each phase (coarse and final when the substeps allow both).
+    let phases = if substeps >= 2 * horizon::COARSEN {
+        2
+    } else {
+        1
+    };
+    let solves =
+        horizon::continuation_windows(settings.steps, settings.continuation).len() + phases;
+    let cap = settings.max_iterations * solves;
     let bar = indicatif::ProgressBar::with_draw_target(
         Some(cap as u64),
         indicatif::ProgressDrawTarget::stderr(),
