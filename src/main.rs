@@ -428,11 +428,8 @@ fn inverse(
             }
         };
         let fnm = |k: usize| {
-            if m.is_revolute(k) {
-                format!("τ{} (N·m)", k + 1)
-            } else {
-                format!("F{} (N)", k + 1)
-            }
+            let sym = if m.is_revolute(k) { "τ" } else { "F" };
+            format!("{sym}{} ({})", k + 1, unit(k))
         };
         flexlink::output::plots::inverse_figures(&o.rows, [&jn(0), &jn(1), &fnm(0), &fnm(1)], dir)?;
     }
@@ -594,16 +591,7 @@ fn horizon(
     use flexlink::inverse::horizon;
     let settings = flexlink::run::horizon_settings(s, m, sv.steps)?;
     let substeps = settings.substeps;
-    // The iterations at most: the cap for each Levenberg–Marquardt solve, i.e. each
-    // continuation prefix and each phase (coarse and final when the substeps allow both).
-    let phases = if substeps >= 2 * horizon::COARSEN {
-        2
-    } else {
-        1
-    };
-    let solves =
-        horizon::continuation_windows(settings.steps, settings.continuation).len() + phases;
-    let cap = settings.max_iterations * solves;
+    let cap = horizon::iteration_bound(&settings);
     let bar = indicatif::ProgressBar::with_draw_target(
         Some(cap as u64),
         indicatif::ProgressDrawTarget::stderr(),

@@ -750,6 +750,24 @@ pub fn continuation_windows(m: usize, windows: usize) -> Vec<usize> {
     v
 }
 
+/// The substeps of each Levenberg–Marquardt phase for the solver's `substeps` K (module docs):
+/// ⌈K/[`COARSEN`]⌉ then K when K ≥ 2·[`COARSEN`], else K alone.
+pub fn phase_substeps(substeps: usize) -> Vec<usize> {
+    let k = substeps.max(1);
+    if k >= 2 * COARSEN {
+        vec![k.div_ceil(COARSEN), k]
+    } else {
+        vec![k]
+    }
+}
+
+/// The most iterations [`solve`] can make (its progress counts up to this): the cap for each
+/// Levenberg–Marquardt solve, i.e. each continuation prefix and each phase.
+pub fn iteration_bound(settings: &Settings) -> usize {
+    let prefixes = continuation_windows(settings.steps, settings.continuation).len();
+    settings.max_iterations * (prefixes + phase_substeps(settings.substeps).len())
+}
+
 fn norm2(r: &[f64]) -> f64 {
     r.iter().map(|x| x * x).sum()
 }
@@ -904,11 +922,7 @@ pub fn solve(
     let coefficients = stepper.coefficients();
     let mut forces = reference;
     let fine_k = problem.substeps;
-    let phases = if fine_k >= 2 * COARSEN {
-        vec![fine_k.div_ceil(COARSEN), fine_k]
-    } else {
-        vec![fine_k]
-    };
+    let phases = phase_substeps(fine_k);
     let mut run = Run {
         states: vec![],
         forces: vec![],

@@ -171,7 +171,8 @@ fn force_columns(rhs: &mut DMatrix<f64>, free: &[usize], col0: usize) {
 }
 
 /// (A, B) of a hub event: the restart at the post-event state `post` with free set `free`
-/// (see the module docs; the event time's sensitivity is neglected).
+/// (see the module docs; the event time's term is applied before it, by `grid_step_map`, with
+/// `event_time_correction`).
 pub fn event_map(
     model: &Model,
     post: &State,
@@ -264,6 +265,8 @@ pub const TIP_FD_STEP: f64 = 1e-6;
 /// (so that a substep costs two small products and no triangular solves).
 struct Linearization {
     free: Vec<usize>,
+    /// The position of each free coordinate in the space.
+    pos: Vec<usize>,
     h: f64,
     gq: DMatrix<f64>,
     gv: DMatrix<f64>,
@@ -271,13 +274,16 @@ struct Linearization {
 }
 
 impl Linearization {
+    /// `None` if S is singular or a free coordinate is outside `space`.
     fn at(
         model: &Model,
         coefficients: [f64; 4],
+        space: &Space,
         st: &State,
         free: &[usize],
         h: f64,
     ) -> Option<Self> {
+        let pos = free.iter().map(|&i| space.pos[i]).collect::<Option<_>>()?;
         let [am, af, g, b] = coefficients;
         let c = (1.0 - af) / (1.0 - am);
         let (m, rq, rv) = derivatives(model, st, free);
@@ -286,6 +292,7 @@ impl Linearization {
         force_columns(&mut e, free, 0);
         Some(Linearization {
             free: free.to_vec(),
+            pos,
             h,
             gq: s.solve(&rq)?,
             gv: s.solve(&rv)?,
@@ -361,12 +368,8 @@ fn apply_step(
     let kv_acc = h * g * af / (1.0 - am);
     let kq_a = h * h * (0.5 - b) - h * h * b * am / (1.0 - am);
     let kv_a = h * (1.0 - g) - h * g * am / (1.0 - am);
-    let free = &lin.free;
-    let nf = free.len();
-    let pos: Vec<usize> = free
-        .iter()
-        .map(|&i| space.pos[i])
-        .collect::<Option<Vec<_>>>()?;
+    let pos = &lin.pos;
+    let nf = pos.len();
     work.shape(nf, cols);
     let Workspace { pq, pv, xa, xal, z } = work;
     for (r, &p) in pos.iter().enumerate() {
@@ -535,6 +538,7 @@ pub fn grid_step_map(
             lin = Some(Linearization::at(
                 model,
                 coefficients,
+                space,
                 at,
                 &call.free,
                 call.h,
