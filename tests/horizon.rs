@@ -877,13 +877,36 @@ fn held_out_rp_and_rr_variants_meet_the_tracking_targets() {
         ),
     ];
     for (base, name, edits) in variants {
-        let mut text = std::fs::read_to_string(golden(base)).unwrap();
-        for (from, to) in edits.iter().filter(|e| !e.0.is_empty()) {
-            assert_eq!(text.matches(from).count(), 1, "{base}: {from}");
-            text = text.replace(from, to);
-        }
-        let scene = tmp(name);
-        std::fs::write(&scene, text).unwrap();
-        assert_tracking_targets(&scene, &tmp(&format!("{name}.csv")));
+        assert_variant_meets_the_targets(base, name, &edits);
+    }
+}
+
+/// Writes the golden scene `base` with its `edits` (each text found exactly once; an empty
+/// pair is no edit) as `name`, and asserts the tracking targets on it.
+fn assert_variant_meets_the_targets(base: &str, name: &str, edits: &[(&str, &str)]) {
+    let mut text = std::fs::read_to_string(golden(base)).unwrap();
+    for (from, to) in edits.iter().filter(|e| !e.0.is_empty()) {
+        assert_eq!(text.matches(from).count(), 1, "{base}: {from}");
+        text = text.replace(from, to);
+    }
+    let scene = tmp(name);
+    std::fs::write(&scene, text).unwrap();
+    assert_tracking_targets(&scene, &tmp(&format!("{name}.csv")));
+}
+
+/// Held-out scenes of the other two configurations, with the remedy README recommends: C_PR
+/// and PP with n = 8 elements and 2 s of pre-actuation from the path
+/// (`golden/scenes/horizon/*_pre.toml` with `elements = 8`; not used to choose any default)
+/// meet the tracking targets. README (2026-12-18): 0.104 / 0.030 mm and 0.369 / 0.369 mm,
+/// both converged, so well inside the 10 / 2 mm targets and, unlike the fixed-start C_PR,
+/// not at a cap where rounding decides. From its fixed start C_PR with n = 8 meets them too
+/// (3.15 / 1.10 mm, at the cap) and PP with n = 8 misses them (38.5 mm). About 30 s in release.
+#[test]
+fn held_out_pr_and_pp_variants_meet_the_tracking_targets_with_pre_actuation() {
+    for (base, name) in [
+        ("horizon/cpr_pre.toml", "cpr_pre_n8.toml"),
+        ("horizon/pp_pre.toml", "pp_pre_n8.toml"),
+    ] {
+        assert_variant_meets_the_targets(base, name, &[("elements = 5", "elements = 8")]);
     }
 }
