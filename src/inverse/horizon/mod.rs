@@ -9,7 +9,8 @@
 //! on the solver grid Δt = T/m (P = m, or m + n_pre with pre-actuation). The start is the
 //! inverse solve's fixed start of SPEC §1 (rigid IK of χ(0), χ̇(0), elastic coordinates at rest
 //! at zero; consistent accelerations under F^r(0)), the same as the bisection's. The forward
-//! model is the real simulator ([`Simulation::trial`]: generalized-α with the solver's own
+//! model is the real simulator
+//! ([`Simulation::trial`](crate::simulate::Simulation::trial): generalized-α with the solver's own
 //! substeps [`Settings::substeps`] — `solver.horizon_substeps`, default [`default_substeps`],
 //! finer than the forward simulator's automatic choice because the optimizer would otherwise
 //! find forces that live on integration error — hub events located exactly). The cost is
@@ -83,22 +84,26 @@
 //! The forces found are replayed with [`REFINE`]× the substeps; the largest tip difference from
 //! the solver's own run is [`HorizonOutcome::refined_difference`], so that a solution that lives
 //! on integration error cannot pass silently.
+//!
+//! # Files
+//! This file holds the settings, the outcome and [`solve`], which runs the phases. The problem
+//! itself (its data, forward runs, residuals and linearization about a run) is in `problem.rs`,
+//! the iteration in `levenberg_marquardt.rs`, the one-step maps in [`linearize`] and the
+//! Gauss–Newton subproblem's recursion in [`riccati`].
 
+mod levenberg_marquardt;
 pub mod linearize;
+mod problem;
 pub mod riccati;
 
 use super::bisection::row;
-use super::{InverseOutcome, InverseRow};
+use super::InverseOutcome;
 use crate::integrate::generalized_alpha::GeneralizedAlpha;
-use crate::integrate::{State, Stepper};
 use crate::model::Model;
-use crate::rigid::{JointState, RigidRow, rigid_force, rigid_trajectory};
+use crate::rigid::RigidRow;
 use crate::scene::Branch;
-use crate::simulate::{JointDrive, SimError, Simulation, forces::ForceInput};
 use crate::trajectory::Trajectory;
-use linearize::{Call, Recorder, Space, grid_step_map, tip_jacobian};
-use nalgebra::DMatrix;
-use riccati::Lq;
+use problem::{Problem, Run};
 
 /// Default λ \[1\] (see the module docs): 1e-5 — with the default smooth reference, a force
 /// increment of one RMS rigid force over one grid step costs as much as a tip error of
@@ -325,418 +330,6 @@ pub struct HorizonOutcome {
     pub coarse_transfer: Option<(f64, f64)>,
 }
 
-/// One forward run: the states at the grid points, the forces it held and, when recorded,
-/// the steps taken.
-struct Run {
-    states: Vec<State>,
-    forces: Vec<[f64; 2]>,
-    calls: Vec<Vec<Call>>,
-    clamped: Vec<usize>,
-}
-
-/// The held force of a grid step from its index, the state and the force held before it.
-type Control<'c> = dyn FnMut(usize, &State, [f64; 2]) -> [f64; 2] + 'c;
-
-/// Why a rollout ended early.
-enum Stopped {
-    /// The simulator failed.
-    Failed(SimError),
-    /// The cost so far exceeded the rollout's limit.
-    Exceeded,
-}
-
-/// A run linearized: the sensitivity space, the grid step maps and the measured tips.
-struct Linear {
-    space: Space,
-    maps: Vec<(DMatrix<f64>, DMatrix<f64>)>,
-    tips: Vec<Option<(DMatrix<f64>, [f64; 2])>>,
-    penalty: Vec<[f64; 2]>,
-}
-
-/// The fixed parts of the problem.
-struct Problem<'a> {
-    model: &'a Model,
-    start: State,
-    start_force: [f64; 2],
-    /// Grid times, index 0 the start, 1…P the ends of the held steps.
-    times: Vec<f64>,
-    /// (χ, χ̇) at each measured state index.
-    measured: Vec<(usize, [f64; 2], [f64; 2])>,
-    reference: Vec<[f64; 2]>,
-    weights: [f64; 2],
-    regularization: Regularization,
-    substeps: usize,
-}
-
-impl Problem<'_> {
-    fn unknowns(&self) -> usize {
-        self.times.len() - 1
-    }
-
-    /// Substeps per evaluation of the residual Jacobians in the linearization, at the current
-    /// substeps ([`refresh_substeps`] of the grid step).
-    fn refresh(&self) -> usize {
-        let dt = self.times.get(1).map_or(0.0, |t1| t1 - self.times[0]);
-        refresh_substeps(dt, self.substeps)
-    }
-
-    /// A forward run of the whole horizon: the held force of grid step j + 1 (0-based j) is
-    /// `control(j, x_j, F_j)` — the state at grid index j and the force held before it (the
-    /// start force for j = 0).
-    ///
-    /// With a `limit` \[m²\] the run stops as [`Stopped::Exceeded`] as soon as the cost of the
-    /// rows and forces so far exceeds it (a sum of squares only grows, so such a trial cannot
-    /// be accepted; this keeps a wild trial from being integrated to its end).
-    fn rollout(
-        &self,
-        stepper: &mut GeneralizedAlpha,
-        control: &mut Control<'_>,
-        substeps: usize,
-        record: bool,
-        limit: Option<f64>,
-    ) -> (Run, Option<Stopped>) {
-        let drive = JointDrive::Forces(ForceInput::Zero);
-        let mut sim = Simulation::new(self.model, &drive);
-        stepper.reset();
-        let mut rec = Recorder {
-            inner: stepper,
-            calls: vec![],
-            on: record,
-        };
-        let mut s = self.start.clone();
-        let mut run = Run {
-            states: vec![],
-            forces: vec![],
-            calls: vec![vec![]],
-            clamped: vec![0],
-        };
-        if let Err(e) = sim.start(&mut s, self.start_force) {
-            return (run, Some(Stopped::Failed(e)));
-        }
-        run.states.push(s.clone());
-        let mut measured = self.measured.iter().peekable();
-        let mut partial = 0.0;
-        let mut prev = self.start_force;
-        for j in 0..self.unknowns() {
-            let f = control(j, &s, prev);
-            match sim.trial(&mut rec, &s, self.times[j + 1], substeps, f) {
-                Ok(trial) => {
-                    sim.commit(&trial);
-                    run.calls.push(std::mem::take(&mut rec.calls));
-                    run.clamped.push(trial.clamped);
-                    run.forces.push(f);
-                    s = trial.state;
-                    run.states.push(s.clone());
-                    if let Some(limit) = limit {
-                        partial += norm2(&self.penalty_residual(j, f, prev));
-                        while let Some(&&(i, chi, _)) = measured.peek() {
-                            if i > j + 1 {
-                                break;
-                            }
-                            partial += norm2(&self.tip_residual(chi, &run.states[i]));
-                            measured.next();
-                        }
-                        if partial > limit || partial.is_nan() {
-                            return (run, Some(Stopped::Exceeded));
-                        }
-                    }
-                    prev = f;
-                }
-                Err(e) => return (run, Some(Stopped::Failed(e))),
-            }
-        }
-        (run, None)
-    }
-
-    /// The open-loop run of `forces`.
-    fn open_loop(
-        &self,
-        stepper: &mut GeneralizedAlpha,
-        forces: &[[f64; 2]],
-        substeps: usize,
-        record: bool,
-    ) -> (Run, Option<SimError>) {
-        let (run, stop) = self.rollout(stepper, &mut |j, _, _| forces[j], substeps, record, None);
-        let failure = match stop {
-            Some(Stopped::Failed(e)) => Some(e),
-            _ => None,
-        };
-        (run, failure)
-    }
-
-    /// The residual vector r = (χ − χ^C at the measured rows; the weighted force penalty).
-    fn residual(&self, run: &Run) -> Vec<f64> {
-        let forces = &run.forces;
-        let mut r = Vec::with_capacity(2 * self.measured.len() + 2 * forces.len());
-        for &(k, chi, _) in &self.measured {
-            r.extend(self.tip_residual(chi, &run.states[k]));
-        }
-        for (j, f) in forces.iter().enumerate() {
-            r.extend(self.penalty_residual(j, *f, self.held_before(forces, j)));
-        }
-        r
-    }
-
-    /// The force held before grid step j + 1 (0-based j) under `forces`: F_j, or the start
-    /// force for j = 0.
-    fn held_before(&self, forces: &[[f64; 2]], j: usize) -> [f64; 2] {
-        if j == 0 {
-            self.start_force
-        } else {
-            forces[j - 1]
-        }
-    }
-
-    /// χ − χ^C of a measured state (χ the path's point there).
-    fn tip_residual(&self, chi: [f64; 2], s: &State) -> [f64; 2] {
-        let tip = self.model.tip(&s.q);
-        [chi[0] - tip[0], chi[1] - tip[1]]
-    }
-
-    /// W·(F_j − R_j) of the force `f` held over grid step j + 1 (0-based j), `prev` the force
-    /// held before it (the start force for j = 0), the smooth reference's R_j.
-    fn penalty_residual(&self, j: usize, f: [f64; 2], prev: [f64; 2]) -> [f64; 2] {
-        let refv = match self.regularization {
-            Regularization::Rigid => self.reference[j],
-            Regularization::Smooth => prev,
-        };
-        [
-            self.weights[0] * (f[0] - refv[0]),
-            self.weights[1] * (f[1] - refv[1]),
-        ]
-    }
-
-    fn free_after(&self, clamped: usize) -> Vec<usize> {
-        let mut f = vec![0, 1];
-        if self.model.elements > 0 {
-            f.extend(2 + 2 * clamped..self.model.dofs());
-        }
-        f
-    }
-
-    /// The linearization of a recorded run with residuals `r`: the grid step maps on the union
-    /// of its free sets and the tip Jacobians at the measured indices; `None` if a step's
-    /// matrix is singular.
-    fn linearize(&self, run: &Run, r: &[f64], coefficients: [f64; 4]) -> Option<Linear> {
-        let model = self.model;
-        let n = model.dofs();
-        let p = self.unknowns();
-        let mut union = vec![false; n];
-        for calls in &run.calls {
-            for c in calls {
-                for &i in &c.free {
-                    union[i] = true;
-                }
-            }
-        }
-        for &c in &run.clamped[1..] {
-            for i in self.free_after(c) {
-                union[i] = true;
-            }
-        }
-        let space = Space::new((0..n).filter(|&i| union[i]).collect(), n);
-        let (u, d) = (space.len(), space.grid_dim());
-        let mut maps = Vec::with_capacity(p);
-        for j in 1..=p {
-            maps.push(grid_step_map(
-                model,
-                coefficients,
-                &space,
-                &run.states[j - 1],
-                &run.calls[j],
-                &run.states[j],
-                &self.free_after(run.clamped[j]),
-                self.refresh(),
-            )?);
-        }
-        let mut tips = vec![None; p + 1];
-        for (k, &(i, _, _)) in self.measured.iter().enumerate() {
-            let t = tip_jacobian(model, &run.states[i].q, &space);
-            let mut c = DMatrix::zeros(2, d);
-            c.columns_mut(0, u).copy_from(&t);
-            tips[i] = Some((c, [r[2 * k], r[2 * k + 1]]));
-        }
-        let ntip = 2 * self.measured.len();
-        let penalty = (0..p)
-            .map(|j| [r[ntip + 2 * j], r[ntip + 2 * j + 1]])
-            .collect();
-        Some(Linear {
-            space,
-            maps,
-            tips,
-            penalty,
-        })
-    }
-
-    /// The deviation z_j = (x_j − x̄_j, F_j − F̄_j) of a state and the force held before it
-    /// from the linearized run's, x = (Q, Q̇) on the space (the grid step maps' state).
-    fn deviation(
-        &self,
-        lin: &Linear,
-        base: &Run,
-        j: usize,
-        s: &State,
-        prev: [f64; 2],
-    ) -> nalgebra::DVector<f64> {
-        let u = lin.space.len();
-        let d = lin.space.grid_dim();
-        let mut z = nalgebra::DVector::zeros(d + 2);
-        let b = &base.states[j];
-        for (p, &c) in lin.space.coords.iter().enumerate() {
-            z[p] = s.q[c] - b.q[c];
-            z[u + p] = s.v[c] - b.v[c];
-        }
-        let fb = self.held_before(&base.forces, j);
-        z[d] = prev[0] - fb[0];
-        z[d + 1] = prev[1] - fb[1];
-        z
-    }
-}
-
-/// What one Levenberg–Marquardt solve returns.
-struct Lm {
-    /// The run at the final forces (partial if the first rollout failed).
-    run: Run,
-    /// Iterations (Jacobians formed).
-    iterations: usize,
-    /// The failure of the first rollout, if it failed.
-    failure: Option<SimError>,
-}
-
-impl Problem<'_> {
-    /// The same problem over its first `unknowns` held forces (the measured rows up to there),
-    /// integrated with `substeps`.
-    fn prefix(&self, unknowns: usize, substeps: usize) -> Problem<'_> {
-        Problem {
-            model: self.model,
-            start: self.start.clone(),
-            start_force: self.start_force,
-            times: self.times[..=unknowns].to_vec(),
-            measured: self
-                .measured
-                .iter()
-                .copied()
-                .filter(|m| m.0 <= unknowns)
-                .collect(),
-            reference: self.reference[..unknowns].to_vec(),
-            weights: self.weights,
-            regularization: self.regularization,
-            substeps,
-        }
-    }
-
-    /// Levenberg–Marquardt from `forces` (updated in place) at `self.substeps`, ending at a
-    /// relative decrease below `tolerance`, when stalled, or after `cap` iterations; sets
-    /// `out.costs` (the accepted costs), `out.stop`, and counts iterations and rollouts in
-    /// `out`.
-    #[allow(clippy::too_many_arguments)]
-    fn levenberg_marquardt(
-        &self,
-        stepper: &mut GeneralizedAlpha,
-        forces: &mut Vec<[f64; 2]>,
-        tolerance: f64,
-        cap: usize,
-        coefficients: [f64; 4],
-        out: &mut HorizonOutcome,
-        progress: &mut dyn FnMut(usize, f64),
-    ) -> Lm {
-        let k = self.substeps;
-        let (mut run, failure) = self.open_loop(stepper, forces, k, true);
-        out.rollouts += 1;
-        if failure.is_some() {
-            return Lm {
-                run,
-                iterations: 0,
-                failure,
-            };
-        }
-        let mut r = self.residual(&run);
-        let mut cost = norm2(&r);
-        out.costs.clear();
-        out.costs.push(cost);
-        let mut mu = MU_INITIAL;
-        let mut nu = 2.0;
-        let mut it = 0;
-        out.stop = Stop::IterationCap;
-        'outer: while it < cap {
-            let Some(lin) = self.linearize(&run, &r, coefficients) else {
-                out.stop = Stop::Stalled;
-                break;
-            };
-            it += 1;
-            out.iterations += 1;
-            let lq = Lq {
-                maps: &lin.maps,
-                tips: &lin.tips,
-                weights: self.weights,
-                penalty: &lin.penalty,
-                smooth: self.regularization == Regularization::Smooth,
-            };
-            loop {
-                let policy = lq.solve(mu);
-                let predicted = policy.as_ref().map_or(0.0, |p| p.predicted);
-                let accepted = policy.and_then(|pol| {
-                    // The closed-loop forward run (see `riccati`), stopped as soon as its cost
-                    // exceeds the current one.
-                    let mut control = |j: usize, s: &State, prev: [f64; 2]| {
-                        let z = self.deviation(&lin, &run, j, s, prev);
-                        let kz = &pol.gains[j] * z;
-                        let (fb, ff) = (run.forces[j], pol.feedforward[j]);
-                        [fb[0] + ff[0] + kz[0], fb[1] + ff[1] + kz[1]]
-                    };
-                    let (tr, fail) = self.rollout(stepper, &mut control, k, true, Some(cost));
-                    out.rollouts += 1;
-                    if fail.is_some() {
-                        return None;
-                    }
-                    let rt = self.residual(&tr);
-                    let ct = norm2(&rt);
-                    (ct.is_finite() && ct < cost).then_some((tr, rt, ct))
-                });
-                match accepted {
-                    Some((tr, rt, ct)) => {
-                        let rel = (cost - ct) / cost;
-                        let gain = if predicted > 0.0 {
-                            (cost - ct) / predicted
-                        } else {
-                            0.0
-                        };
-                        run = tr;
-                        r = rt;
-                        cost = ct;
-                        out.costs.push(cost);
-                        // Nielsen's update: shrink μ by up to 3 as the gain ratio nears 1.
-                        mu =
-                            (mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
-                        nu = 2.0;
-                        progress(out.iterations, cost);
-                        if rel < tolerance {
-                            out.stop = Stop::Converged;
-                            break 'outer;
-                        }
-                        break;
-                    }
-                    None => {
-                        mu *= nu;
-                        nu *= 2.0;
-                        if mu > MU_MAX {
-                            out.stop = Stop::Stalled;
-                            progress(out.iterations, cost);
-                            break 'outer;
-                        }
-                    }
-                }
-            }
-        }
-        forces.clone_from(&run.forces);
-        Lm {
-            run,
-            iterations: it,
-            failure: None,
-        }
-    }
-}
-
 /// The prefixes of the continuation, in grid steps of the m-step horizon: j·m/W for
 /// j = 1…W − 1 (W = `windows`, none for W ≤ 1), each at least one step, ascending, distinct.
 pub fn continuation_windows(m: usize, windows: usize) -> Vec<usize> {
@@ -768,10 +361,6 @@ pub fn iteration_bound(settings: &Settings) -> usize {
     settings.max_iterations * (prefixes + phase_substeps(settings.substeps).len())
 }
 
-fn norm2(r: &[f64]) -> f64 {
-    r.iter().map(|x| x * x).sum()
-}
-
 /// Solves the whole-horizon problem on `model` along `trajectory`. `progress(k, cost)` after
 /// each iteration k.
 pub fn solve(
@@ -797,130 +386,18 @@ pub fn solve(
         rollouts: 0,
         coarse_transfer: None,
     };
-    let rigid = model.rigid();
-    let m = settings.steps;
-    let rows = match rigid_trajectory(
-        &rigid,
-        trajectory,
-        settings.branch,
-        settings.duration,
-        settings.steps,
-    ) {
-        Ok(r) => r,
+    let (mut problem, rows, n_pre) = match Problem::set_up(model, trajectory, &settings) {
+        Ok(s) => (s.problem, s.rigid, s.n_pre),
         Err(e) => {
-            out.inverse.failure = Some(e.into());
+            out.inverse.failure = Some(e);
             return out;
         }
     };
-    let dt = settings.duration / m as f64;
-    let n_pre = if settings.pre_actuation > 0.0 {
-        ((settings.pre_actuation / dt) * (1.0 - 1e-12))
-            .ceil()
-            .max(1.0) as usize
-    } else {
-        0
-    };
-    let n = model.dofs();
-    let r0 = &rows[0];
-    let mut start = State::zeros(n);
-    start.q[..2].copy_from_slice(&r0.state.q);
-    // The rigid motion along the continued path at t_j = −(n_pre − j)·Δt, j = 0…n_pre − 1.
-    let mut back: Vec<(JointState, [f64; 2])> = vec![];
-    if n_pre > 0 && settings.pre_start == PreStart::Path {
-        let mut prev = r0.state.q;
-        for j in (0..n_pre).rev() {
-            let t = -((n_pre - j) as f64) * dt;
-            match crate::rigid::joint_state(
-                &rigid.geometry,
-                settings.branch,
-                t,
-                trajectory.derivatives(t).into(),
-            ) {
-                Ok(mut st) => {
-                    for k in 0..2 {
-                        if rigid.is_revolute(k) {
-                            let tau = std::f64::consts::TAU;
-                            st.q[k] += ((prev[k] - st.q[k]) / tau).round() * tau;
-                        }
-                    }
-                    prev = st.q;
-                    let f = rigid_force(&rigid, &st);
-                    back.push((st, f));
-                }
-                Err(e) => {
-                    out.inverse.failure = Some(e.into());
-                    return out;
-                }
-            }
-        }
-        back.reverse();
-    }
-    let start_force = if let Some((st, f)) = back.first() {
-        start.t = -(n_pre as f64) * dt;
-        start.q[..2].copy_from_slice(&st.q);
-        start.v[..2].copy_from_slice(&st.qd);
-        *f
-    } else if n_pre > 0 {
-        start.t = -(n_pre as f64) * dt;
-        rigid_force(
-            &rigid,
-            &JointState {
-                q: r0.state.q,
-                qd: [0.0; 2],
-                qdd: [0.0; 2],
-            },
-        )
-    } else {
-        start.v[..2].copy_from_slice(&r0.state.qd);
-        r0.f
-    };
-    let grid = |i: usize| {
-        if i == m {
-            settings.duration
-        } else {
-            settings.duration * i as f64 / m as f64
-        }
-    };
-    let mut times: Vec<f64> = (0..n_pre).map(|j| -((n_pre - j) as f64) * dt).collect();
-    times.extend((0..=m).map(grid));
-    let first = if n_pre > 0 { 0 } else { 1 };
-    let measured = (first..=m)
-        .map(|i| {
-            let (chi, chid, _) = trajectory.derivatives(rows[i].t);
-            (n_pre + i, chi, chid)
-        })
-        .collect();
-    let mut reference = if back.is_empty() {
-        vec![start_force; n_pre]
-    } else {
-        // F_j held over (t_{j−1}, t_j]: the rigid force at its end, t_{n_pre} = 0.
-        back[1..].iter().map(|b| b.1).chain([r0.f]).collect()
-    };
-    reference.extend(rows[1..].iter().map(|r| r.f));
-    let rms =
-        |k: usize| (rows.iter().map(|r| r.f[k] * r.f[k]).sum::<f64>() / rows.len() as f64).sqrt();
-    let (s0, s1) = (rms(0), rms(1));
-    let scale = [
-        s0.max(1e-3 * s1).max(f64::MIN_POSITIVE),
-        s1.max(1e-3 * s0).max(f64::MIN_POSITIVE),
-    ];
-    let reach = model.geometry.l1 + model.geometry.l2;
-    let lw = settings.lambda.sqrt() * reach;
-    let mut problem = Problem {
-        model,
-        start,
-        start_force,
-        times,
-        measured,
-        reference: reference.clone(),
-        weights: [lw / scale[0], lw / scale[1]],
-        regularization: settings.regularization,
-        substeps: settings.substeps.max(1),
-    };
+    let m = settings.steps;
     let p = problem.unknowns();
     let mut stepper = GeneralizedAlpha::new(settings.rho_inf);
     let coefficients = stepper.coefficients();
-    let mut forces = reference;
+    let mut forces = problem.reference.clone();
     let fine_k = problem.substeps;
     let phases = phase_substeps(fine_k);
     let mut run = Run {
@@ -1016,7 +493,8 @@ pub fn solve(
     out
 }
 
-/// Fills the outcome's rows and forward-integration count from the run it ends with.
+/// Fills the outcome's rows t_0 … (SPEC §4) and forward-integration count from the run it
+/// ends with.
 #[allow(clippy::too_many_arguments)]
 fn finish(
     out: &mut HorizonOutcome,
@@ -1036,31 +514,8 @@ fn finish(
     {
         out.inverse.note_rate(model, s);
     }
-    out.inverse.rows = rows_of(
-        model,
-        trajectory,
-        rigid,
-        run,
-        forces,
-        n_pre,
-        out.iterations,
-        out.rollouts,
-    );
-}
-
-/// The output rows t_0 … of a run (SPEC §4).
-#[allow(clippy::too_many_arguments)]
-fn rows_of(
-    model: &Model,
-    trajectory: &Trajectory,
-    rigid: &[RigidRow],
-    run: &Run,
-    forces: &[[f64; 2]],
-    n_pre: usize,
-    iterations: usize,
-    integrations: usize,
-) -> Vec<InverseRow> {
-    rigid
+    let (iterations, integrations) = (out.iterations, out.rollouts);
+    out.inverse.rows = rigid
         .iter()
         .enumerate()
         .map_while(|(i, r)| {
@@ -1072,5 +527,5 @@ fn rows_of(
                 row(model, s, r, f, trajectory, iterations, integrations)
             })
         })
-        .collect()
+        .collect();
 }
