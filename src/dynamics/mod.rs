@@ -9,7 +9,7 @@
 
 pub mod tangent;
 
-use crate::ad::{Real, seed};
+use crate::ad::Real;
 use crate::model::Model;
 use crate::model::mass::{Evaluation, for_each_in_pattern, mass_damping};
 use nalgebra::{DMatrix, DVector};
@@ -104,8 +104,8 @@ impl Model {
             let idx = [0, 1, o, o + 1, o + 2, o + 3];
             let local = elastic.then(|| {
                 (
-                    std::array::from_fn(|c| seed::<6, _>(q[o + c], 2 + c)),
-                    std::array::from_fn(|c| Dual2::new(q[o + c], v[o + c], zero)),
+                    std::array::from_fn(|c| q[o + c]),
+                    std::array::from_fn(|c| v[o + c]),
                 )
             });
             let la = std::array::from_fn(|c| if c < k { acc[idx[c]] } else { zero });

@@ -25,6 +25,7 @@
 //! With geometric stiffening (M dense through the foreshortening) the tangent is formed column
 //! by column instead ([`Model::residual_jacobian_by_columns`]).
 
+use crate::beam::shape::deflection;
 use crate::model::Model;
 use crate::model::mass::{Evaluation, for_each_in_pattern, mass_damping};
 use nalgebra::{DMatrix, SMatrix, SVector};
@@ -32,11 +33,10 @@ use num_dual::{Derivative, Dual2, Dual2_64, Dual2SVec64, DualSVec};
 
 use super::JacobianWeights;
 
-/// Second-order dual vector over an element's six local coordinates.
-type H6 = Dual2SVec64<6>;
-/// First-order dual vector over the six local coordinates of second-order duals along Q̇.
-type T6 = DualSVec<Dual2_64, 6>;
-
+/// Second-order dual vector over the point's three kinematic variables y = (q1, q2, w).
+type H3 = Dual2SVec64<3>;
+/// First-order dual vector over y of second-order duals along ẏ.
+type T3 = DualSVec<Dual2_64, 3>;
 /// M, R_Q, R_V on all 2n + 4 rows and columns (entries outside M's pattern stay zero).
 #[derive(Clone, Debug)]
 pub struct Tangent {
@@ -74,37 +74,72 @@ struct LocalState {
     k: usize,
 }
 
-fn h_seed(x: f64, i: usize) -> H6 {
-    H6::from_re(x).derivative(i)
+fn h_seed(x: f64, i: usize) -> H3 {
+    H3::from_re(x).derivative(i)
 }
 
-fn t_seed(x: f64, rate: f64, i: usize) -> T6 {
-    let e = SVector::<Dual2_64, 6>::from_fn(|r, _| Dual2::from_re(if r == i { 1.0 } else { 0.0 }));
-    T6::new(Dual2::new(x, rate, 0.0), Derivative::some(e))
+fn t_seed(x: f64, rate: f64, i: usize) -> T3 {
+    let e = SVector::<Dual2_64, 3>::from_fn(|r, _| Dual2::from_re(if r == i { 1.0 } else { 0.0 }));
+    T3::new(Dual2::new(x, rate, 0.0), Derivative::some(e))
 }
 
-/// One point's μ-weighted contribution (the formulas of the module docs) to `b`.
-#[inline(always)]
-fn add_point(rh: &[H6; 2], rt: &[T6; 2], mu: f64, g: [f64; 2], ls: &LocalState, b: &mut Blocks) {
-    let k = ls.k;
-    let mut jac = [[0.0; 6]; 2];
-    let mut hess = [SMatrix::<f64, 6, 6>::zeros(); 2];
-    let mut ac = [0.0; 2];
-    let mut hv = [[0.0; 6]; 2];
-    let mut dac = [[0.0; 6]; 2];
-    for c in 0..2 {
-        if let Some(v1) = &rh[c].v1.0 {
-            jac[c] = std::array::from_fn(|m| v1[m]);
+/// The local coordinate's position in y = (q1, q2, w): ι(m).
+const IOTA: [usize; 6] = [0, 1, 2, 2, 2, 2];
+
+/// A point's kinematic derivatives over its three kinematic variables y = (q1, q2, w), per base
+/// component c: J_c = ∂r_c/∂y, H_c = ∂²r_c/∂y², a_c = ẏᵀ·H_c·ẏ, H_c·ẏ and ∂a_c/∂y; and
+/// n = (1, 1, N_1 … N_4), the map's entries, so that ∂/∂Q_m = n_m·∂/∂y_ι(m) on the element's
+/// local coordinates Q_jg (the chain rule through the linear map y = L·Q_jg,
+/// L = diag(1, 1, N), N the shape functions at the point; ẏ = L·Q̇).
+struct PointDerivatives {
+    jac: [[f64; 3]; 2],
+    hess: [[[f64; 3]; 3]; 2],
+    ac: [f64; 2],
+    hv: [[f64; 3]; 2],
+    dac: [[f64; 3]; 2],
+    n: [f64; 6],
+}
+
+impl PointDerivatives {
+    /// From the point's second-order duals `rh` over y and first-order duals over y of
+    /// second-order duals along ẏ `rt`, at shape functions `nn`.
+    fn new(rh: &[H3; 2], rt: &[T3; 2], nn: &[f64; 4]) -> PointDerivatives {
+        let mut d = PointDerivatives {
+            jac: [[0.0; 3]; 2],
+            hess: [[[0.0; 3]; 3]; 2],
+            ac: [0.0; 2],
+            hv: [[0.0; 3]; 2],
+            dac: [[0.0; 3]; 2],
+            n: [1.0, 1.0, nn[0], nn[1], nn[2], nn[3]],
+        };
+        for c in 0..2 {
+            if let Some(v1) = &rh[c].v1.0 {
+                d.jac[c] = std::array::from_fn(|a| v1[a]);
+            }
+            if let Some(v2) = &rh[c].v2.0 {
+                d.hess[c] = std::array::from_fn(|a| std::array::from_fn(|b| v2[(a, b)]));
+            }
+            d.ac[c] = rt[c].re.v2;
+            if let Some(e) = &rt[c].eps.0 {
+                d.hv[c] = std::array::from_fn(|a| e[a].v1);
+                d.dac[c] = std::array::from_fn(|a| e[a].v2);
+            }
         }
-        if let Some(v2) = &rh[c].v2.0 {
-            hess[c] = *v2;
-        }
-        ac[c] = rt[c].re.v2;
-        if let Some(e) = &rt[c].eps.0 {
-            hv[c] = std::array::from_fn(|m| e[m].v1);
-            dac[c] = std::array::from_fn(|m| e[m].v2);
-        }
+        d
     }
+}
+
+/// One point's μ-weighted contribution (the formulas of the module docs) to `b`. Each formula
+/// is formed on y (3 × 3) and spread to the local coordinates by n_r·n_m: with y_x = L·x,
+/// ρ_c = J_c·y_x + a_c − g_c and, for the rows a = ι(r) and columns b = ι(m),
+///
+/// - M: Σ_c J_ca·J_cb;
+/// - R_Q: Σ_c (H_c,ab·ρ_c + J_ca·((H_c·y_x)_b + ∂a_c/∂y_b));
+/// - R_V: Σ_c J_ca·(2·(H_c·ẏ)_b + α_b·J_cb).
+#[inline(always)]
+fn add_point(d: &PointDerivatives, mu: f64, g: [f64; 2], ls: &LocalState, b: &mut Blocks) {
+    let k = ls.k;
+    let n = &d.n;
     for tau in 0..2 {
         let rows = if tau == 0 { 0..k.min(2) } else { 2..k };
         if rows.is_empty() {
@@ -112,34 +147,42 @@ fn add_point(rh: &[H6; 2], rt: &[T6; 2], mu: f64, g: [f64; 2], ls: &LocalState, 
         }
         let x = &ls.x[tau];
         let al = &ls.alpha[tau];
-        // ρ = J·x + a_c − g and H·x, per component.
-        let mut rho = [0.0; 2];
-        let mut hx = [[0.0; 6]; 2];
+        // y_x = L·x on the local coordinates in use (x is zero beyond k).
+        let mut yx = [0.0; 3];
+        for l in 0..k {
+            yx[IOTA[l]] += n[l] * x[l];
+        }
+        let cols = if k > 2 { 3 } else { k };
+        // The α of each y column (α depends on the column only through joint or elastic).
+        let al3 = [al[0], al[1], al[2]];
+        let (mut m3, mut q3, mut v3) = ([[0.0; 3]; 3], [[0.0; 3]; 3], [[0.0; 3]; 3]);
+        let a_rows = if tau == 0 { 0..k.min(2) } else { 2..3 };
         for c in 0..2 {
-            rho[c] = ac[c] - g[c];
-            for l in 0..k {
-                rho[c] += jac[c][l] * x[l];
-            }
-            for m in 0..k {
-                let mut s = 0.0;
-                for l in 0..k {
-                    s += hess[c][(m, l)] * x[l];
+            let (j, h) = (&d.jac[c], &d.hess[c]);
+            let mut rho = d.ac[c] - g[c];
+            let mut hy = [0.0; 3];
+            for a in 0..cols {
+                rho += j[a] * yx[a];
+                for bb in 0..cols {
+                    hy[a] += h[a][bb] * yx[bb];
                 }
-                hx[c][m] = s;
+            }
+            for a in a_rows.clone() {
+                for bb in 0..cols {
+                    m3[a][bb] += j[a] * j[bb];
+                    q3[a][bb] += h[a][bb] * rho + j[a] * (hy[bb] + d.dac[c][bb]);
+                    v3[a][bb] += j[a] * (2.0 * d.hv[c][bb] + al3[bb] * j[bb]);
+                }
             }
         }
         for r in rows {
+            let a = IOTA[r];
             for m in 0..k {
-                let (mut mm, mut q, mut v) = (0.0, 0.0, 0.0);
-                for c in 0..2 {
-                    let jr = jac[c][r];
-                    mm += jr * jac[c][m];
-                    q += hess[c][(r, m)] * rho[c] + jr * (hx[c][m] + dac[c][m]);
-                    v += jr * (2.0 * hv[c][m] + al[m] * jac[c][m]);
-                }
-                b.m[(r, m)] += mu * mm;
-                b.rq[(r, m)] += mu * q;
-                b.rv[(r, m)] += mu * v;
+                let bb = IOTA[m];
+                let s = mu * n[r] * n[m];
+                b.m[(r, m)] += s * m3[a][bb];
+                b.rq[(r, m)] += s * q3[a][bb];
+                b.rv[(r, m)] += s * v3[a][bb];
             }
         }
     }
@@ -218,26 +261,22 @@ impl Model {
         for j in 1..=self.elements.max(1) {
             let o = 2 * j;
             let idx = [0, 1, o, o + 1, o + 2, o + 3];
-            let uh: [H6; 4] = std::array::from_fn(|c| {
-                if elastic {
-                    h_seed(q[o + c], 2 + c)
-                } else {
-                    H6::from_re(0.0)
-                }
-            });
-            let ut: [T6; 4] = std::array::from_fn(|c| {
-                if elastic {
-                    t_seed(q[o + c], v[o + c], 2 + c)
-                } else {
-                    T6::from_re(Dual2::from_re(0.0))
-                }
-            });
+            // The local elastic coordinates and rates (zero on a rigid link 2).
+            let (uq, uv): ([f64; 4], [f64; 4]) = if elastic {
+                (
+                    std::array::from_fn(|c| q[o + c]),
+                    std::array::from_fn(|c| v[o + c]),
+                )
+            } else {
+                ([0.0; 4], [0.0; 4])
+            };
             let ls = local_state(&idx, k);
             let mut b = zero_blocks();
             self.for_each_mass_point(j, |s, nn, mu| {
-                let rh = geo.link2_point(&fh, q2h, s, crate::beam::shape::deflection(nn, &uh));
-                let rt = geo.link2_point(&ft, q2t, s, crate::beam::shape::deflection(nn, &ut));
-                add_point(&rh, &rt, mu, g, &ls, &mut b);
+                let (w, wd) = (deflection(nn, &uq), deflection(nn, &uv));
+                let rh = geo.link2_point(&fh, q2h, s, h_seed(w, 2));
+                let rt = geo.link2_point(&ft, q2t, s, t_seed(w, wd, 2));
+                add_point(&PointDerivatives::new(&rh, &rt, nn), mu, g, &ls, &mut b);
             });
             emit(&b, &idx, k);
         }
@@ -251,7 +290,13 @@ impl Model {
                 let mu = self.m1 / geo.l1 * w;
                 let rh = geo.link1_point(q1h, sigma);
                 let rt = geo.link1_point(q1t, sigma);
-                add_point(&rh, &rt, mu, g, &ls, &mut b);
+                add_point(
+                    &PointDerivatives::new(&rh, &rt, &[0.0; 4]),
+                    mu,
+                    g,
+                    &ls,
+                    &mut b,
+                );
             }
             emit(&b, &idx, 1);
         }

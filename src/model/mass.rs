@@ -51,25 +51,29 @@ impl<T: Real> Evaluation<T> {
 
 /// The frame of link 2 as the element kernels need it ([`Model::frames`]).
 pub(crate) struct Frames<T: Real> {
-    /// Frame with J seeds on the local joint columns.
-    pub jac: Frame<DualSVec<T, 6>>,
-    /// q2 seeded on local column 1.
-    pub q2j: DualSVec<T, 6>,
+    /// Frame with J seeds on the joint variables of y = (q1, q2, w) (see [`Model::for_each_point`]).
+    pub jac: Frame<DualSVec<T, 3>>,
+    /// q2 seeded on y's column 1.
+    pub q2j: DualSVec<T, 3>,
     /// Frame as second-order duals along Q̇.
     pub acc: Frame<Dual2<T>>,
     /// q2 along q̇2.
     pub q2a: Dual2<T>,
 }
 
-/// An element's four nodal values seeded on local columns 2–5 (for J) and as second-order
-/// duals along their rates (for a_c), as [`Model::element_blocks`] takes them.
-pub(crate) type Local<T> = ([DualSVec<T, 6>; 4], [Dual2<T>; 4]);
+/// An element's four nodal values and their rates (u_{2j−1} … u_{2j+2} and their Q̇), as
+/// [`Model::element_blocks`] takes them.
+pub(crate) type Local<T> = ([T; 4], [T; 4]);
+
+/// The position of local coordinate m of Q_jg = (q1, q2, u_{2j−1}, …, u_{2j+2}) in a point's
+/// kinematic variables y = (q1, q2, w): ι(m).
+pub(crate) const IOTA: [usize; 6] = [0, 1, 2, 2, 2, 2];
 
 /// One quadrature point's contribution μ·(JᵀJ, Jᵀa, Jᵀg) to an element's local blocks
 /// (Jᵀg skipped when `g` is zero: no gravity).
 #[inline(always)]
 fn add_point<T: Real>(
-    r: &[DualSVec<T, 6>; 2],
+    jac: &[[T; 6]; 2],
     a: [T; 2],
     mu: f64,
     g: [f64; 2],
@@ -77,8 +81,7 @@ fn add_point<T: Real>(
     c6: &mut SVector<T, 6>,
     g6: &mut SVector<T, 6>,
 ) {
-    let jx: [T; 6] = std::array::from_fn(|k| partial(&r[0], k));
-    let jy: [T; 6] = std::array::from_fn(|k| partial(&r[1], k));
+    let [jx, jy] = jac;
     for c in 0..6 {
         let (xc, yc) = (jx[c] * mu, jy[c] * mu);
         for b in c..6 {
@@ -290,8 +293,8 @@ impl Model {
             let local = elastic.then(|| {
                 let o = 2 * j;
                 (
-                    std::array::from_fn(|k| seed::<6, _>(q[o + k], 2 + k)),
-                    std::array::from_fn(|k| Dual2::new(q[o + k], qd[o + k], zero)),
+                    std::array::from_fn(|k| q[o + k]),
+                    std::array::from_fn(|k| qd[o + k]),
                 )
             });
             let (m6, c6, g6) = self.element_blocks(j, &frames, local);
@@ -320,7 +323,7 @@ impl Model {
     pub(crate) fn frames<T: Real>(&self, q: [T; 2], qd: [T; 2]) -> Frames<T> {
         let zero = T::from(0.0);
         let geo = &self.geometry;
-        let (q1j, q2j) = (seed::<6, _>(q[0], 0), seed::<6, _>(q[1], 1));
+        let (q1j, q2j) = (seed::<3, _>(q[0], 0), seed::<3, _>(q[1], 1));
         let (q1a, q2a) = (Dual2::new(q[0], qd[0], zero), Dual2::new(q[1], qd[1], zero));
         Frames {
             jac: geo.link2_frame(q1j, q2j),
@@ -330,29 +333,42 @@ impl Model {
         }
     }
 
-    /// Calls `f(r, a_c, μ)` at every quadrature point of link-2 element j (payload included on
-    /// the last element): r the point's base position as dual vectors over Q_jg =
-    /// (q1, q2, u_{2j−1}, …, u_{2j+2}) (J = ∂r/∂Q_jg in their parts), a_c its velocity-product
-    /// acceleration (the second-order dual along Q̇), μ its mass \[kg\]. `local`: the
-    /// element's nodal values seeded on local columns 2–5 and as second-order duals along their
-    /// rates; `None` for the rigid robot (one segment, no elastic coordinates).
+    /// Calls `f(J, a_c, μ)` at every quadrature point of link-2 element j (payload included on
+    /// the last element): J = ∂r/∂Q_jg, the Jacobian of the point's base position r over
+    /// Q_jg = (q1, q2, u_{2j−1}, …, u_{2j+2}) (rows x, y), a_c its velocity-product acceleration
+    /// (the second-order dual along Q̇), μ its mass \[kg\]. `local`: the element's nodal values
+    /// and rates; `None` for the rigid robot (one segment, no elastic coordinates).
+    ///
+    /// r depends on Q_jg only through y = (q1, q2, w), w = N(s)·u the deflection, a linear map
+    /// y = L·Q_jg with L = diag(1, 1, N). So the duals run over y's three variables, and
+    /// J_cm = n_m·∂r_c/∂y_ι(m) (n = (1, 1, N_1 … N_4), [`IOTA`]) by the chain rule; a_c along Q̇
+    /// is a_c along ẏ = L·Q̇.
     #[inline(always)]
     fn for_each_point<T: Real>(
         &self,
         j: usize,
         fr: &Frames<T>,
         local: Option<Local<T>>,
-        mut f: impl FnMut(&[DualSVec<T, 6>; 2], [T; 2], f64),
+        mut f: impl FnMut(&[[T; 6]; 2], [T; 2], f64),
     ) {
         let zero = T::from(0.0);
         let geo = &self.geometry;
-        let (uj, ua) =
-            local.unwrap_or_else(|| ([constant::<6, _>(zero); 4], [Dual2::from_re(zero); 4]));
+        let elastic = local.is_some();
+        let (u, ud) = local.unwrap_or(([zero; 4], [zero; 4]));
         self.for_each_mass_point(j, |s, nn, mu| {
-            let rj = geo.link2_point(&fr.jac, fr.q2j, s, deflection(nn, &uj));
+            let (w, wd) = (deflection(nn, &u), deflection(nn, &ud));
+            let wj = if elastic {
+                seed::<3, _>(w, 2)
+            } else {
+                constant::<3, _>(w)
+            };
+            let rj = geo.link2_point(&fr.jac, fr.q2j, s, wj);
             // (the Dual2 along Q̇ gives a_c in its second-derivative part)
-            let ra = geo.link2_point(&fr.acc, fr.q2a, s, deflection(nn, &ua));
-            f(&rj, [ra[0].v2, ra[1].v2], mu);
+            let ra = geo.link2_point(&fr.acc, fr.q2a, s, Dual2::new(w, wd, zero));
+            let n6 = [1.0, 1.0, nn[0], nn[1], nn[2], nn[3]];
+            let jac: [[T; 6]; 2] =
+                std::array::from_fn(|c| std::array::from_fn(|m| partial(&rj[c], IOTA[m]) * n6[m]));
+            f(&jac, [ra[0].v2, ra[1].v2], mu);
         });
     }
 
@@ -384,8 +400,8 @@ impl Model {
         let mut m6 = SMatrix::<T, 6, 6>::from_element(zero);
         let mut c6 = SVector::<T, 6>::from_element(zero);
         let mut g6 = SVector::<T, 6>::from_element(zero);
-        self.for_each_point(j, fr, local, |rj, ac, mu| {
-            add_point(rj, ac, mu, gv, &mut m6, &mut c6, &mut g6);
+        self.for_each_point(j, fr, local, |jac, ac, mu| {
+            add_point(jac, ac, mu, gv, &mut m6, &mut c6, &mut g6);
         });
         (m6, c6, g6)
     }
@@ -420,9 +436,8 @@ impl Model {
         });
         let same = joints || alpha == 0.0;
         let mut e = [zero; 6];
-        self.for_each_point(j, fr, local, |rj, ac, mu| {
-            let jx: [T; 6] = std::array::from_fn(|c| partial(&rj[0], c));
-            let jy: [T; 6] = std::array::from_fn(|c| partial(&rj[1], c));
+        self.for_each_point(j, fr, local, |jac, ac, mu| {
+            let [jx, jy] = jac;
             // μ·(J·x + a_c − g) for one x.
             let accel = |x: &[T; 6]| {
                 let (mut ax, mut ay) = (ac[0] - gv[0], ac[1] - gv[1]);
@@ -512,8 +527,9 @@ impl Model {
 
     /// The element mass matrix M_j (paper eqs. 8–10): the contribution of link-2 element `j`
     /// (1-based, 1 ≤ j ≤ n) alone, over Q_jg = (q1, q2, u_{2j−1}, u_{2j}, u_{2j+1}, u_{2j+2}),
-    /// at state `q` (length [`Model::dofs`]). Same AD route as [`Model::evaluate_into`]; no
-    /// link 1, no payload.
+    /// at state `q` (length [`Model::dofs`]). Dual vectors over all six local coordinates (not
+    /// the reduced y = (q1, q2, w) of [`Model::evaluate_into`], so that the two routes check
+    /// each other); no link 1, no payload.
     pub fn element_mass_matrix(&self, j: usize, q: &[f64]) -> SMatrix<f64, 6, 6> {
         let geo = &self.geometry;
         let le = self.element_length();
@@ -525,8 +541,9 @@ impl Model {
         let (mut c6, mut g6) = (SVector::zeros(), SVector::zeros());
         for (x, w, nn) in &self.quad2 {
             let r = geo.link2_point(&frame, q2, (j - 1) as f64 * le + x, deflection(nn, &u));
+            let jac = std::array::from_fn(|c| std::array::from_fn(|m| partial(&r[c], m)));
             add_point(
-                &r,
+                &jac,
                 [0.0, 0.0],
                 self.m2 * w,
                 [0.0, 0.0],

@@ -96,8 +96,8 @@ pub mod linearize;
 mod problem;
 pub mod riccati;
 
-use super::bisection::row;
 use super::InverseOutcome;
+use super::bisection::row;
 use crate::integrate::generalized_alpha::GeneralizedAlpha;
 use crate::model::Model;
 use crate::rigid::RigidRow;
