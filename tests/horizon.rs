@@ -823,15 +823,15 @@ fn assert_tracking_targets(scene: &Path, out: &Path) -> String {
 /// under its 1 mm warning. The open-loop solver of earlier revisions ended at 32.9 mm here; the
 /// closed-loop one reaches 2.9 / 1.56 mm (README). About 30 s in release.
 ///
-/// Fragile by nature, and said so: this solve is chaotic in the rounding. Three builds that
-/// differ only in the order of floating-point operations gave 2.91 / 1.56, 2.22 / 0.66 and
-/// 3.53 / 1.76 mm (README, "Speed, and how much of C_PR's figure is rounding"). Perturbing λ
-/// by k·1e-9 relative, k = 1…9, moved the figure after 0.5 s between 0.85 and 2.82 mm: one
-/// of those ten solves (k = 2) misses 2 mm, so a change to the order of operations alone fails
-/// this test about one time in ten. If a change that should not alter the physics moves it past
-/// 2 mm, rerun that perturbation study (README) and compare the pre-actuated test below, which
-/// is not chaotic (0.105 mm in all three builds and all perturbations), before calling it a
-/// regression.
+/// Fragile by nature, and said so: this solve is chaotic in the rounding. Four builds that
+/// differ only in the order of floating-point operations gave 2.91 / 1.56, 2.22 / 0.66,
+/// 3.53 / 1.76 and 2.96 / 0.93 mm (README, "Where it stands"). Perturbing λ by k·1e-9
+/// relative, k = 0…9, one in ten solves missed the targets on the fourth-session build and two
+/// in ten on the fifth's (k = 6 at 2.91 mm after 0.5 s, k = 9 on its self-check), so a change
+/// to the order of operations alone fails this test one or two times in ten. If a change that
+/// should not alter the physics makes it fail, rerun that perturbation study (README) and
+/// compare the pre-actuated test below, which is not chaotic (0.105 mm in all four builds and
+/// all perturbations), before calling it a regression.
 #[test]
 fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
     let out = tmp("cpr_targets.csv");
@@ -899,8 +899,9 @@ fn assert_variant_meets_the_targets(base: &str, name: &str, edits: &[(&str, &str
 /// (`golden/scenes/horizon/*_pre.toml` with `elements = 8`; not used to choose any default)
 /// meet the tracking targets. README (2026-12-18): 0.104 / 0.030 mm and 0.369 / 0.369 mm,
 /// both converged, so well inside the 10 / 2 mm targets and, unlike the fixed-start C_PR,
-/// not at a cap where rounding decides. From its fixed start C_PR with n = 8 meets them too
-/// (3.15 / 1.10 mm, at the cap) and PP with n = 8 misses them (38.5 mm). About 30 s in release.
+/// not at a cap where rounding decides. From their fixed starts PP with n = 8 misses them
+/// (38.5 mm, converged) and C_PR with n = 8 stops at the cap where rounding decides (3.15 / 1.10
+/// mm on the fourth session's build, 3.49 / 3.25 mm on the fifth's). About 30 s in release.
 #[test]
 fn held_out_pr_and_pp_variants_meet_the_tracking_targets_with_pre_actuation() {
     for (base, name) in [

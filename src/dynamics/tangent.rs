@@ -11,16 +11,24 @@
 //! - ∂e_r/∂Q̇_m = μ·Σ_k J_kr·(2·(H_k·Q̇)_m + α_m·J_km);
 //! - ∂e_r/∂Q_m = μ·Σ_k (H_k,rm·ρ_k + J_kr·((H_k·x)_m + ∂a_c,k/∂Q_m)),
 //!
-//! plus K and β·K from the linear terms. H (and J) come from a second-order dual vector over
-//! Q_jg ([`Dual2SVec64`]) through the kinematics; a_c, H·Q̇ and the third-derivative term
-//! ∂a_c/∂Q from a first-order dual vector over Q_jg of second-order duals along Q̇
-//! (`DualSVec<Dual2_64, 6>`: its real part carries (r, ṙ, a_c), its derivatives their
-//! gradients). No nested dual vectors. All three matrices come from one evaluation of
-//! about 283 k instructions on C_PR (n = 5, callgrind). The nested-dual Jacobian it replaces
-//! took 226 k per weighted combination, so the horizon linearization (R_Q, R_V and M) costs
-//! 0.6× what it did, and the Newton matrix alone (one combination) 1.25×. `tests/model.rs`
-//! holds all three against num-dual through the residual column by column, and their
-//! combination against central differences.
+//! plus K and β·K from the linear terms.
+//!
+//! The point's position depends on Q_jg only through y = (q1, q2, w), w = N(s)·u its
+//! deflection: a linear map y = L·Q_jg, L = diag(1, 1, N). So the duals run over y's three
+//! variables, and J, H, H·Q̇ and ∂a_c/∂Q follow by the chain rule (`PointDerivatives`):
+//! ∂/∂Q_m = n_m·∂/∂y_ι(m), ι = (0, 1, 2, 2, 2, 2), n = (1, 1, N_1 … N_4); the formulas above
+//! are formed on y (3 × 3) and spread by n_r·n_m. H (and J) come from a second-order dual
+//! vector over y ([`Dual2SVec64`]) through the kinematics; a_c, H·ẏ and the third-derivative
+//! term ∂a_c/∂y from a first-order dual vector over y of second-order duals along ẏ = L·Q̇
+//! (`DualSVec<Dual2_64, 3>`: its real part carries (r, ṙ, a_c), its derivatives their
+//! gradients). No nested dual vectors. All three matrices come from one evaluation of about
+//! 92 k instructions on C_PR (n = 5, callgrind over the 8 800 evaluations of a 1 + 1
+//! iteration horizon solve; 269 k with duals over the six local coordinates, 2026-12-18).
+//! `tests/model.rs` holds all three against num-dual through the residual column by column,
+//! and their combination against central differences. The residual's kernel uses the same
+//! reduction, but is itself held against the literal reference (`model::reference`: hyper-dual
+//! Hessians of the kinetic energy over all coordinates, no reduction). A wrong shape-function
+//! weight in the spreading fails all three tests.
 //!
 //! With geometric stiffening (M dense through the foreshortening) the tangent is formed column
 //! by column instead ([`Model::residual_jacobian_by_columns`]).

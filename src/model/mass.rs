@@ -3,8 +3,10 @@
 //! The kinetic energy is T = ½ Σ_points μ·|ṙ|², with ṙ = J(Q)·Q̇ and J = ∂r/∂Q (μ: the mass a
 //! quadrature point carries). T is exactly quadratic in Q̇, so
 //!
-//! - M = ∂²T/∂Q̇² = Σ μ·JᵀJ (paper eq. 9), with J from num-dual first-order dual vectors seeded
-//!   on the element's coordinates Q_jg = (q1, q2, u_{2j−1}, …, u_{2j+2});
+//! - M = ∂²T/∂Q̇² = Σ μ·JᵀJ (paper eq. 9), with J = ∂r/∂Q_jg over the element's coordinates
+//!   Q_jg = (q1, q2, u_{2j−1}, …, u_{2j+2}), from num-dual first-order dual vectors seeded on
+//!   the point's kinematic variables y = (q1, q2, w) (w = N(s)·u, its deflection) and the chain
+//!   rule through the linear map y = L·Q_jg (`Model::for_each_point`);
 //! - C·Q̇ = Ṁ·Q̇ − ½ ∂(Q̇ᵀMQ̇)/∂Q (eq. 3) = Σ μ·Jᵀ·a_c, with a_c = Σ_kl ∂²r/∂Q_k∂Q_l Q̇_k Q̇_l
 //!   the velocity-product acceleration, the num-dual second derivative of r along Q̇
 //!   (d/dt ∂T/∂Q̇ − ∂T/∂Q = M·Q̈ + Σ μ·Jᵀ·a_c, since ∂ṙ/∂Q = J̇);
