@@ -35,7 +35,7 @@
 
 use crate::beam::shape::deflection;
 use crate::model::Model;
-use crate::model::mass::{Evaluation, for_each_in_pattern, mass_damping};
+use crate::model::mass::{Evaluation, IOTA, for_each_in_pattern, mass_damping};
 use nalgebra::{DMatrix, SMatrix, SVector};
 use num_dual::{Derivative, Dual2, Dual2_64, Dual2SVec64, DualSVec};
 
@@ -90,9 +90,6 @@ fn t_seed(x: f64, rate: f64, i: usize) -> T3 {
     let e = SVector::<Dual2_64, 3>::from_fn(|r, _| Dual2::from_re(if r == i { 1.0 } else { 0.0 }));
     T3::new(Dual2::new(x, rate, 0.0), Derivative::some(e))
 }
-
-/// The local coordinate's position in y = (q1, q2, w): ι(m).
-const IOTA: [usize; 6] = [0, 1, 2, 2, 2, 2];
 
 /// A point's kinematic derivatives over its three kinematic variables y = (q1, q2, w), per base
 /// component c: J_c = ∂r_c/∂y, H_c = ∂²r_c/∂y², a_c = ẏᵀ·H_c·ẏ, H_c·ẏ and ∂a_c/∂y; and
