@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{assert_force_maxima, bin, golden, read_csv, summary_figure};
+use common::{assert_force_maxima, bin, col, golden, read_csv, summary_figure};
 use flexlink::integrate::State;
 use flexlink::integrate::generalized_alpha::GeneralizedAlpha;
 use flexlink::inverse::horizon::linearize::{Recorder, Space, grid_step_map};
@@ -259,10 +259,6 @@ fn step_map_across_a_hub_capture_pp() {
 
 /// See [`step_map_across_a_hub_capture_pp`].
 const EVENT_TOL: f64 = 5e-2;
-
-fn col(header: &[String], name: &str) -> usize {
-    header.iter().position(|h| h == name).unwrap()
-}
 
 /// C_PR shortened to T = 1 s, m = 100 (Δt = 10 ms as in Table 2), with `extra` solver keys;
 /// the substeps are set (2, the automatic choice) so that `simulate` uses the same.
@@ -861,31 +857,22 @@ fn cpr_pre_actuated_meets_the_tracking_targets() {
 /// release.
 #[test]
 fn held_out_rp_and_rr_variants_meet_the_tracking_targets() {
-    let variants = [
-        (
-            "crp.toml",
-            "crp_undamped.toml",
-            [
-                ("alpha = 0.005", "alpha = 0.0"),
-                ("beta = 0.007", "beta = 0.0"),
-            ],
-        ),
-        (
-            "rr.toml",
-            "rr_n8.toml",
-            [("elements = 5", "elements = 8"), ("", "")],
-        ),
-    ];
-    for (base, name, edits) in variants {
-        assert_variant_meets_the_targets(base, name, &edits);
-    }
+    assert_variant_meets_the_targets(
+        "crp.toml",
+        "crp_undamped.toml",
+        &[
+            ("alpha = 0.005", "alpha = 0.0"),
+            ("beta = 0.007", "beta = 0.0"),
+        ],
+    );
+    assert_variant_meets_the_targets("rr.toml", "rr_n8.toml", &[("elements = 5", "elements = 8")]);
 }
 
-/// Writes the golden scene `base` with its `edits` (each text found exactly once; an empty
-/// pair is no edit) as `name`, and asserts the tracking targets on it.
+/// Writes the golden scene `base` with its `edits` (each text found exactly once) as `name`, and
+/// asserts the tracking targets on it.
 fn assert_variant_meets_the_targets(base: &str, name: &str, edits: &[(&str, &str)]) {
     let mut text = std::fs::read_to_string(golden(base)).unwrap();
-    for (from, to) in edits.iter().filter(|e| !e.0.is_empty()) {
+    for (from, to) in edits {
         assert_eq!(text.matches(from).count(), 1, "{base}: {from}");
         text = text.replace(from, to);
     }

@@ -35,7 +35,7 @@
 
 use crate::beam::shape::deflection;
 use crate::model::Model;
-use crate::model::mass::{Evaluation, IOTA, for_each_in_pattern, mass_damping};
+use crate::model::mass::{Evaluation, IOTA, for_each_in_pattern, mass_damping, spread_weights};
 use nalgebra::{DMatrix, SMatrix, SVector};
 use num_dual::{Derivative, Dual2, Dual2_64, Dual2SVec64, DualSVec};
 
@@ -115,7 +115,7 @@ impl PointDerivatives {
             ac: [0.0; 2],
             hv: [[0.0; 3]; 2],
             dac: [[0.0; 3]; 2],
-            n: [1.0, 1.0, nn[0], nn[1], nn[2], nn[3]],
+            n: spread_weights(nn),
         };
         for c in 0..2 {
             if let Some(v1) = &rh[c].v1.0 {
@@ -158,10 +158,10 @@ fn add_point(d: &PointDerivatives, mu: f64, g: [f64; 2], ls: &LocalState, b: &mu
             yx[IOTA[l]] += n[l] * x[l];
         }
         let cols = if k > 2 { 3 } else { k };
-        // The α of each y column (α depends on the column only through joint or elastic).
-        let al3 = [al[0], al[1], al[2]];
+        // y's rows for these rows; α of y column b is that of local column b (α depends on the
+        // column only through joint or elastic, and local columns 0, 1, 2 are y's 0, 1, 2).
+        let a_rows = IOTA[rows.start]..IOTA[rows.end - 1] + 1;
         let (mut m3, mut q3, mut v3) = ([[0.0; 3]; 3], [[0.0; 3]; 3], [[0.0; 3]; 3]);
-        let a_rows = if tau == 0 { 0..k.min(2) } else { 2..3 };
         for c in 0..2 {
             let (j, h) = (&d.jac[c], &d.hess[c]);
             let mut rho = d.ac[c] - g[c];
@@ -176,7 +176,7 @@ fn add_point(d: &PointDerivatives, mu: f64, g: [f64; 2], ls: &LocalState, b: &mu
                 for bb in 0..cols {
                     m3[a][bb] += j[a] * j[bb];
                     q3[a][bb] += h[a][bb] * rho + j[a] * (hy[bb] + d.dac[c][bb]);
-                    v3[a][bb] += j[a] * (2.0 * d.hv[c][bb] + al3[bb] * j[bb]);
+                    v3[a][bb] += j[a] * (2.0 * d.hv[c][bb] + al[bb] * j[bb]);
                 }
             }
         }

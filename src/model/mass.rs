@@ -71,6 +71,13 @@ pub(crate) type Local<T> = ([T; 4], [T; 4]);
 /// kinematic variables y = (q1, q2, w): ι(m).
 pub(crate) const IOTA: [usize; 6] = [0, 1, 2, 2, 2, 2];
 
+/// The entries n_m of the map y = L·Q_jg, L = diag(1, 1, N) at shape functions `nn`: local
+/// coordinate m enters y_ι(m) with weight n_m = (1, 1, N_1 … N_4), so ∂/∂Q_m = n_m·∂/∂y_ι(m).
+#[inline(always)]
+pub(crate) fn spread_weights(nn: &[f64; 4]) -> [f64; 6] {
+    [1.0, 1.0, nn[0], nn[1], nn[2], nn[3]]
+}
+
 /// One quadrature point's contribution μ·(JᵀJ, Jᵀa, Jᵀg) to an element's local blocks
 /// (Jᵀg skipped when `g` is zero: no gravity).
 #[inline(always)]
@@ -367,7 +374,7 @@ impl Model {
             let rj = geo.link2_point(&fr.jac, fr.q2j, s, wj);
             // (the Dual2 along Q̇ gives a_c in its second-derivative part)
             let ra = geo.link2_point(&fr.acc, fr.q2a, s, Dual2::new(w, wd, zero));
-            let n6 = [1.0, 1.0, nn[0], nn[1], nn[2], nn[3]];
+            let n6 = spread_weights(nn);
             let jac: [[T; 6]; 2] =
                 std::array::from_fn(|c| std::array::from_fn(|m| partial(&rj[c], IOTA[m]) * n6[m]));
             f(&jac, [ra[0].v2, ra[1].v2], mu);

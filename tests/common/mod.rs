@@ -232,6 +232,15 @@ pub fn read_csv(p: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
     (header, rows)
 }
 
+/// The index of column `name` in a CSV header.
+#[allow(dead_code)]
+pub fn col(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("column {name}"))
+}
+
 /// A figure `key VALUE` of the inverse summary line.
 #[allow(dead_code)]
 pub fn summary_figure(stdout: &str, key: &str) -> f64 {
@@ -252,15 +261,12 @@ pub fn summary_figure(stdout: &str, key: &str) -> f64 {
 /// (the summary prints them in full).
 #[allow(dead_code)]
 pub fn assert_force_maxima(stdout: &str, header: &[String], rows: &[Vec<f64>]) {
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .unwrap_or_else(|| panic!("column {name}"))
-    };
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
     for k in 1..=2 {
-        let (f, fr) = (col(&format!("f{k}")), col(&format!("f{k}_rigid")));
+        let (f, fr) = (
+            col(header, &format!("f{k}")),
+            col(header, &format!("f{k}_rigid")),
+        );
         let max = |g: &dyn Fn(&Vec<f64>) -> f64| rows.iter().map(g).fold(0.0, f64::max);
         let held = max(&|r| r[f].abs());
         let rigid = max(&|r| r[fr].abs());

@@ -428,7 +428,7 @@ impl<'a> Problem<'a> {
             start_force,
             times,
             measured,
-            reference: reference.clone(),
+            reference,
             weights: [lw / scale[0], lw / scale[1]],
             regularization: settings.regularization,
             substeps: settings.substeps.max(1),
