@@ -13,7 +13,7 @@ fn bin() -> Command {
 
 fn paper_scene(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/scenes")
+        .join("golden/scenes")
         .join(name)
 }
 

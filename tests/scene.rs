@@ -287,8 +287,8 @@ fn expression_trajectory_and_motion_drive() {
 }
 
 #[test]
-fn shared_scenes_parse_to_table_2() {
-    let dir = manifest().join("../shared/scenes");
+fn table_2_scenes_parse_to_the_papers_values() {
+    let dir = manifest().join("golden/scenes");
     let cpr = Scene::from_file(&dir.join("cpr.toml")).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(cpr.configuration, Configuration::PR);
     assert_eq!((cpr.link1.length, cpr.link1.mass), (0.2, 0.157));
@@ -320,19 +320,20 @@ fn shared_scenes_parse_to_table_2() {
 }
 
 #[test]
-fn golden_scenes_parse_if_present() {
+fn golden_scenes_parse() {
     let dir = manifest().join("golden/scenes");
-    let Ok(entries) = std::fs::read_dir(&dir) else {
-        return; // not copied yet
-    };
+    let entries = std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    let mut parsed = 0;
     for entry in entries.flatten() {
         let path = entry.path();
         if path.extension().is_some_and(|e| e == "toml") {
             if let Err(e) = Scene::from_file(&path) {
                 panic!("{e}");
             }
+            parsed += 1;
         }
     }
+    assert!(parsed >= 4, "golden/scenes holds the Table 2, RR and PP scenes");
 }
 
 // ---------------------------------------------------------------------------------------------

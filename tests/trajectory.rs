@@ -47,7 +47,7 @@ fn circle_position_velocity_acceleration() {
 fn crp_circle_is_the_papers_path() {
     // scenes/crp.toml's comment, from the paper's Table 2:
     // chi = (0.4 + 0.2 sin(pi t/3 - pi/2), 0.2 sin(pi t/3)), clockwise from (0.2, 0)
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/crp.toml");
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/crp.toml");
     let scene = Scene::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
     let Some(circle) = scene.trajectory else {
         panic!("crp.toml has a trajectory");
@@ -78,7 +78,7 @@ fn expression_errors_say_which_member() {
 #[test]
 fn drive_values_and_derivatives() {
     let text = std::fs::read_to_string(
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/cpr.toml"),
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/cpr.toml"),
     )
     .unwrap_or_else(|e| panic!("{e}"));
     let text = format!("{text}\n[drive]\nq1 = \"0.1*t^2\"\nq2 = \"sin(t)\"\n");
