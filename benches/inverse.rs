@@ -33,7 +33,7 @@ fn inverse(c: &mut Criterion) {
     let mut sim = Simulation::new(&m, &drive);
     sim.start(&mut st, rows[0].f).unwrap();
     let k = auto_substeps(&m, rows[0].state.q, sv.duration / sv.steps as f64);
-    let mut stepper = Method::from_solver(sv).stepper();
+    let mut stepper = Method::from_settings(&sv.integration).stepper();
     // The bisection's pattern: successive trials from the same accepted state under forces
     // that differ (a bracket halving around F^r): eight per iteration, so the figure is eight
     // forward integrations. (Repeating one force would let the warm start make every trial
@@ -67,7 +67,9 @@ fn inverse(c: &mut Criterion) {
         .filter(|&&s| s != flexlink::run::InverseSolver::Horizon)
     {
         g.bench_function(format!("cpr_{}", solver.name()), |b| {
-            b.iter(|| flexlink::run::inverse(&s, &m, solver, sv.steps, sv.epsilon).unwrap())
+            b.iter(|| {
+                flexlink::run::inverse(&s, &m, solver, sv.steps, sv.bisection.epsilon).unwrap()
+            })
         });
     }
     g.finish();
@@ -100,7 +102,7 @@ fn horizon(c: &mut Criterion) {
             auto_substeps(&m, q0, sv.duration / sv.steps as f64),
             sv.duration / sv.steps as f64,
         ),
-        rho_inf: sv.rho_inf,
+        rho_inf: sv.integration.rho_inf,
         lambda: DEFAULT_LAMBDA,
         regularization: Regularization::DEFAULT,
         pre_actuation: 0.0,

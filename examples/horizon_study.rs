@@ -24,10 +24,14 @@ fn main() {
         steps: sv.steps,
         branch: s.joints.branch,
         substeps: a[2].parse().expect("K"),
-        rho_inf: sv.rho_inf,
+        rho_inf: sv.integration.rho_inf,
         lambda: a[3].parse().expect("LAMBDA"),
         regularization: a.get(6).map_or(Regularization::DEFAULT, |r| {
-            Regularization::from_name(r).expect("REG: rigid or smooth")
+            Regularization::NAMED
+                .iter()
+                .find(|(n, _)| n == r)
+                .map(|(_, v)| *v)
+                .expect("REG: rigid or smooth")
         }),
         pre_actuation: a.get(5).map_or(0.0, |p| p.parse().expect("PRE")),
         pre_start: match std::env::var("PRE_START").as_deref() {

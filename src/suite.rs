@@ -115,7 +115,7 @@ pub fn run_case(path: &Path) -> Vec<CaseResult> {
 
 fn inverse_case(case: &str, scene: &Scene, model: &Model) -> CaseResult {
     let (steps, eps) = match run::solver(scene, "an inverse run") {
-        Ok(sv) => (sv.steps, sv.epsilon),
+        Ok(sv) => (sv.steps, sv.bisection.epsilon),
         Err(e) => return stopped(case, "inverse", "setup", e.to_string()),
     };
     match run::inverse(scene, model, InverseSolver::Bisection, steps, eps) {
@@ -151,9 +151,9 @@ fn inverse_case(case: &str, scene: &Scene, model: &Model) -> CaseResult {
 fn forward_case(case: &str, scene: &Scene, model: &Model) -> CaseResult {
     let setup = || -> Result<_, RunError> {
         let sv = run::solver(scene, "a forward run")?;
-        let method = crate::integrate::Method::from_solver(sv);
+        let method = crate::integrate::Method::from_settings(&sv.integration);
         let drive = run::forward_drive(scene, model)?;
-        let k = run::substeps(scene, model, sv, method, sv.steps);
+        let k = run::substeps(scene, model, sv, sv.steps);
         run::forward(scene, model, &drive, method, sv.steps, k)
     };
     match setup() {

@@ -385,7 +385,7 @@ fn spin_up_with_geometric_stiffening() {
         };
         let drive = JointDrive::Motion([q1.clone(), q2.clone()]);
         let s = scene.solver.as_ref().unwrap();
-        let mut st = Method::from_solver(s).stepper();
+        let mut st = Method::from_settings(&s.integration).stepper();
         let grid = Grid {
             duration: s.duration,
             steps: s.steps,
@@ -432,7 +432,7 @@ fn unresolved_runs_are_reported_by_their_energy_balance() {
     let model = Model::from_scene(&scene).unwrap();
     let drive = run::forward_drive(&scene, &model).unwrap();
     let sv = scene.solver.as_ref().unwrap();
-    let method = Method::from_solver(sv);
+    let method = Method::from_settings(&sv.integration);
     let (coarse, _) = run::forward(&scene, &model, &drive, method, sv.steps, 1).unwrap();
     let w = energy_balance_warning(&coarse).expect("1 substep does not resolve it");
     assert!(w.contains("at t = 0.05 s"), "{w}");

@@ -263,12 +263,12 @@ fn simulate_part(s: &Scene, m: &Model) -> Value {
     let Some(sv) = &s.solver else {
         return Value::Null;
     };
-    let method = flexlink::integrate::Method::from_solver(sv);
+    let method = flexlink::integrate::Method::from_settings(&sv.integration);
     let drive = match run::forward_drive(s, m) {
         Ok(d) => d,
         Err(e) => return json!({ "setup_error": setup_kind(&e) }),
     };
-    let k = run::substeps(s, m, sv, method, sv.steps);
+    let k = run::substeps(s, m, sv, sv.steps);
     let (o, _) = run::forward(s, m, &drive, method, sv.steps, k).unwrap();
     let last = o.rows.last().unwrap();
     let d = SIMULATE_DIGITS;
@@ -320,7 +320,7 @@ fn inverse_part(s: &Scene, m: &Model) -> Value {
         sv.duration = dt * steps as f64;
         sv.steps = steps;
     }
-    let eps = sv.epsilon;
+    let eps = sv.bisection.epsilon;
     let (o, _) = run::inverse(&s, m, InverseSolver::Bisection, steps, eps).unwrap();
     if let Some(f) = &o.failure {
         // A run that stops (the paper's algorithm diverges on most of these scenes): its cause

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{assert_force_maxima, bin, col, golden, read_csv, summary_figure};
+use common::{assert_force_maxima, bin, col, golden, read_csv, summary_figure, summary_json};
 use flexlink::integrate::State;
 use flexlink::integrate::generalized_alpha::GeneralizedAlpha;
 use flexlink::inverse::horizon::linearize::{Recorder, Space, grid_step_map};
@@ -35,7 +35,7 @@ fn state_after(scene: &str, k: usize) -> (Model, State, [f64; 2], f64, usize) {
     let drive = JointDrive::Forces(ForceInput::Zero);
     let mut sim = Simulation::new(&m, &drive);
     sim.start(&mut st, rows[0].f).unwrap();
-    let mut ga = GeneralizedAlpha::new(sv.rho_inf);
+    let mut ga = GeneralizedAlpha::new(sv.integration.rho_inf);
     for r in &rows[1..=k] {
         let tr = sim.trial(&mut ga, &st, r.t, 2, r.f).unwrap();
         sim.commit(&tr);
@@ -283,20 +283,17 @@ const SHORT_K: usize = 10;
 
 const HEADER: &str = "t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,tip_y,w_tip,slope_tip,delta,tip_error,iterations";
 
-/// `flexlink inverse SCENE --solver horizon -o OUT`, which must succeed; its stdout (the
-/// summary).
-fn inverse_horizon(scene: &Path, out: &Path) -> String {
+/// `flexlink inverse SCENE --solver horizon --json -o OUT`, which must succeed; its summary.
+fn inverse_horizon(scene: &Path, out: &Path) -> serde_json::Value {
     let o = bin()
         .arg("inverse")
         .arg(scene)
-        .arg("--solver")
-        .arg("horizon")
-        .arg("-o")
+        .args(["--solver", "horizon", "--json", "-o"])
         .arg(out)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8(o.stdout).unwrap()
+    summary_json(&String::from_utf8(o.stdout).unwrap())
 }
 
 /// Largest tip error of a run written by `simulate --substeps SHORT_K` against the path of
@@ -346,20 +343,26 @@ const REPLAY_TOL: f64 = 1e-9;
 fn short_cpr_tracks_and_replays() {
     let scene = short_cpr("short.toml", "");
     let out = tmp("short_h.csv");
-    let stdout = inverse_horizon(&scene, &out);
-    for f in [
-        "max delta",
-        "max tip error",
-        "failed steps 0",
-        "forward integrations",
-        "wall",
-        "refined replay difference (substeps x2)",
-        "after 0.5 s",
-        &format!("forces computed with {SHORT_K} substeps per grid step"),
-        &format!("--substeps {SHORT_K}"),
+    let summary = inverse_horizon(&scene, &out);
+    for key in [
+        "/max_delta",
+        "/max_tip_error",
+        "/rms_tip_error",
+        "/wall_s",
+        "/self_check",
+        "/horizon/max_tip_error_after_half_second",
     ] {
-        assert!(stdout.contains(f), "{f} missing: {stdout}");
+        assert!(
+            summary_figure(&summary, key).is_finite(),
+            "{key}: {summary}"
+        );
     }
+    assert_eq!(summary["solver"], "horizon");
+    assert_eq!(summary["failed_steps"], 0);
+    assert_eq!(summary["steps_written"], 100);
+    assert_eq!(summary["steps_total"], 100);
+    assert_eq!(summary["substeps"], SHORT_K);
+    assert!(summary.get("stopped").is_none(), "{summary}");
     let (header, rows) = read_csv(&out);
     assert_eq!(header.join(","), HEADER);
     assert_eq!(rows.len(), 101);
@@ -411,7 +414,7 @@ fn cost_decreases_monotonically() {
         steps: 50,
         branch: s.joints.branch,
         substeps: 2,
-        rho_inf: sv.rho_inf,
+        rho_inf: sv.integration.rho_inf,
         lambda: 1e-6,
         regularization: Regularization::Smooth,
         pre_actuation: 0.0,
@@ -467,16 +470,14 @@ fn pre_actuation_runs_and_reports() {
         let o = bin()
             .arg("inverse")
             .arg(&scene)
-            .arg("--solver")
-            .arg("horizon")
-            .arg("-o")
+            .args(["--solver", "horizon", "--json", "-o"])
             .arg(&out)
             .arg("--pre")
             .arg(&pre)
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let stdout = String::from_utf8(o.stdout).unwrap();
+        let stdout = summary_json(&String::from_utf8(o.stdout).unwrap());
         let (h, rows) = read_csv(&out);
         let (ph, pre_rows) = read_csv(&pre);
         assert_eq!(ph.join(","), "t,f1,f2");
@@ -493,7 +494,8 @@ fn pre_actuation_runs_and_reports() {
     assert!(pre0.is_empty());
     assert_eq!(pre1.len(), 20);
     assert!((pre1[0][0] + 0.19).abs() < 1e-12 && pre1[19][0].abs() < 1e-12);
-    assert!(stdout.contains("pre-actuation 20 steps"), "{stdout}");
+    assert_eq!(stdout["horizon"]["pre_steps"], 20, "{stdout}");
+    assert!((summary_figure(&stdout, "/pre_actuation") - 0.2).abs() < 1e-12);
     assert_eq!(rows1.len(), 101);
     assert_eq!(rows1[0][0], 0.0);
     let e = col(&h, "tip_error");
@@ -796,11 +798,11 @@ fn linearization_refresh_spans_one_millisecond() {
 /// error < 10 mm over the run, < 2 mm after its first 0.5 s, and the self-check (the forces
 /// replayed at doubled substeps) under its 1 mm warning; the CSV's `tip_error` column agrees
 /// with the summary. Returns the summary.
-fn assert_tracking_targets(scene: &Path, out: &Path) -> String {
+fn assert_tracking_targets(scene: &Path, out: &Path) -> serde_json::Value {
     let stdout = inverse_horizon(scene, out);
-    let max = summary_figure(&stdout, "max tip error ");
-    let after = summary_figure(&stdout, "max tip error after 0.5 s ");
-    let check = summary_figure(&stdout, "refined replay difference (substeps x2) ");
+    let max = summary_figure(&stdout, "/max_tip_error");
+    let after = summary_figure(&stdout, "/horizon/max_tip_error_after_half_second");
+    let check = summary_figure(&stdout, "/self_check");
     let name = scene.display();
     assert!(max < 0.010, "{name}: max tip error {max} m: {stdout}");
     assert!(after < 0.002, "{name}: after 0.5 s {after} m: {stdout}");
@@ -834,10 +836,10 @@ fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
     let stdout = assert_tracking_targets(&golden("cpr.toml"), &out);
     assert_eq!(read_csv(&out).1.len(), 401);
     // The coarse phase's forces at 40 substeps are where the final phase starts.
-    let c = summary_figure(&stdout, "coarse phase cost ");
+    let c = summary_figure(&stdout, "/horizon/coarse_transfer/0");
     assert!(c > 0.0 && c.is_finite(), "{stdout}");
-    let f = summary_figure(&stdout, "its forces ");
-    assert_eq!(f, summary_figure(&stdout, ", cost "), "{stdout}");
+    let f = summary_figure(&stdout, "/horizon/coarse_transfer/1");
+    assert_eq!(f, summary_figure(&stdout, "/horizon/cost/0"), "{stdout}");
 }
 
 /// The tracking targets on C_PR with 2 s of pre-actuation from the path

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{assert_force_maxima, bin, golden, read_csv, summary_figure};
+use common::{assert_force_maxima, bin, golden, read_csv, summary_figure, summary_json};
 use flexlink::inverse::bisection::delta;
 use std::path::PathBuf;
 
@@ -28,7 +28,7 @@ const HEADER: &str = "t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,ti
 fn cpr_diverges_honestly_and_replays() {
     let out = tmp("cpr_inv.csv");
     let o = bin()
-        .arg("inverse")
+        .args(["inverse", "--solver", "bisection", "--json"])
         .arg(golden("cpr.toml"))
         .arg("-o")
         .arg(&out)
@@ -47,15 +47,15 @@ fn cpr_diverges_honestly_and_replays() {
         err.contains("diverged at t = ") || err.contains("did not converge at t = "),
         "{err}"
     );
-    let stdout = String::from_utf8(o.stdout).unwrap();
-    assert!(
-        stdout.contains("failed steps") && stdout.contains("forward integrations"),
-        "{stdout}"
-    );
+    let summary = summary_json(&String::from_utf8(o.stdout).unwrap());
+    let stopped = summary["stopped"].as_str().unwrap_or_default();
+    assert!(err.contains(stopped) && !stopped.is_empty(), "{summary}");
     let (header, rows) = read_csv(&out);
     assert_eq!(header.join(","), HEADER);
     assert!(rows.len() >= 2);
-    assert_force_maxima(&stdout, &header, &rows);
+    assert_eq!(summary["steps_written"], rows.len() - 1);
+    assert_eq!(summary["solver"], "bisection");
+    assert_force_maxima(&summary, &header, &rows);
     assert!(rows.iter().flatten().all(|x| x.is_finite()));
     for r in &rows[1..] {
         let (delta, iterations) = (r[13], r[15]);
@@ -125,7 +125,7 @@ fn rigid_robot_accepts_its_rigid_forces() {
         std::fs::write(&scene, text).unwrap();
         let out = tmp(&format!("rr_rigid_inv_{steps}.csv"));
         let o = bin()
-            .arg("inverse")
+            .args(["inverse", "--solver", "bisection", "--json"])
             .arg(&scene)
             .arg("-o")
             .arg(&out)
@@ -136,15 +136,12 @@ fn rigid_robot_accepts_its_rigid_forces() {
         assert!(rows.iter().all(|r| r[15] == 0.0), "rigid forces accepted");
         // Accepting F^r at every step, the flexible-minus-rigid force is zero on every row,
         // and the summary says so.
-        let stdout = String::from_utf8(o.stdout).unwrap();
-        assert_force_maxima(&stdout, &header, &rows);
-        for k in 1..=2 {
-            let d = summary_figure(&stdout, &format!("max |f{k} - f{k}_rigid| "));
-            assert_eq!(d, 0.0, "joint {k}: {stdout}");
-            assert!(
-                summary_figure(&stdout, &format!("max |f{k}| ")) > 0.0,
-                "{stdout}"
-            );
+        let summary = summary_json(&String::from_utf8(o.stdout).unwrap());
+        assert_force_maxima(&summary, &header, &rows);
+        for k in 0..2 {
+            let d = summary_figure(&summary, &format!("/max_force_difference/{k}"));
+            assert_eq!(d, 0.0, "joint {k}: {summary}");
+            assert!(summary_figure(&summary, &format!("/max_force/{k}")) > 0.0);
         }
         drift.push(rows.last().unwrap()[14]);
         let replay = tmp(&format!("rr_rigid_replay_{steps}.csv"));
@@ -214,11 +211,12 @@ fn self_check_falls_with_the_square_of_the_step() {
     let model = flexlink::model::Model::from_scene(&scene).unwrap();
     let traj = scene.trajectory.as_ref().unwrap();
     let sv = scene.solver.as_ref().unwrap();
-    let method = Method::from_solver(sv);
+    let method = Method::from_settings(&sv.integration);
     let mut d = vec![];
     for k in [2, 4] {
         let mut settings =
-            flexlink::run::bisection_settings(&scene, &model, sv.steps, sv.epsilon).unwrap();
+            flexlink::run::bisection_settings(&scene, &model, sv.steps, sv.bisection.epsilon)
+                .unwrap();
         settings.substeps = k;
         let o = bisection::solve(&model, traj, settings, method, &mut |_| {});
         assert!(o.failure.is_none(), "{:?}", o.failure);

@@ -5,7 +5,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use flexlink::scene::{Branch, Configuration, JointKind, Scene, SceneError, Solver};
+use flexlink::inverse::bisection::Step4;
+use flexlink::inverse::horizon;
+use flexlink::scene::{Branch, Configuration, Integrator, JointKind, Scene, SceneError, Solver};
 use flexlink::trajectory::{Drive, Trajectory};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
@@ -166,16 +168,24 @@ fn optional_keys_take_their_documented_defaults() {
     assert_eq!(d, Some((0.0, 0.01, true)));
     let solver = s.solver.clone().unwrap_or_else(|| Solver::new(0.0, 0));
     assert_eq!(solver, Solver::new(2.0, 10));
-    assert_eq!(solver.epsilon, 1e-6);
-    assert_eq!(solver.kappa, 3.0);
-    assert_eq!(solver.max_iterations, 60);
-    assert_eq!(solver.integrator, None);
-    assert_eq!(solver.substeps, 1);
-    assert_eq!(solver.rho_inf, 0.9);
-    assert_eq!(solver.step4, "rigid-delta");
-    assert_eq!(solver.horizon_lambda, None);
-    assert_eq!(solver.horizon_max_iterations, None);
-    assert_eq!(solver.pre_actuation, None);
+    assert_eq!(solver.bisection.epsilon, 1e-6);
+    assert_eq!(solver.bisection.kappa, 3.0);
+    assert_eq!(solver.bisection.max_iterations, 60);
+    assert_eq!(solver.bisection.step4, Step4::RigidDelta);
+    assert_eq!(solver.integration.method, Integrator::GeneralizedAlpha);
+    assert_eq!(solver.integration.substeps, None);
+    assert_eq!(solver.integration.rho_inf, 0.9);
+    assert_eq!(solver.horizon.lambda, horizon::DEFAULT_LAMBDA);
+    assert_eq!(
+        solver.horizon.max_iterations,
+        horizon::DEFAULT_MAX_ITERATIONS
+    );
+    assert_eq!(solver.horizon.pre_actuation, 0.0);
+    assert_eq!(
+        solver.horizon.regularization,
+        horizon::Regularization::Smooth
+    );
+    assert_eq!(solver.horizon.pre_start, horizon::PreStart::Path);
     assert_eq!(solver.dt(), 0.2);
     let times: Vec<f64> = solver.times().collect();
     assert_eq!(times.len(), 11);
@@ -193,20 +203,26 @@ fn all_solver_settings_are_read() {
     let text = base_with(
         "max_iterations = 60",
         "max_iterations = 7\nintegrator = \"dopri5\"\nsubsteps = 4\nrho_inf = 0\n\
-         step4 = \"rigid-delta\"\nhorizon_lambda = 0.5\nhorizon_max_iterations = 12\n\
-         pre_actuation = 0.25",
+         step4 = \"rigid-ik\"\nhorizon_lambda = 0.5\nhorizon_max_iterations = 12\n\
+         pre_actuation = 0.25\nhorizon_regularization = \"rigid\"\n\
+         pre_actuation_start = \"rest\"\nhorizon_substeps = 9\nhorizon_continuation = 3",
     );
     let s = ok(&text).solver.unwrap_or_else(|| Solver::new(0.0, 0));
-    assert_eq!(s.max_iterations, 7);
-    assert_eq!(s.integrator.as_deref(), Some("dopri5"));
-    assert_eq!(s.substeps, 4);
-    assert_eq!(s.rho_inf, 0.0);
-    assert_eq!(s.horizon_lambda, Some(0.5));
-    assert_eq!(s.horizon_max_iterations, Some(12));
-    assert_eq!(s.pre_actuation, Some(0.25));
+    assert_eq!(s.bisection.max_iterations, 7);
+    assert_eq!(s.bisection.step4, Step4::RigidIk);
+    assert_eq!(s.integration.method, Integrator::Dopri5);
+    assert_eq!(s.integration.substeps, Some(4));
+    assert_eq!(s.integration.rho_inf, 0.0);
+    assert_eq!(s.horizon.lambda, 0.5);
+    assert_eq!(s.horizon.max_iterations, 12);
+    assert_eq!(s.horizon.pre_actuation, 0.25);
+    assert_eq!(s.horizon.regularization, horizon::Regularization::Rigid);
+    assert_eq!(s.horizon.pre_start, horizon::PreStart::Rest);
+    assert_eq!(s.horizon.substeps, Some(9));
+    assert_eq!(s.horizon.continuation, 3);
     let ga = base_with("kappa = 3", "kappa = 3\nintegrator = \"generalized-alpha\"");
-    let s = ok(&ga).solver.and_then(|s| s.integrator);
-    assert_eq!(s.as_deref(), Some("generalized-alpha"));
+    let s = ok(&ga).solver.map(|s| s.integration.method);
+    assert_eq!(s, Some(Integrator::GeneralizedAlpha));
 }
 
 #[test]
@@ -217,7 +233,7 @@ fn integers_are_accepted_where_reals_are_expected() {
     let s = ok(&text);
     assert_eq!(s.joints.alpha0, 0.0);
     assert_eq!(s.link2.length, 1.0);
-    assert_eq!(s.solver.map(|s| s.kappa), Some(3.0));
+    assert_eq!(s.solver.map(|s| s.bisection.kappa), Some(3.0));
 }
 
 #[test]
@@ -333,7 +349,10 @@ fn golden_scenes_parse() {
             parsed += 1;
         }
     }
-    assert!(parsed >= 4, "golden/scenes holds the Table 2, RR and PP scenes");
+    assert!(
+        parsed >= 4,
+        "golden/scenes holds the Table 2, RR and PP scenes"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1006,9 +1025,10 @@ fn check(text: &str) -> Result<(), TestCaseError> {
             prop_assert!(s.joints.beta0 == 0.0 || s.configuration.uses_beta0());
             if let Some(solver) = &s.solver {
                 prop_assert!(solver.duration > 0.0 && solver.steps >= 1);
-                prop_assert!(solver.epsilon > 0.0 && solver.kappa > 0.0);
-                prop_assert!(solver.max_iterations >= 1 && solver.substeps >= 1);
-                prop_assert!((0.0..=1.0).contains(&solver.rho_inf));
+                prop_assert!(solver.bisection.epsilon > 0.0 && solver.bisection.kappa > 0.0);
+                prop_assert!(solver.bisection.max_iterations >= 1);
+                prop_assert!(solver.integration.substeps.is_none_or(|k| k >= 1));
+                prop_assert!((0.0..=1.0).contains(&solver.integration.rho_inf));
             }
             if let Some(Trajectory::Circle { radius, .. }) = &s.trajectory {
                 prop_assert!(*radius > 0.0);

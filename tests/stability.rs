@@ -59,8 +59,15 @@ fn binary(name: &str, run: &str, ok: bool) {
     let dir = std::env::temp_dir().join(format!("flexlink-stability-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let csv = dir.join(format!("{name}-{run}.csv"));
+    // The suite runs the paper's algorithm.
+    let solver: &[&str] = if run == "inverse" {
+        &["--solver", "bisection"]
+    } else {
+        &[]
+    };
     let out = Command::new(env!("CARGO_BIN_EXE_flexlink"))
         .arg(run)
+        .args(solver)
         .arg(case(name))
         .arg("-o")
         .arg(&csv)

@@ -90,6 +90,7 @@ fn sweep_shards_merge_and_plot() {
     }
     ok(flexlink(&[
         "merge".as_ref(),
+        "-o".as_ref(),
         merged.as_os_str(),
         s2.as_os_str(),
         s1.as_os_str(),
@@ -133,6 +134,7 @@ fn merge_refuses_a_mismatched_header_naming_the_file() {
     std::fs::write(&b, "method,steps\nx,1\n").unwrap();
     let out = flexlink(&[
         "merge".as_ref(),
+        "-o".as_ref(),
         d.join("m.csv").as_os_str(),
         a.as_os_str(),
         b.as_os_str(),

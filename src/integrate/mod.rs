@@ -163,15 +163,16 @@ pub enum Method {
 
 impl Method {
     /// The method a scene's `[solver]` names (default generalized-α with its ρ∞).
-    pub fn from_solver(s: &crate::scene::Solver) -> Method {
-        let pair = |pair| Method::Explicit {
-            pair,
-            rtol: s.rtol,
-            atol: s.atol,
-        };
-        match s.integrator.as_deref() {
-            Some("dopri5") => pair(explicit::Pair::Dopri5),
-            _ => Method::GeneralizedAlpha { rho_inf: s.rho_inf },
+    pub fn from_settings(s: &crate::scene::Integration) -> Method {
+        match s.method {
+            crate::scene::Integrator::Dopri5 => Method::Explicit {
+                pair: explicit::Pair::Dopri5,
+                rtol: s.rtol,
+                atol: s.atol,
+            },
+            crate::scene::Integrator::GeneralizedAlpha => {
+                Method::GeneralizedAlpha { rho_inf: s.rho_inf }
+            }
         }
     }
 

@@ -35,8 +35,9 @@ use crate::simulate::{JointDrive, Simulation, forces::ForceInput};
 use crate::trajectory::Trajectory;
 use nalgebra::{Matrix2, Vector2};
 
-/// The reading of the paper's step 4.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The reading of the paper's step 4 (`solver.step4`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Step4 {
     /// ΔΘ = J⁻¹Δχ.
     RigidDelta,
@@ -45,14 +46,11 @@ pub enum Step4 {
 }
 
 impl Step4 {
-    /// From the scene's `solver.step4`.
-    pub fn from_name(name: &str) -> Option<Step4> {
-        match name {
-            "rigid-delta" => Some(Step4::RigidDelta),
-            "rigid-ik" => Some(Step4::RigidIk),
-            _ => None,
-        }
-    }
+    /// Every reading with its name in `solver.step4`.
+    pub const NAMED: &'static [(&'static str, Step4)] = &[
+        ("rigid-delta", Step4::RigidDelta),
+        ("rigid-ik", Step4::RigidIk),
+    ];
 }
 
 /// Settings of the algorithm.

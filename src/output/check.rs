@@ -147,9 +147,9 @@ pub fn report(scene: &Scene, model: &Model) -> Report {
             s.duration,
             s.steps,
             s.dt(),
-            s.epsilon,
-            s.kappa,
-            s.max_iterations
+            s.bisection.epsilon,
+            s.bisection.kappa,
+            s.bisection.max_iterations
         ));
     }
     Report {

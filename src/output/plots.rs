@@ -70,14 +70,32 @@ fn panel(
     Ok(())
 }
 
-/// Writes `joints.svg`, `forces.svg` and `tip.svg` into `dir` for the run's `rows`.
-/// `names` are the joint coordinates and forces with units, e.g. ("d1 (m)", "θ2 (rad)",
-/// "F1 (N)", "τ2 (N·m)").
+/// The files [`inverse_figures`] writes into its directory.
+pub const FIGURES: [&str; 3] = ["joints.svg", "forces.svg", "tip.svg"];
+
+/// Writes [`FIGURES`] into `dir` (created if missing) for the run's `rows` on `model`: the
+/// paper's figures 4–6 (C_PR) or 7–9 (C_RP) — joint displacements, joint forces, tip
+/// deflection and slope; each file whole ([`crate::output::file::write_atomic`]).
 pub fn inverse_figures(
     rows: &[InverseRow],
-    names: [&str; 4],
+    model: &crate::model::Model,
     dir: &Path,
 ) -> Result<Vec<PathBuf>, PlotError> {
+    let joint = |k: usize| {
+        if model.is_revolute(k) {
+            format!("θ{} (rad)", k + 1)
+        } else {
+            format!("d{} (m)", k + 1)
+        }
+    };
+    let force = |k: usize| {
+        if model.is_revolute(k) {
+            format!("τ{} (N·m)", k + 1)
+        } else {
+            format!("F{} (N)", k + 1)
+        }
+    };
+    let names = [joint(0), joint(1), force(0), force(1)];
     std::fs::create_dir_all(dir).map_err(|e| PlotError {
         file: dir.display().to_string(),
         message: e.to_string(),
@@ -157,8 +175,9 @@ pub fn inverse_figures(
             file: path.display().to_string(),
             message,
         };
+        let mut svg = String::new();
         {
-            let root = SVGBackend::new(&path, (900, 700)).into_drawing_area();
+            let root = SVGBackend::with_string(&mut svg, (900, 700)).into_drawing_area();
             root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
             let areas = root.split_evenly((2, 1));
             for (area, (title, ylabel, series)) in areas.iter().zip(panels) {
@@ -166,6 +185,7 @@ pub fn inverse_figures(
             }
             root.present().map_err(|e| err(e.to_string()))?;
         }
+        crate::output::file::write_atomic(&path, svg.as_bytes()).map_err(|e| err(e.to_string()))?;
         written.push(path);
     }
     Ok(written)

@@ -224,7 +224,9 @@ pub struct Damping {
     pub joints: bool,
 }
 
-/// `[solver]`: the time grid and the settings of the inverse solve (SPEC §2).
+/// `[solver]`: the time grid and, each apart, the settings of the integrator, of the paper's
+/// algorithm and of the whole-horizon solver (SPEC §2, §3). Every name a scene gives is resolved
+/// here into its enum; nothing downstream reads a setting as text.
 ///
 /// `duration` and `steps` are required; every other key has the default its field states.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -233,60 +235,94 @@ pub struct Solver {
     pub duration: f64,
     /// m: number of time steps, Δt = T/m; 1 ≤ m ≤ 10⁷
     pub steps: usize,
+    /// The forward integrator and its substeps.
+    pub integration: Integration,
+    /// The paper's algorithm (`inverse --solver bisection`).
+    pub bisection: Bisection,
+    /// The whole-horizon inverse (`inverse --solver horizon`).
+    pub horizon: Horizon,
+}
+
+/// The forward integrators a scene may name in `solver.integrator`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// `"generalized-alpha"` (default): implicit, second order, numerical damping ρ∞
+    /// (`crate::integrate::generalized_alpha`).
+    GeneralizedAlpha,
+    /// `"dopri5"`: explicit Dormand–Prince 5(4) with step control (`crate::integrate::explicit`).
+    Dopri5,
+}
+
+impl Integrator {
+    /// Every integrator with its name in `solver.integrator`.
+    pub const NAMED: &'static [(&'static str, Integrator)] = &[
+        ("generalized-alpha", Integrator::GeneralizedAlpha),
+        ("dopri5", Integrator::Dopri5),
+    ];
+    /// Its name in `solver.integrator`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::GeneralizedAlpha => "generalized-alpha",
+            Integrator::Dopri5 => "dopri5",
+        }
+    }
+}
+
+/// `solver.integrator`, `substeps`, `rho_inf`, `rtol`, `atol`: how a forward run integrates.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Integration {
+    /// The integrator; default generalized-α.
+    pub method: Integrator,
+    /// Integrator substeps per time step, 1 ≤ substeps ≤ 10⁵; absent: the implicit integrator
+    /// picks them from the highest free vibration frequency (`crate::integrate::auto_substeps`),
+    /// the explicit one uses 1 (its own step control runs inside).
+    pub substeps: Option<usize>,
+    /// ρ∞: spectral radius at infinite frequency of the generalized-α integrator, in \[0, 1\];
+    /// default 0.9
+    pub rho_inf: f64,
+    /// Relative tolerance of the explicit integrator (`dopri5`), > 0; default 1e-10
+    pub rtol: f64,
+    /// Absolute tolerance of the explicit integrator, > 0; default 1e-12
+    pub atol: f64,
+}
+
+/// `solver.epsilon`, `kappa`, `max_iterations`, `step4`: the paper's algorithm (SPEC §2).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Bisection {
     /// ε: tolerance on the tip error δ \[m\], > 0; default 1e-6
     pub epsilon: f64,
     /// κ: gain of the force update F^U = F^r + κ·ΔF \[1\], > 0; default 3
     pub kappa: f64,
-    /// cap on the bisection iterations per step, 1 ≤ cap ≤ 10⁵; default 60
+    /// Cap on the bisection iterations per step, 1 ≤ cap ≤ 10⁵; default 60
     pub max_iterations: usize,
-    /// the forward integrator, one of [`Solver::INTEGRATORS`]; default none (the toolkit's
-    /// choice)
-    pub integrator: Option<String>,
-    /// integrator substeps per time step, 1 ≤ substeps ≤ 10⁵; default 1, or automatic (see
-    /// `substeps_given`)
-    pub substeps: usize,
-    /// whether the scene set `substeps`; if not, the implicit integrator picks them from the
-    /// highest free vibration frequency (`crate::integrate::auto_substeps`)
-    pub substeps_given: bool,
-    /// ρ∞: spectral radius at infinite frequency of the generalized-α integrator, in [0, 1];
-    /// default 0.9
-    pub rho_inf: f64,
-    /// the reading of the paper's step 4, one of [`Solver::STEP4_READINGS`]; default
-    /// `"rigid-delta"`
-    pub step4: String,
-    /// λ: regularization weight of a horizon (look-ahead) inverse solver \[1\], ≥ 0; default none
-    pub horizon_lambda: Option<f64>,
-    /// iteration cap of a horizon inverse solver, 1 ≤ cap ≤ 10⁵; default none
-    pub horizon_max_iterations: Option<usize>,
-    /// continuation windows W of a horizon inverse solver, 1 ≤ W ≤ 1000; default none
-    pub horizon_continuation: Option<usize>,
-    /// reference of the horizon solver's force penalty, one of
-    /// [`Solver::HORIZON_REGULARIZATIONS`]; default none (the solver's default, `"smooth"`)
-    pub horizon_regularization: Option<String>,
-    /// generalized-α substeps per grid step of the horizon solver's own integration,
-    /// 1 ≤ substeps ≤ 10⁵; default none (the solver's default, see
-    /// `flexlink::inverse::horizon::default_substeps`)
-    pub horizon_substeps: Option<usize>,
-    /// relative tolerance of the explicit integrator (`dopri5`), > 0; default 1e-10
-    pub rtol: f64,
-    /// absolute tolerance of the explicit integrators, > 0; default 1e-12
-    pub atol: f64,
-    /// time before t = 0 over which the joints are pre-actuated \[s\], ≥ 0; default none
-    pub pre_actuation: Option<f64>,
-    /// where a pre-actuated horizon solve starts, one of [`Solver::PRE_ACTUATION_STARTS`];
-    /// default none (the solver's default, `"path"`)
-    pub pre_actuation_start: Option<String>,
+    /// The reading of the paper's step 4; default `"rigid-delta"`
+    pub step4: crate::inverse::bisection::Step4,
+}
+
+/// `solver.horizon_*`, `pre_actuation`, `pre_actuation_start`: the whole-horizon inverse
+/// (`crate::inverse::horizon`). Each absent key takes the solver's default.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Horizon {
+    /// λ: weight of the force penalty \[1\], ≥ 0; default `horizon::DEFAULT_LAMBDA`
+    pub lambda: f64,
+    /// Levenberg–Marquardt iteration cap per phase, 1 ≤ cap ≤ 10⁵; default
+    /// `horizon::DEFAULT_MAX_ITERATIONS`
+    pub max_iterations: usize,
+    /// Continuation windows W, 1 ≤ W ≤ 1000; default `horizon::DEFAULT_CONTINUATION`
+    pub continuation: usize,
+    /// Reference of the force penalty; default `Regularization::DEFAULT`
+    pub regularization: crate::inverse::horizon::Regularization,
+    /// Generalized-α substeps per grid step of the solver's own integration, 1 ≤ substeps ≤
+    /// 10⁵; absent: `horizon::default_substeps` of the forward run's choice
+    pub substeps: Option<usize>,
+    /// T_pre: time before t = 0 over which the joints are pre-actuated \[s\], ≥ 0; default 0
+    pub pre_actuation: f64,
+    /// Where a pre-actuated solve starts; default `PreStart::DEFAULT`
+    pub pre_start: crate::inverse::horizon::PreStart,
 }
 
 impl Solver {
-    /// The forward integrators a scene may name in `solver.integrator`.
-    pub const INTEGRATORS: &'static [&'static str] = &["generalized-alpha", "dopri5"];
-    /// The readings of the paper's step 4 a scene may name in `solver.step4`.
-    pub const STEP4_READINGS: &'static [&'static str] = &["rigid-delta", "rigid-ik"];
-    /// The references of the horizon solver's force penalty (`solver.horizon_regularization`).
-    pub const HORIZON_REGULARIZATIONS: &'static [&'static str] = &["rigid", "smooth"];
-    /// The names `solver.pre_actuation_start` may take.
-    pub const PRE_ACTUATION_STARTS: &'static [&'static str] = &["rest", "path"];
     /// Default ε \[m\].
     pub const DEFAULT_EPSILON: f64 = 1e-6;
     /// Default κ.
@@ -295,31 +331,35 @@ impl Solver {
     pub const DEFAULT_MAX_ITERATIONS: usize = 60;
     /// Default ρ∞.
     pub const DEFAULT_RHO_INF: f64 = 0.9;
-    /// Default step-4 reading.
-    pub const DEFAULT_STEP4: &'static str = "rigid-delta";
 
     /// A solver over `duration` \[s\] in `steps` steps with every other setting at its default.
     pub fn new(duration: f64, steps: usize) -> Solver {
+        use crate::inverse::horizon;
         Solver {
             duration,
             steps,
-            epsilon: Solver::DEFAULT_EPSILON,
-            kappa: Solver::DEFAULT_KAPPA,
-            max_iterations: Solver::DEFAULT_MAX_ITERATIONS,
-            integrator: None,
-            substeps: 1,
-            substeps_given: false,
-            rho_inf: Solver::DEFAULT_RHO_INF,
-            step4: Solver::DEFAULT_STEP4.to_string(),
-            horizon_lambda: None,
-            horizon_max_iterations: None,
-            horizon_continuation: None,
-            horizon_regularization: None,
-            horizon_substeps: None,
-            pre_actuation: None,
-            pre_actuation_start: None,
-            rtol: 1e-10,
-            atol: 1e-12,
+            integration: Integration {
+                method: Integrator::GeneralizedAlpha,
+                substeps: None,
+                rho_inf: Solver::DEFAULT_RHO_INF,
+                rtol: 1e-10,
+                atol: 1e-12,
+            },
+            bisection: Bisection {
+                epsilon: Solver::DEFAULT_EPSILON,
+                kappa: Solver::DEFAULT_KAPPA,
+                max_iterations: Solver::DEFAULT_MAX_ITERATIONS,
+                step4: crate::inverse::bisection::Step4::RigidDelta,
+            },
+            horizon: Horizon {
+                lambda: horizon::DEFAULT_LAMBDA,
+                max_iterations: horizon::DEFAULT_MAX_ITERATIONS,
+                continuation: horizon::DEFAULT_CONTINUATION,
+                regularization: horizon::Regularization::DEFAULT,
+                substeps: None,
+                pre_actuation: 0.0,
+                pre_start: horizon::PreStart::DEFAULT,
+            },
         }
     }
 

@@ -6,9 +6,11 @@ use toml::Table;
 
 use super::reader::{Bound, Section, printable};
 use super::{
-    Branch, Configuration, Damping, Initial, Joints, Link1, Link2, Payload, Scene, SceneError,
-    Solver,
+    Branch, Configuration, Damping, Initial, Integrator, Joints, Link1, Link2, Payload, Scene,
+    SceneError, Solver,
 };
+use crate::inverse::bisection::Step4;
+use crate::inverse::horizon::{PreStart, Regularization};
 use crate::trajectory::{Drive, Trajectory};
 
 type Result<T> = std::result::Result<T, SceneError>;
@@ -262,54 +264,77 @@ fn solver(s: &Section) -> Result<Solver> {
         s.real_req("duration", Bound::Positive)?,
         s.count_req("steps", 1, MAX_STEPS)?,
     );
+    let b = &mut solver.bisection;
     if let Some(v) = s.real("epsilon", Bound::Positive)? {
-        solver.epsilon = v;
+        b.epsilon = v;
     }
     if let Some(v) = s.real("kappa", Bound::Positive)? {
-        solver.kappa = v;
+        b.kappa = v;
     }
     if let Some(v) = s.count("max_iterations", 1, MAX_ITERATIONS)? {
-        solver.max_iterations = v;
+        b.max_iterations = v;
     }
-    solver.integrator = s
-        .choice("integrator", "integrator", Solver::INTEGRATORS)?
-        .map(str::to_string);
-    if let Some(v) = s.count("substeps", 1, MAX_ITERATIONS)? {
-        solver.substeps = v;
-        solver.substeps_given = true;
+    if let Some(v) = named(s, "step4", "step-4 reading", Step4::NAMED)? {
+        b.step4 = v;
     }
+    let i = &mut solver.integration;
+    if let Some(v) = named(s, "integrator", "integrator", Integrator::NAMED)? {
+        i.method = v;
+    }
+    i.substeps = s.count("substeps", 1, MAX_ITERATIONS)?;
     if let Some(v) = s.real("rho_inf", Bound::UnitInterval)? {
-        solver.rho_inf = v;
+        i.rho_inf = v;
     }
-    if let Some(v) = s.choice("step4", "step-4 reading", Solver::STEP4_READINGS)? {
-        solver.step4 = v.to_string();
-    }
-    solver.horizon_lambda = s.real("horizon_lambda", Bound::NonNegative)?;
-    solver.horizon_max_iterations = s.count("horizon_max_iterations", 1, MAX_ITERATIONS)?;
-    solver.horizon_continuation = s.count("horizon_continuation", 1, 1000)?;
-    solver.horizon_regularization = s
-        .choice(
-            "horizon_regularization",
-            "horizon regularization",
-            Solver::HORIZON_REGULARIZATIONS,
-        )?
-        .map(str::to_string);
-    solver.horizon_substeps = s.count("horizon_substeps", 1, MAX_ITERATIONS)?;
-    solver.pre_actuation = s.real("pre_actuation", Bound::NonNegative)?;
-    solver.pre_actuation_start = s
-        .choice(
-            "pre_actuation_start",
-            "pre-actuation start",
-            Solver::PRE_ACTUATION_STARTS,
-        )?
-        .map(str::to_string);
     if let Some(v) = s.real("rtol", Bound::Positive)? {
-        solver.rtol = v;
+        i.rtol = v;
     }
     if let Some(v) = s.real("atol", Bound::Positive)? {
-        solver.atol = v;
+        i.atol = v;
+    }
+    let h = &mut solver.horizon;
+    if let Some(v) = s.real("horizon_lambda", Bound::NonNegative)? {
+        h.lambda = v;
+    }
+    if let Some(v) = s.count("horizon_max_iterations", 1, MAX_ITERATIONS)? {
+        h.max_iterations = v;
+    }
+    if let Some(v) = s.count("horizon_continuation", 1, 1000)? {
+        h.continuation = v;
+    }
+    if let Some(v) = named(
+        s,
+        "horizon_regularization",
+        "horizon regularization",
+        Regularization::NAMED,
+    )? {
+        h.regularization = v;
+    }
+    h.substeps = s.count("horizon_substeps", 1, MAX_ITERATIONS)?;
+    if let Some(v) = s.real("pre_actuation", Bound::NonNegative)? {
+        h.pre_actuation = v;
+    }
+    if let Some(v) = named(
+        s,
+        "pre_actuation_start",
+        "pre-actuation start",
+        PreStart::NAMED,
+    )? {
+        h.pre_start = v;
     }
     Ok(solver)
+}
+
+/// The value of a key that names one of `named`'s entries (an unknown name is the
+/// [`Section::choice`] error listing the names), resolved to its enum.
+fn named<T: Copy>(
+    s: &Section,
+    key: &str,
+    what: &str,
+    named: &[(&'static str, T)],
+) -> Result<Option<T>> {
+    let names: Vec<&'static str> = named.iter().map(|(n, _)| *n).collect();
+    Ok(s.choice(key, what, &names)?
+        .and_then(|v| named.iter().find(|(n, _)| *n == v).map(|(_, t)| *t)))
 }
 
 /// `[drive]`: forces `f1`, `f2` or motions `q1`, `q2`, both of a pair, never a mix.

@@ -91,10 +91,7 @@ pub const HORIZON_MAX_ITERATIONS: usize = 5;
 fn horizon_scene(scene: &Scene) -> Scene {
     let mut s = scene.clone();
     if let Some(sv) = s.solver.as_mut() {
-        let cap = sv
-            .horizon_max_iterations
-            .unwrap_or(crate::inverse::horizon::DEFAULT_MAX_ITERATIONS);
-        sv.horizon_max_iterations = Some(cap.min(HORIZON_MAX_ITERATIONS));
+        sv.horizon.max_iterations = sv.horizon.max_iterations.min(HORIZON_MAX_ITERATIONS);
     }
     s
 }
@@ -187,7 +184,7 @@ pub struct Setting {
 /// The setting list of a sweep of `scene` (see the module documentation).
 pub fn default_plan(scene: &Scene) -> Result<Vec<Setting>, SweepError> {
     let sv = run::solver(scene, "a sweep")?;
-    let (m0, n0, e0) = (sv.steps, scene.elements(), sv.epsilon);
+    let (m0, n0, e0) = (sv.steps, scene.elements(), sv.bisection.epsilon);
     let ns: Vec<usize> = if n0 == 0 {
         vec![]
     } else {
@@ -312,39 +309,75 @@ pub struct SweepRow {
     pub ref_t_stop: f64,
 }
 
-impl SweepRow {
-    /// The CSV line (no newline).
-    pub fn to_csv(&self) -> String {
-        let opt = |x: Option<f64>| x.map(|v| format!("{v:e}")).unwrap_or_default();
-        let s = &self.setting;
-        format!(
-            "{},{},{},{},{:.6},{:e},{:e},{},{},{},{},{},{},{},{},{},{},{},{}",
-            s.method.name(),
-            s.steps,
-            opt(s.epsilon),
-            s.elements,
-            self.wall_s,
-            self.max_tip_error,
-            self.rms_tip_error,
-            opt(self.max_delta),
-            self.forward_steps,
-            self.failed_steps,
-            opt(s.rtol),
-            self.substeps,
-            self.t_stop,
-            self.stop,
-            opt(self.path_max_error),
-            opt(self.path_rms_error),
-            s.vary,
-            self.ref_t_stop,
-            self.index
-        )
+/// One sweep row as the CSV writes and reads it: the fields are [`COLUMNS`], in order
+/// (an empty cell is a setting's or a result's absence).
+#[allow(missing_docs)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SweepRecord {
+    pub method: String,
+    pub steps: usize,
+    pub epsilon: Option<f64>,
+    pub elements: usize,
+    pub wall_s: f64,
+    pub max_tip_error: f64,
+    pub rms_tip_error: f64,
+    pub max_delta: Option<f64>,
+    pub forward_steps: usize,
+    pub failed_steps: usize,
+    pub rtol: Option<f64>,
+    pub substeps: usize,
+    pub t_stop: f64,
+    pub stop: String,
+    pub path_max_error: Option<f64>,
+    pub path_rms_error: Option<f64>,
+    pub vary: String,
+    pub ref_t_stop: f64,
+    pub setting: usize,
+}
+
+impl From<&SweepRow> for SweepRecord {
+    fn from(r: &SweepRow) -> SweepRecord {
+        let s = &r.setting;
+        SweepRecord {
+            method: s.method.name().to_string(),
+            steps: s.steps,
+            epsilon: s.epsilon,
+            elements: s.elements,
+            wall_s: r.wall_s,
+            max_tip_error: r.max_tip_error,
+            rms_tip_error: r.rms_tip_error,
+            max_delta: r.max_delta,
+            forward_steps: r.forward_steps,
+            failed_steps: r.failed_steps,
+            rtol: s.rtol,
+            substeps: r.substeps,
+            t_stop: r.t_stop,
+            stop: r.stop.clone(),
+            path_max_error: r.path_max_error,
+            path_rms_error: r.path_rms_error,
+            vary: s.vary.to_string(),
+            ref_t_stop: r.ref_t_stop,
+            setting: r.index,
+        }
     }
 }
 
-/// The header line of a sweep CSV.
-pub fn header() -> String {
-    COLUMNS.join(",")
+impl SweepRow {
+    /// One line for a progress report: method, grid, elements, wall time, where it stopped.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} m = {} n = {}: {:.3} s{}",
+            self.setting.method.name(),
+            self.setting.steps,
+            self.setting.elements,
+            self.wall_s,
+            if self.stop.is_empty() {
+                String::new()
+            } else {
+                format!(", stopped at t = {:.6} s ({})", self.t_stop, self.stop)
+            }
+        )
+    }
 }
 
 /// A tip history: (t \[s\], χ \[m\]) on a grid.
@@ -441,7 +474,7 @@ fn replay(
         steps: rows.len() - 1,
         substeps,
     };
-    let rho = run::solver(scene, "a replay")?.rho_inf;
+    let rho = run::solver(scene, "a replay")?.integration.rho_inf;
     let mut stepper = Method::GeneralizedAlpha { rho_inf: rho }.stepper();
     let o = Simulation::new(model, &drive).run(stepper.as_mut(), grid, st.q, st.qd, &mut |_| {});
     Ok(o.rows.iter().map(|r| (r.t, r.tip)).collect())
@@ -455,7 +488,9 @@ fn run_setting(scene: &Scene, s: &Setting, replay_path: bool) -> Result<RunResul
     let model = model_of(&scene)?;
     match s.method {
         SweepMethod::Inverse(solver) => {
-            let eps = s.epsilon.unwrap_or(run::solver(&scene, "a sweep")?.epsilon);
+            let eps = s
+                .epsilon
+                .unwrap_or(run::solver(&scene, "a sweep")?.bisection.epsilon);
             let substeps = match solver {
                 InverseSolver::Bisection => {
                     run::bisection_settings(&scene, &model, s.steps, eps)?.substeps
@@ -489,7 +524,7 @@ fn run_setting(scene: &Scene, s: &Setting, replay_path: bool) -> Result<RunResul
             let sv = run::solver(&scene, "a sweep")?;
             let method = match s.method {
                 SweepMethod::Dopri5 => {
-                    let r = s.rtol.unwrap_or(sv.rtol);
+                    let r = s.rtol.unwrap_or(sv.integration.rtol);
                     Method::Explicit {
                         pair: Pair::Dopri5,
                         rtol: r,
@@ -497,7 +532,7 @@ fn run_setting(scene: &Scene, s: &Setting, replay_path: bool) -> Result<RunResul
                     }
                 }
                 _ => Method::GeneralizedAlpha {
-                    rho_inf: sv.rho_inf,
+                    rho_inf: sv.integration.rho_inf,
                 },
             };
             let drive = run::forward_drive(&scene, &model)?;
@@ -536,7 +571,7 @@ fn reference_of(scene: &Scene, s: &Setting) -> Result<Setting, SweepError> {
         SweepMethod::Inverse(InverseSolver::Bisection) => Setting {
             method: s.method,
             steps: 4 * sv.steps,
-            epsilon: Some(sv.epsilon / 10.0),
+            epsilon: Some(sv.bisection.epsilon / 10.0),
             elements: s.elements,
             rtol: None,
             vary: "reference",
@@ -603,71 +638,69 @@ pub fn sweep(
 }
 
 /// The CSV text of `rows` (header included).
-pub fn to_csv(rows: &[SweepRow]) -> String {
-    let mut s = header();
-    s.push('\n');
-    for r in rows {
-        s.push_str(&r.to_csv());
-        s.push('\n');
-    }
-    s
+pub fn to_csv(rows: &[SweepRecord]) -> Result<Vec<u8>, SweepError> {
+    crate::output::rows::to_csv(rows).map_err(|e| SweepError::Merge {
+        file: "sweep".into(),
+        message: e.to_string(),
+    })
+}
+
+/// The records of `rows`, for [`to_csv`] and the plot.
+pub fn records(rows: &[SweepRow]) -> Vec<SweepRecord> {
+    rows.iter().map(SweepRecord::from).collect()
 }
 
 /// Joins sweep CSVs (`(file name, text)`): every header must equal the first's, and the rows
 /// are sorted by their `setting` index; a setting that appears twice is an error naming the
 /// file.
-pub fn merge(inputs: &[(String, String)]) -> Result<String, SweepError> {
+pub fn merge(inputs: &[(String, String)]) -> Result<Vec<SweepRecord>, SweepError> {
     let Some((first_name, first)) = inputs.first() else {
         return Err(SweepError::Merge {
             file: "<none>".into(),
             message: "no input files".into(),
         });
     };
-    let head = first.lines().next().unwrap_or("").trim().to_string();
-    let col = head
-        .split(',')
-        .position(|c| c == "setting")
-        .ok_or_else(|| SweepError::Merge {
+    let header = |name: &str, text: &str| -> Result<csv::StringRecord, SweepError> {
+        csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes())
+            .headers()
+            .cloned()
+            .map_err(|e| SweepError::Merge {
+                file: name.to_string(),
+                message: e.to_string(),
+            })
+    };
+    let head = header(first_name, first)?;
+    if !head.iter().any(|c| c == "setting") {
+        return Err(SweepError::Merge {
             file: first_name.clone(),
             message: "header has no column `setting` (not a flexlink sweep CSV)".into(),
-        })?;
-    let mut rows: Vec<(usize, String, String)> = vec![];
+        });
+    }
+    let mut rows: Vec<(SweepRecord, &str)> = vec![];
     for (name, text) in inputs {
-        let mut lines = text.lines();
-        let h = lines.next().unwrap_or("").trim();
-        if h != head {
+        if header(name, text)? != head {
             return Err(SweepError::Merge {
                 file: name.clone(),
                 message: format!("header differs from that of {first_name}"),
             });
         }
-        for (i, line) in lines.enumerate() {
-            if line.trim().is_empty() {
-                continue;
-            }
-            let idx = line
-                .split(',')
-                .nth(col)
-                .and_then(|c| c.trim().parse::<usize>().ok())
-                .ok_or_else(|| SweepError::Merge {
-                    file: name.clone(),
-                    message: format!("line {}: no setting index", i + 2),
-                })?;
-            if let Some(prev) = rows.iter().find(|r| r.0 == idx) {
+        let records: Vec<SweepRecord> =
+            crate::output::rows::read_csv(text, name).map_err(|e| SweepError::Merge {
+                file: name.clone(),
+                message: e.to_string(),
+            })?;
+        for r in records {
+            if let Some((_, prev)) = rows.iter().find(|(p, _)| p.setting == r.setting) {
                 return Err(SweepError::Merge {
                     file: name.clone(),
-                    message: format!("line {}: setting {idx} also in {}", i + 2, prev.1),
+                    message: format!("setting {} also in {prev}", r.setting),
                 });
             }
-            rows.push((idx, name.clone(), line.trim().to_string()));
+            rows.push((r, name));
         }
     }
-    rows.sort_by_key(|r| r.0);
-    let mut s = head;
-    s.push('\n');
-    for r in rows {
-        s.push_str(&r.2);
-        s.push('\n');
-    }
-    Ok(s)
+    rows.sort_by_key(|(r, _)| r.setting);
+    Ok(rows.into_iter().map(|(r, _)| r).collect())
 }

@@ -24,37 +24,20 @@ pub struct Point {
     pub error: f64,
 }
 
-/// The points of a sweep CSV text (header by name, so extra columns do not matter).
-pub fn points(csv: &str) -> Vec<Point> {
-    let mut lines = csv.lines();
-    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |n: &str| head.iter().position(|h| *h == n);
-    let (Some(cm), Some(cv), Some(cw), Some(ce)) = (
-        col("method"),
-        col("vary"),
-        col("wall_s"),
-        col("max_tip_error"),
-    ) else {
-        return vec![];
-    };
-    let (cp, cd) = (col("path_max_error"), col("max_delta"));
-    lines
-        .filter_map(|l| {
-            let c: Vec<&str> = l.split(',').collect();
-            let wall = c.get(cw)?.parse::<f64>().ok()?;
+/// The points of a sweep's records: wall time against the inverse rows' error along the path
+/// (where replayed), else the error against the reference; only positive, finite pairs.
+pub fn points(rows: &[super::SweepRecord]) -> Vec<Point> {
+    rows.iter()
+        .filter_map(|r| {
             // An inverse row is one with a max_delta.
-            let inverse = cd.and_then(|k| c.get(k)).is_some_and(|x| !x.is_empty());
-            let path = cp
-                .and_then(|k| c.get(k))
-                .and_then(|x| x.parse::<f64>().ok());
-            let error = match (inverse, path) {
-                (true, Some(p)) => p,
-                _ => c.get(ce)?.parse::<f64>().ok()?,
+            let error = match (r.max_delta, r.path_max_error) {
+                (Some(_), Some(p)) => p,
+                _ => r.max_tip_error,
             };
-            let (method, vary) = (c.get(cm)?.to_string(), c.get(cv)?.to_string());
-            (wall > 0.0 && error > 0.0 && wall.is_finite() && error.is_finite()).then_some(Point {
-                method,
-                vary,
+            let wall = r.wall_s;
+            (wall > 0.0 && error > 0.0 && wall.is_finite() && error.is_finite()).then(|| Point {
+                method: r.method.clone(),
+                vary: r.vary.clone(),
                 wall,
                 error,
             })
@@ -92,49 +75,52 @@ pub fn write(pts: &[Point], title: &str, file: &Path) -> Result<(), PlotError> {
         RGBColor(214, 39, 40),
         RGBColor(148, 103, 189),
     ];
-    let root = SVGBackend::new(file, (900, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(75)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("wall time of the run (s)")
-        .y_desc("max tip error (m): forward vs reference, inverse vs path")
-        .y_label_formatter(&|y| format!("{y:.0e}"))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    for (i, m) in methods.iter().enumerate() {
-        let c = colors[i % colors.len()];
-        let mut line: Vec<(f64, f64)> = pts
-            .iter()
-            .filter(|p| p.method == *m && (p.vary == "steps" || p.vary == "rtol"))
-            .map(|p| (p.wall, p.error))
-            .collect();
-        line.sort_by(|a, b| a.0.total_cmp(&b.0));
-        chart
-            .draw_series(LineSeries::new(line, c.stroke_width(2)))
-            .map_err(|e| err(e.to_string()))?
-            .label(*m)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
-        chart
-            .draw_series(
-                pts.iter()
-                    .filter(|p| p.method == *m)
-                    .map(|p| Circle::new((p.wall, p.error), 4, c.filled())),
-            )
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(75)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
             .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time of the run (s)")
+            .y_desc("max tip error (m): forward vs reference, inverse vs path")
+            .y_label_formatter(&|y| format!("{y:.0e}"))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        for (i, m) in methods.iter().enumerate() {
+            let c = colors[i % colors.len()];
+            let mut line: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| p.method == *m && (p.vary == "steps" || p.vary == "rtol"))
+                .map(|p| (p.wall, p.error))
+                .collect();
+            line.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(LineSeries::new(line, c.stroke_width(2)))
+                .map_err(|e| err(e.to_string()))?
+                .label(*m)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+            chart
+                .draw_series(
+                    pts.iter()
+                        .filter(|p| p.method == *m)
+                        .map(|p| Circle::new((p.wall, p.error), 4, c.filled())),
+                )
+                .map_err(|e| err(e.to_string()))?;
+        }
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.8))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        root.present().map_err(|e| err(e.to_string()))?;
     }
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    root.present().map_err(|e| err(e.to_string()))?;
-    Ok(())
+    crate::output::file::write_atomic(file, svg.as_bytes()).map_err(|e| err(e.to_string()))
 }

@@ -241,27 +241,33 @@ pub fn col(header: &[String], name: &str) -> usize {
         .unwrap_or_else(|| panic!("column {name}"))
 }
 
-/// A figure `key VALUE` of the inverse summary line.
+/// The inverse summary printed by `--json` (the last line of `stdout` that is a JSON object).
 #[allow(dead_code)]
-pub fn summary_figure(stdout: &str, key: &str) -> f64 {
-    let at = stdout
-        .find(key)
-        .unwrap_or_else(|| panic!("{key} missing: {stdout}"));
-    stdout[at + key.len()..]
-        .split_whitespace()
-        .next()
-        .unwrap()
-        .trim_end_matches([',', ')'])
-        .parse()
-        .unwrap_or_else(|e| panic!("{key}: {e}: {stdout}"))
+pub fn summary_json(stdout: &str) -> serde_json::Value {
+    let line = stdout
+        .lines()
+        .rev()
+        .find(|l| l.starts_with('{'))
+        .unwrap_or_else(|| panic!("no JSON summary: {stdout}"));
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"))
 }
 
-/// The inverse summary's force maxima (`max |fk| VALUE UNIT (rigid VALUE)` and
-/// `max |fk - fk_rigid| VALUE UNIT`) are those of the written rows, to the last digit printed
-/// (the summary prints them in full).
+/// The number at the JSON pointer `key` (e.g. `/max_tip_error`, `/horizon/cost/1`) of a
+/// summary.
 #[allow(dead_code)]
-pub fn assert_force_maxima(stdout: &str, header: &[String], rows: &[Vec<f64>]) {
-    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+pub fn summary_figure(summary: &serde_json::Value, key: &str) -> f64 {
+    summary
+        .pointer(key)
+        .and_then(serde_json::Value::as_f64)
+        .unwrap_or_else(|| panic!("{key} missing or not a number: {summary}"))
+}
+
+/// The inverse summary's force maxima (`max_force`, `max_force_rigid`,
+/// `max_force_difference`) are those of the written rows: computed by the same maxima of the
+/// same f64 values, they agree to the last bit up to the CSV's round trip (exact: the CSV
+/// writes the shortest text that reads back to the same f64).
+#[allow(dead_code)]
+pub fn assert_force_maxima(summary: &serde_json::Value, header: &[String], rows: &[Vec<f64>]) {
     for k in 1..=2 {
         let (f, fr) = (
             col(header, &format!("f{k}")),
@@ -271,19 +277,9 @@ pub fn assert_force_maxima(stdout: &str, header: &[String], rows: &[Vec<f64>]) {
         let held = max(&|r| r[f].abs());
         let rigid = max(&|r| r[fr].abs());
         let diff = max(&|r| (r[f] - r[fr]).abs());
-        let key = format!("max |f{k}| ");
-        let s_held = summary_figure(stdout, &key);
-        let after = &stdout[stdout.find(&key).unwrap()..];
-        let s_rigid = summary_figure(after, "(rigid ");
-        let s_diff = summary_figure(stdout, &format!("max |f{k} - f{k}_rigid| "));
-        assert!(close(s_held, held), "max |f{k}| {s_held} vs rows {held}");
-        assert!(
-            close(s_rigid, rigid),
-            "rigid max |f{k}| {s_rigid} vs rows {rigid}"
-        );
-        assert!(
-            close(s_diff, diff),
-            "max |f{k} - f{k}_rigid| {s_diff} vs rows {diff}"
-        );
+        let s = |key: &str| summary_figure(summary, &format!("/{key}/{}", k - 1));
+        assert_eq!(s("max_force"), held, "max |f{k}|");
+        assert_eq!(s("max_force_rigid"), rigid, "rigid max |f{k}|");
+        assert_eq!(s("max_force_difference"), diff, "max |f{k} - f{k}_rigid|");
     }
 }

@@ -191,8 +191,9 @@ pub const MU_MAX: f64 = 1e8;
 /// paper's algorithm ([`super::replay`]).
 pub use super::replay::{REFINE, SELF_CHECK_WARNING};
 
-/// The reference of the force penalty.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The reference of the force penalty (`solver.horizon_regularization`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Regularization {
     /// |F_j − F^r(t_j)|².
     Rigid,
@@ -207,20 +208,16 @@ impl Regularization {
     /// (measured with the open-loop trials of earlier revisions: on C_PR the rigid reference's
     /// solution replays 23 mm off at doubled substeps, the smooth one's 0.56 mm).
     pub const DEFAULT: Regularization = Regularization::Smooth;
-    /// The names a scene may give `solver.horizon_regularization`.
-    pub const NAMES: &'static [&'static str] = &["rigid", "smooth"];
-    /// From the scene's `solver.horizon_regularization`.
-    pub fn from_name(name: &str) -> Option<Regularization> {
-        match name {
-            "rigid" => Some(Regularization::Rigid),
-            "smooth" => Some(Regularization::Smooth),
-            _ => None,
-        }
-    }
+    /// Every reference with its name in `solver.horizon_regularization`.
+    pub const NAMED: &'static [(&'static str, Regularization)] = &[
+        ("rigid", Regularization::Rigid),
+        ("smooth", Regularization::Smooth),
+    ];
 }
 
-/// Where a pre-actuated solve starts at t = −n_pre·Δt.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Where a pre-actuated solve starts at t = −n_pre·Δt (`solver.pre_actuation_start`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum PreStart {
     /// At rest at the start pose (rigid IK of χ(0), q̇ = 0), held by the rigid static force.
     Rest,
@@ -235,14 +232,9 @@ impl PreStart {
     /// the open-loop trials of earlier revisions) the arm swings wildly before t = 0
     /// (T_pre = 1 s at K = 10: 160 mm, |w_tip| 4.8 m; README).
     pub const DEFAULT: PreStart = PreStart::Path;
-    /// From the scene's `solver.pre_actuation_start`.
-    pub fn from_name(name: &str) -> Option<PreStart> {
-        match name {
-            "rest" => Some(PreStart::Rest),
-            "path" => Some(PreStart::Path),
-            _ => None,
-        }
-    }
+    /// Every start with its name in `solver.pre_actuation_start`.
+    pub const NAMED: &'static [(&'static str, PreStart)] =
+        &[("rest", PreStart::Rest), ("path", PreStart::Path)];
 }
 
 /// Settings of the solver.

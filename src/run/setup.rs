@@ -1,96 +1,16 @@
-//! Whole runs set up from a scene, as the commands run them: the inverse solvers, forward runs
-//! under the scene's drive or under the rigid feed-forward, with their wall time. Shared by
-//! [`crate::sweep`], [`crate::suite`] and the golden tests.
+//! A run's settings derived from the resolved scene: the substeps, the inverse solvers'
+//! settings, a forward run's drive and start; and the timed runs that [`crate::sweep`],
+//! [`crate::suite`] and the golden tests make.
 
+use super::{InverseSolver, RunError};
 use crate::integrate::{Method, auto_substeps};
 use crate::inverse::{InverseOutcome, bisection, horizon};
 use crate::model::Model;
-use crate::rigid::{IkError, inverse_kinematics, joint_state, rigid_trajectory};
-use crate::scene::{Scene, Solver};
+use crate::rigid::{joint_state, rigid_trajectory};
+use crate::scene::{Integrator, Scene, Solver};
 use crate::simulate::{Grid, JointDrive, Outcome, Simulation, forces::ForceInput};
 use crate::trajectory::{Drive, Trajectory};
 use std::time::Instant;
-
-/// Why a run could not be set up, naming the scene file.
-#[derive(Debug, thiserror::Error, Clone, PartialEq)]
-#[non_exhaustive]
-pub enum RunError {
-    /// The scene lacks a section the run needs.
-    #[error("{file}: {what} needs a [{section}] section")]
-    MissingSection {
-        /// The scene file.
-        file: String,
-        /// The run that needs it.
-        what: &'static str,
-        /// The section.
-        section: &'static str,
-    },
-    /// The rigid IK of the trajectory failed (a point outside the workspace, a singular pose).
-    #[error("{file}: {source}")]
-    Ik {
-        /// The scene file.
-        file: String,
-        /// The IK error (names the time and the point).
-        source: IkError,
-    },
-    /// `--solver horizon` with an integrator other than generalized-α.
-    #[error(
-        "{file}: key `solver.integrator`: `--solver horizon` linearizes the generalized-alpha step; `{name}` is not supported"
-    )]
-    HorizonIntegrator {
-        /// The scene file.
-        file: String,
-        /// The integrator named.
-        name: String,
-    },
-    /// `solver.horizon_regularization` names no known reference.
-    #[error("{file}: key `solver.horizon_regularization`: unknown reference `{name}`")]
-    HorizonRegularization {
-        /// The scene file.
-        file: String,
-        /// The name given.
-        name: String,
-    },
-    /// `solver.pre_actuation_start` names no known start.
-    #[error("{file}: key `solver.pre_actuation_start`: unknown start `{name}`")]
-    HorizonPreStart {
-        /// The scene file.
-        file: String,
-        /// The name given.
-        name: String,
-    },
-    /// `solver.step4` names no known reading.
-    #[error("{file}: key `solver.step4`: unknown reading `{name}`")]
-    Step4 {
-        /// The scene file.
-        file: String,
-        /// The name given.
-        name: String,
-    },
-}
-
-/// The inverse solvers a run can use: one entry per solver, so a further solver is one more
-/// variant here and one more arm in [`inverse`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum InverseSolver {
-    /// The paper's step-by-step bisection algorithm ([`bisection`]).
-    Bisection,
-    /// The whole-horizon least-squares inverse ([`horizon`]); `epsilon` does not apply.
-    Horizon,
-}
-
-impl InverseSolver {
-    /// Every inverse solver, in report order.
-    pub const ALL: &'static [InverseSolver] = &[InverseSolver::Bisection, InverseSolver::Horizon];
-
-    /// Its name on the command line and in CSV files.
-    pub fn name(self) -> &'static str {
-        match self {
-            InverseSolver::Bisection => "bisection",
-            InverseSolver::Horizon => "horizon",
-        }
-    }
-}
 
 /// The scene's `[solver]` section, or an error naming the file.
 pub fn solver<'a>(scene: &'a Scene, what: &'static str) -> Result<&'a Solver, RunError> {
@@ -116,35 +36,35 @@ pub fn trajectory<'a>(scene: &'a Scene, what: &'static str) -> Result<&'a Trajec
         })
 }
 
-/// The rigid IK of the trajectory's start (zeros without a trajectory or outside the
-/// workspace): where the automatic substep rule evaluates ω_max.
-pub fn trajectory_start(scene: &Scene, model: &Model) -> [f64; 2] {
-    scene
-        .trajectory
-        .as_ref()
-        .and_then(|t| {
-            inverse_kinematics(
-                &model.geometry,
-                scene.joints.branch,
-                0.0,
-                t.derivatives(0.0).0,
-            )
-            .ok()
-        })
-        .unwrap_or([0.0; 2])
+/// Where the automatic substep rule evaluates ω_max: the rigid IK of the trajectory's start
+/// (where an inverse solve starts, so that `simulate` replays an inverse output with the
+/// substeps it ran with), else q = 0 — also for a scene with `[initial]`, whose golden
+/// results were computed so.
+pub fn substep_pose(scene: &Scene, model: &Model) -> [f64; 2] {
+    let ik = scene.trajectory.as_ref().and_then(|t| {
+        crate::rigid::inverse_kinematics(
+            &model.geometry,
+            scene.joints.branch,
+            0.0,
+            t.derivatives(0.0).0,
+        )
+        .ok()
+    });
+    ik.unwrap_or([0.0; 2])
 }
 
 /// Substeps per grid step of `steps` steps: the scene's `solver.substeps` if given, else the
-/// automatic rule ([`auto_substeps`]) for generalized-α and 1 for the explicit method.
-pub fn substeps(scene: &Scene, model: &Model, sv: &Solver, method: Method, steps: usize) -> usize {
-    match (sv.substeps_given, method) {
-        (true, _) => sv.substeps,
-        (false, Method::GeneralizedAlpha { .. }) => auto_substeps(
+/// automatic rule ([`auto_substeps`] at [`substep_pose`]) for generalized-α and 1 for the
+/// explicit method (its own step control runs inside each step).
+pub fn substeps(scene: &Scene, model: &Model, sv: &Solver, steps: usize) -> usize {
+    match (sv.integration.substeps, sv.integration.method) {
+        (Some(k), _) => k,
+        (None, Integrator::GeneralizedAlpha) => auto_substeps(
             model,
-            trajectory_start(scene, model),
+            substep_pose(scene, model),
             sv.duration / steps as f64,
         ),
-        (false, _) => 1,
+        (None, Integrator::Dopri5) => 1,
     }
 }
 
@@ -156,19 +76,15 @@ pub fn bisection_settings(
     epsilon: f64,
 ) -> Result<bisection::Settings, RunError> {
     let sv = solver(scene, "an inverse run")?;
-    let step4 = bisection::Step4::from_name(&sv.step4).ok_or_else(|| RunError::Step4 {
-        file: scene.source.clone(),
-        name: sv.step4.clone(),
-    })?;
     Ok(bisection::Settings {
         duration: sv.duration,
         steps,
         epsilon,
-        kappa: sv.kappa,
-        max_iterations: sv.max_iterations,
-        step4,
+        kappa: sv.bisection.kappa,
+        max_iterations: sv.bisection.max_iterations,
+        step4: sv.bisection.step4,
         branch: scene.joints.branch,
-        substeps: substeps(scene, model, sv, Method::from_solver(sv), steps),
+        substeps: substeps(scene, model, sv, steps),
     })
 }
 
@@ -184,51 +100,29 @@ pub fn horizon_settings(
     steps: usize,
 ) -> Result<horizon::Settings, RunError> {
     let sv = solver(scene, "an inverse run")?;
-    if let Some(name) = sv.integrator.as_deref() {
-        if name != "generalized-alpha" {
-            return Err(RunError::HorizonIntegrator {
-                file: scene.source.clone(),
-                name: name.to_string(),
-            });
-        }
+    if sv.integration.method != Integrator::GeneralizedAlpha {
+        return Err(RunError::HorizonIntegrator {
+            file: scene.source.clone(),
+            name: sv.integration.method.name(),
+        });
     }
-    let regularization = match sv.horizon_regularization.as_deref() {
-        Some(name) => horizon::Regularization::from_name(name).ok_or_else(|| {
-            RunError::HorizonRegularization {
-                file: scene.source.clone(),
-                name: name.to_string(),
-            }
-        })?,
-        None => horizon::Regularization::DEFAULT,
-    };
+    let h = &sv.horizon;
     let steps = steps.max(1);
-    let automatic = substeps(scene, model, sv, Method::from_solver(sv), steps);
+    let automatic = substeps(scene, model, sv, steps);
     Ok(horizon::Settings {
         duration: sv.duration,
         steps,
         branch: scene.joints.branch,
-        substeps: sv
-            .horizon_substeps
+        substeps: h
+            .substeps
             .unwrap_or_else(|| horizon::default_substeps(automatic, sv.duration / steps as f64)),
-        rho_inf: sv.rho_inf,
-        lambda: sv.horizon_lambda.unwrap_or(horizon::DEFAULT_LAMBDA),
-        regularization,
-        pre_actuation: sv.pre_actuation.unwrap_or(0.0),
-        pre_start: match sv.pre_actuation_start.as_deref() {
-            Some(name) => {
-                horizon::PreStart::from_name(name).ok_or_else(|| RunError::HorizonPreStart {
-                    file: scene.source.clone(),
-                    name: name.to_string(),
-                })?
-            }
-            None => horizon::PreStart::DEFAULT,
-        },
-        max_iterations: sv
-            .horizon_max_iterations
-            .unwrap_or(horizon::DEFAULT_MAX_ITERATIONS),
-        continuation: sv
-            .horizon_continuation
-            .unwrap_or(horizon::DEFAULT_CONTINUATION),
+        rho_inf: sv.integration.rho_inf,
+        lambda: h.lambda,
+        regularization: h.regularization,
+        pre_actuation: h.pre_actuation,
+        pre_start: h.pre_start,
+        max_iterations: h.max_iterations,
+        continuation: h.continuation,
     })
 }
 
@@ -247,7 +141,13 @@ pub fn inverse(
         InverseSolver::Bisection => {
             let settings = bisection_settings(scene, model, steps, epsilon)?;
             let start = Instant::now();
-            let o = bisection::solve(model, traj, settings, Method::from_solver(sv), &mut |_| {});
+            let o = bisection::solve(
+                model,
+                traj,
+                settings,
+                Method::from_settings(&sv.integration),
+                &mut |_| {},
+            );
             Ok((o, start.elapsed().as_secs_f64()))
         }
         InverseSolver::Horizon => {

@@ -1,0 +1,191 @@
+//! The summary of an inverse run (SPEC §4 "Summaries"): a struct, printed for people by its
+//! `Display` (one item a line, 4 significant digits, units) and as one JSON object by serde
+//! (`flexlink inverse --json`), whether the run completed or stopped.
+
+use serde::Serialize;
+use std::fmt;
+
+/// The summary of an inverse run. The keys SPEC §4 names come first; all lengths in m, times
+/// in s, forces in N (P joint) or N·m (R joint) as `force_units` says.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct InverseSummary {
+    /// The solver's name (`horizon`, `bisection`).
+    pub solver: &'static str,
+    /// Grid steps written (rows after row 0).
+    pub steps_written: usize,
+    /// Grid steps of the run, m.
+    pub steps_total: usize,
+    /// max_i |χ(t_i) − χ^C(t_i)| over the written rows \[m\].
+    pub max_tip_error: f64,
+    /// RMS of the tip error over the written rows \[m\].
+    pub rms_tip_error: f64,
+    /// Steps whose accepted state misses δ < ε (the paper's algorithm; 0 for the horizon
+    /// solver, which has no ε).
+    pub failed_steps: usize,
+    /// Forward integrations of one grid step (or of the whole horizon: a run counts its steps).
+    pub forward_integrations: usize,
+    /// Wall time of the solve and its self-check \[s\].
+    pub wall_s: f64,
+    /// The fixed substeps per grid step the forces were computed with: the value
+    /// `flexlink simulate --substeps` needs to replay them as they ran.
+    pub substeps: usize,
+    /// The refined replay's tip difference \[m\]: the written forces integrated with twice the
+    /// substeps against the rows (`crate::inverse::replay`); `null` where that replay failed.
+    pub self_check: Option<f64>,
+    /// Why the run stopped early, or why its answer is refused (one line); absent when it
+    /// completed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<String>,
+    /// T_pre: the pre-actuation before t = 0 \[s\] (0 without).
+    pub pre_actuation: f64,
+    /// max δ (eq. 21) over the rows \[m\].
+    pub max_delta: f64,
+    /// "N" or "N·m" for joint 1 and joint 2.
+    pub force_units: [&'static str; 2],
+    /// Per joint, max_i |f_k(t_i)| of the held forces.
+    pub max_force: [f64; 2],
+    /// Per joint, max_i |f^r_k(t_i)| of the rigid inverse dynamics.
+    pub max_force_rigid: [f64; 2],
+    /// Per joint, max_i |f_k − f^r_k|.
+    pub max_force_difference: [f64; 2],
+    /// The largest angular rate of link 2 over the run \[rad/s\] and when \[s\].
+    pub max_link2_rate: [f64; 2],
+    /// The whole-horizon solver's own figures (`--solver horizon`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub horizon: Option<HorizonSummary>,
+}
+
+/// What the whole-horizon solver adds to the summary.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HorizonSummary {
+    /// Why the iteration stopped (`converged`, `iteration cap`, …).
+    pub stop: &'static str,
+    /// Levenberg–Marquardt iterations in all, both phases.
+    pub iterations: usize,
+    /// Of those, the coarse phase's.
+    pub coarse_iterations: usize,
+    /// The coarse phase's substeps per grid step.
+    pub coarse_substeps: usize,
+    /// Forward runs of the whole horizon (the last is the self-check).
+    pub runs: usize,
+    /// The final phase's cost at its start and at its end \[m²\].
+    pub cost: [f64; 2],
+    /// max tip error over t ≥ 0.5 s \[m\].
+    pub max_tip_error_after_half_second: f64,
+    /// max |w_tip| over the rows \[m\].
+    pub max_w_tip: f64,
+    /// With a coarse phase: its final cost at its own substeps and the cost of the same forces
+    /// at the solver's \[m²\].
+    pub coarse_transfer: Option<[f64; 2]>,
+    /// Pre-actuation steps written by `--pre` (t ≤ 0).
+    pub pre_steps: usize,
+    /// Per joint, the largest pre-actuation force \[N or N·m\].
+    pub pre_max_force: [f64; 2],
+}
+
+/// `x` with 4 significant digits (`1.234e-3`), `failed` for NaN.
+pub fn sig4(x: f64) -> String {
+    if x.is_nan() {
+        "failed".into()
+    } else if x == 0.0 {
+        "0".into()
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+impl fmt::Display for InverseSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let u = self.force_units;
+        writeln!(f, "solver: {}", self.solver)?;
+        writeln!(
+            f,
+            "steps written: {} of {}",
+            self.steps_written, self.steps_total
+        )?;
+        if let Some(why) = &self.stopped {
+            writeln!(f, "stopped: {why}")?;
+        }
+        writeln!(f, "max tip error: {} m", sig4(self.max_tip_error))?;
+        writeln!(f, "rms tip error: {} m", sig4(self.rms_tip_error))?;
+        writeln!(f, "max delta: {} m", sig4(self.max_delta))?;
+        writeln!(f, "failed steps: {}", self.failed_steps)?;
+        writeln!(f, "forward integrations: {}", self.forward_integrations)?;
+        writeln!(f, "substeps: {} per grid step", self.substeps)?;
+        writeln!(
+            f,
+            "self-check (replay at twice the substeps): {} m",
+            sig4(self.self_check.unwrap_or(f64::NAN))
+        )?;
+        if self.pre_actuation > 0.0 {
+            writeln!(f, "pre-actuation: {} s", sig4(self.pre_actuation))?;
+        }
+        for k in 0..2 {
+            writeln!(
+                f,
+                "max |f{j}|: {} {} (rigid {})",
+                sig4(self.max_force[k]),
+                u[k],
+                sig4(self.max_force_rigid[k]),
+                j = k + 1
+            )?;
+        }
+        for k in 0..2 {
+            writeln!(
+                f,
+                "max |f{j} - f{j}_rigid|: {} {}",
+                sig4(self.max_force_difference[k]),
+                u[k],
+                j = k + 1
+            )?;
+        }
+        writeln!(
+            f,
+            "max link 2 rate: {} rad/s at t = {} s",
+            sig4(self.max_link2_rate[0]),
+            sig4(self.max_link2_rate[1])
+        )?;
+        if let Some(h) = &self.horizon {
+            writeln!(f, "horizon stop: {}", h.stop)?;
+            writeln!(
+                f,
+                "horizon iterations: {} ({} in the coarse phase at {} substeps), {} runs",
+                h.iterations, h.coarse_iterations, h.coarse_substeps, h.runs
+            )?;
+            writeln!(
+                f,
+                "horizon cost: {} -> {} m^2",
+                sig4(h.cost[0]),
+                sig4(h.cost[1])
+            )?;
+            if let Some([c, at]) = h.coarse_transfer {
+                writeln!(
+                    f,
+                    "coarse phase cost: {} m^2 at {} substeps, {} m^2 at {}",
+                    sig4(c),
+                    h.coarse_substeps,
+                    sig4(at),
+                    self.substeps
+                )?;
+            }
+            writeln!(
+                f,
+                "max tip error after 0.5 s: {} m",
+                sig4(h.max_tip_error_after_half_second)
+            )?;
+            writeln!(f, "max |w_tip|: {} m", sig4(h.max_w_tip))?;
+            if h.pre_steps > 0 {
+                writeln!(
+                    f,
+                    "pre-actuation forces: {} steps, max |f1| {} {}, max |f2| {} {}",
+                    h.pre_steps,
+                    sig4(h.pre_max_force[0]),
+                    u[0],
+                    sig4(h.pre_max_force[1]),
+                    u[1]
+                )?;
+            }
+        }
+        write!(f, "wall time: {} s", sig4(self.wall_s))
+    }
+}

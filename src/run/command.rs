@@ -1,0 +1,348 @@
+//! What each command computes, from the resolved scene to the rows, the summary and the
+//! warnings it prints (SPEC §4). No I/O: the binary writes what these return.
+//!
+//! Decisions where SPEC is silent (docs/decisions.md):
+//! - `simulate` without `[drive]` and without `--forces` applies the rigid feed-forward of the
+//!   scene's trajectory ([`setup::forward_drive`]), the paper's step 1 in open loop;
+//! - the automatic substeps are evaluated at the rigid IK of the trajectory's start, else at
+//!   q = 0 ([`setup::substep_pose`]), the same for every command, so that `simulate` replays
+//!   an inverse output with the substeps it ran with;
+//! - an inverse answer whose tip is farther from the path than [`SANE_TIP_ERROR`] of the reach
+//!   is refused: its rows are still returned (and written), its summary says why in `stopped`.
+
+use super::{InverseSolver, RunError, setup};
+use crate::integrate::Method;
+use crate::inverse::{InverseOutcome, bisection, horizon, replay};
+use crate::model::Model;
+use crate::output::rows::{ForceRecord, RigidRecord};
+use crate::output::summary::{HorizonSummary, InverseSummary};
+use crate::rigid::rigid_trajectory;
+use crate::scene::Scene;
+use crate::simulate::{Grid, JointDrive, Outcome, Simulation, forces::ForceInput};
+use std::time::Instant;
+
+/// The largest tip error of an accepted inverse answer, relative to the reach L1 + L2: 0.1
+/// (SPEC §4). Farther from the path, the forces do not make the tip follow it in any sense a
+/// user could rely on.
+pub const SANE_TIP_ERROR: f64 = 0.1;
+
+/// A long run's progress, reported as it goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Progress {
+    /// `done` of `total` grid steps.
+    Step {
+        /// Steps done.
+        done: usize,
+        /// Steps in all.
+        total: usize,
+    },
+    /// `done` of at most `total` iterations, at `cost` \[m²\].
+    Iteration {
+        /// Iterations done.
+        done: usize,
+        /// The most there can be.
+        total: usize,
+        /// The current cost \[m²\].
+        cost: f64,
+    },
+}
+
+/// `flexlink rigid`: the rigid inverse kinematics and dynamics on the solver grid.
+pub fn rigid(scene: &Scene, model: &Model) -> Result<Vec<RigidRecord>, RunError> {
+    let traj = setup::trajectory(scene, "`flexlink rigid`")?;
+    let sv = setup::solver(scene, "`flexlink rigid`")?;
+    let rows = rigid_trajectory(
+        &model.rigid(),
+        traj,
+        scene.joints.branch,
+        sv.duration,
+        sv.steps,
+    )
+    .map_err(|e| RunError::Ik {
+        file: scene.source.clone(),
+        source: e,
+    })?;
+    Ok(rows.iter().map(RigidRecord::from).collect())
+}
+
+/// `flexlink modes`: the natural frequencies ω \[rad/s\], ascending, of the elastic
+/// coordinates with the joints locked at (q1, q2) — by default the start of the forward run
+/// ([`setup::forward_start`]).
+pub fn modes(
+    scene: &Scene,
+    model: &Model,
+    q1: Option<f64>,
+    q2: Option<f64>,
+) -> Result<Vec<f64>, RunError> {
+    for (name, v) in [("--q1", q1), ("--q2", q2)] {
+        if v.is_some_and(|v| !v.is_finite()) {
+            return Err(RunError::Request(format!(
+                "{name}: {} is not a finite number",
+                v.unwrap_or_default()
+            )));
+        }
+    }
+    let (start, _) = setup::forward_start(scene, model)?;
+    crate::modes::natural_frequencies(model, q1.unwrap_or(start[0]), q2.unwrap_or(start[1]))
+        .map_err(|e| RunError::Request(format!("{}: {e}", scene.source)))
+}
+
+/// A forward run and what `simulate` reports of it.
+#[derive(Clone, Debug)]
+pub struct SimulateRun {
+    /// The rows up to where it stopped, and why it stopped (`outcome.failure`).
+    pub outcome: Outcome,
+    /// Grid steps of the run, m.
+    pub steps: usize,
+    /// Substeps per grid step used.
+    pub substeps: usize,
+}
+
+/// `flexlink simulate`: forward dynamics on the solver grid under `forces` (a table read from
+/// `--forces`), else the scene's `[drive]`, else the rigid feed-forward of its trajectory;
+/// `substeps` overrides the scene's and the automatic choice. A table must cover the run:
+/// its first time at or before 0, its last at or after T.
+pub fn simulate(
+    scene: &Scene,
+    model: &Model,
+    forces: Option<(ForceInput, &str)>,
+    substeps: Option<usize>,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SimulateRun, RunError> {
+    let sv = setup::solver(scene, "`flexlink simulate`")?;
+    let drive = match forces {
+        Some((table, file)) => {
+            check_coverage(&table, file, sv.duration)?;
+            JointDrive::Forces(table)
+        }
+        None => setup::forward_drive(scene, model)?,
+    };
+    let (q0, qd0) = setup::forward_start(scene, model)?;
+    let grid = Grid {
+        duration: sv.duration,
+        steps: sv.steps,
+        substeps: substeps.unwrap_or_else(|| setup::substeps(scene, model, sv, sv.steps)),
+    };
+    let mut stepper = Method::from_settings(&sv.integration).stepper();
+    let total = grid.steps;
+    let outcome = Simulation::new(model, &drive).run(stepper.as_mut(), grid, q0, qd0, &mut |i| {
+        progress(Progress::Step { done: i, total })
+    });
+    Ok(SimulateRun {
+        outcome,
+        steps: grid.steps,
+        substeps: grid.substeps,
+    })
+}
+
+/// A table's times must reach from 0 to T \[s\] (to a relative 1e-9 of T, the slack with
+/// which [`ForceInput::at`] reads grid times written as text).
+fn check_coverage(table: &ForceInput, file: &str, duration: f64) -> Result<(), RunError> {
+    let ForceInput::Table { t, .. } = table else {
+        return Ok(());
+    };
+    let slack = 1e-9 * duration.max(1.0);
+    let (first, last) = (t[0], t[t.len() - 1]);
+    if first > slack || last < duration - slack {
+        return Err(RunError::Request(format!(
+            "{file}: the forces cover t = {first:.6} … {last:.6} s, the run needs t = 0 … {duration:.6} s"
+        )));
+    }
+    Ok(())
+}
+
+/// An inverse run and what `inverse` reports of it.
+#[derive(Clone, Debug)]
+pub struct InverseRun {
+    /// The rows up to where it stopped, and why (`outcome.failure`).
+    pub outcome: InverseOutcome,
+    /// The horizon solver's pre-actuation forces (t ≤ 0), for `--pre`; empty otherwise.
+    pub pre: Vec<ForceRecord>,
+    /// The summary (SPEC §4); `summary.stopped` is set when the run stopped or its answer is
+    /// refused, and then the command exits non-zero.
+    pub summary: InverseSummary,
+    /// One-line warnings: the self-check, the model's validity.
+    pub warnings: Vec<String>,
+}
+
+/// `flexlink inverse --solver SOLVER`: the joint forces that make the tip follow the
+/// trajectory, with the self-check (the forces replayed at twice the substeps) and the
+/// validity warning of the linear beam.
+pub fn inverse(
+    scene: &Scene,
+    model: &Model,
+    solver: InverseSolver,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<InverseRun, RunError> {
+    let traj = setup::trajectory(scene, "`flexlink inverse`")?;
+    let sv = setup::solver(scene, "`flexlink inverse`")?;
+    let reach = model.geometry.l1 + model.geometry.l2;
+    let mut warnings = vec![];
+    let start = Instant::now();
+    let (outcome, substeps, self_check, horizon_part, pre, pre_actuation) = match solver {
+        InverseSolver::Bisection => {
+            let settings = setup::bisection_settings(scene, model, sv.steps, sv.bisection.epsilon)?;
+            let method = Method::from_settings(&sv.integration);
+            let total = settings.steps;
+            let o = bisection::solve(model, traj, settings, method, &mut |i| {
+                progress(Progress::Step { done: i, total })
+            });
+            let d = replay::refined_difference(model, &o, traj, &settings, method)
+                .map_err(|e| e.to_string());
+            let check = self_check(
+                d,
+                reach,
+                "the run",
+                "the rows are not what the forces do to that accuracy; raise solver.substeps",
+                &mut warnings,
+            );
+            (o, settings.substeps, check, None, vec![], 0.0)
+        }
+        InverseSolver::Horizon => {
+            let settings = setup::horizon_settings(scene, model, sv.steps)?;
+            let total = horizon::iteration_bound(&settings);
+            let h = horizon::solve(model, traj, settings, &mut |k, cost| {
+                progress(Progress::Iteration {
+                    done: k,
+                    total,
+                    cost,
+                })
+            });
+            let check = self_check(
+                h.refined_difference.ok_or_else(String::new),
+                reach,
+                "the solver's run",
+                "the forces rely on integration error; raise solver.horizon_substeps",
+                &mut warnings,
+            );
+            let rows = &h.inverse.rows;
+            let pre_max = |k: usize| h.pre.iter().map(|(_, f)| f[k].abs()).fold(0.0, f64::max);
+            let part = HorizonSummary {
+                stop: h.stop.name(),
+                iterations: h.iterations,
+                coarse_iterations: h.coarse_iterations,
+                coarse_substeps: settings.substeps.div_ceil(horizon::COARSEN),
+                runs: h.rollouts,
+                cost: [
+                    h.costs.first().copied().unwrap_or(f64::NAN),
+                    h.costs.last().copied().unwrap_or(f64::NAN),
+                ],
+                max_tip_error_after_half_second: rows
+                    .iter()
+                    .filter(|r| r.t >= 0.5)
+                    .map(|r| r.tip_error)
+                    .fold(0.0, f64::max),
+                max_w_tip: rows.iter().map(|r| r.w_tip.abs()).fold(0.0, f64::max),
+                coarse_transfer: h.coarse_transfer.map(|(c, f)| [c, f]),
+                pre_steps: h.pre.len(),
+                pre_max_force: [pre_max(0), pre_max(1)],
+            };
+            let pre: Vec<ForceRecord> = h
+                .pre
+                .iter()
+                .map(|&(t, f)| ForceRecord {
+                    t,
+                    f1: f[0],
+                    f2: f[1],
+                })
+                .collect();
+            let t_pre = h.pre.len() as f64 * sv.dt();
+            (h.inverse, settings.substeps, check, Some(part), pre, t_pre)
+        }
+    };
+    let wall_s = start.elapsed().as_secs_f64();
+    if let Some(last) = outcome.rows.last() {
+        if let Some(w) =
+            crate::simulate::spin_softening_warning(model, outcome.max_link2_rate, last.q)
+        {
+            warnings.push(w);
+        }
+    }
+    let stopped = match &outcome.failure {
+        Some(e) => Some(e.to_string()),
+        None => insane_answer(&outcome, reach),
+    };
+    let fm = outcome.force_maxima();
+    let unit = |k: usize| if model.is_revolute(k) { "N·m" } else { "N" };
+    let summary = InverseSummary {
+        solver: solver.name(),
+        steps_written: outcome.rows.len().saturating_sub(1),
+        steps_total: sv.steps,
+        max_tip_error: outcome.max_tip_error(),
+        rms_tip_error: outcome.rms_tip_error(),
+        failed_steps: outcome.failed_steps,
+        forward_integrations: outcome.forward_integrations,
+        wall_s,
+        substeps,
+        self_check,
+        stopped,
+        pre_actuation,
+        max_delta: outcome.max_delta(),
+        force_units: [unit(0), unit(1)],
+        max_force: fm.held,
+        max_force_rigid: fm.rigid,
+        max_force_difference: fm.difference,
+        max_link2_rate: [outcome.max_link2_rate.0, outcome.max_link2_rate.1],
+        horizon: horizon_part,
+    };
+    Ok(InverseRun {
+        outcome,
+        pre,
+        summary,
+        warnings,
+    })
+}
+
+/// Why an inverse answer is refused (SPEC §4): a tip farther from the path than
+/// [`SANE_TIP_ERROR`] of the reach at some row, or a non-finite row.
+fn insane_answer(o: &InverseOutcome, reach: f64) -> Option<String> {
+    let worst = o
+        .rows
+        .iter()
+        .max_by(|a, b| a.tip_error.total_cmp(&b.tip_error))?;
+    let bound = SANE_TIP_ERROR * reach;
+    (worst.tip_error.is_nan() || worst.tip_error > bound).then(|| {
+        format!(
+            "the answer is refused: the tip is {:.4e} m from the path at t = {:.6} s, beyond {} % of the reach L1 + L2 = {:.4} m; the forces do not make the tip follow the path",
+            worst.tip_error,
+            worst.t,
+            100.0 * SANE_TIP_ERROR,
+            reach
+        )
+    })
+}
+
+/// The self-check's value \[m\] (`None` where the replay failed), with a warning pushed when
+/// the refined replay differs from `what` by more than `replay::SELF_CHECK_WARNING` of
+/// `reach` (naming the `consequence`), or failed.
+fn self_check(
+    d: Result<f64, String>,
+    reach: f64,
+    what: &str,
+    consequence: &str,
+    warnings: &mut Vec<String>,
+) -> Option<f64> {
+    use replay::{REFINE, SELF_CHECK_WARNING};
+    let scale = reach.max(1.0);
+    match d {
+        Ok(d) => {
+            if d > SELF_CHECK_WARNING * scale {
+                warnings.push(format!(
+                    "the refined replay (substeps x{REFINE}) differs from {what} by {d:.4e} m at the tip: {consequence}"
+                ));
+            }
+            Some(d)
+        }
+        Err(e) => {
+            let why = if e.is_empty() {
+                String::new()
+            } else {
+                format!(": {e}")
+            };
+            warnings.push(format!(
+                "the refined replay (substeps x{REFINE}) failed{why}"
+            ));
+            None
+        }
+    }
+}
