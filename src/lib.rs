@@ -6,6 +6,8 @@
 pub mod ad;
 pub mod beam;
 pub mod boundary;
+#[cfg(feature = "cli")]
+pub mod cli;
 pub mod dynamics;
 pub mod energy;
 pub mod expr;

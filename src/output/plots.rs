@@ -73,6 +73,17 @@ fn panel(
 /// The files [`inverse_figures`] writes into its directory.
 pub const FIGURES: [&str; 3] = ["joints.svg", "forces.svg", "tip.svg"];
 
+/// The output paths to check before a run that writes its figures into `dir`: the
+/// [`FIGURES`] in it where it exists, else `dir` itself (created by [`inverse_figures`], so
+/// it must be a new name in an existing directory).
+pub fn figure_paths(dir: &Path) -> Vec<PathBuf> {
+    if dir.is_dir() {
+        FIGURES.iter().map(|f| dir.join(f)).collect()
+    } else {
+        vec![dir.to_path_buf()]
+    }
+}
+
 /// Writes [`FIGURES`] into `dir` (created if missing) for the run's `rows` on `model`: the
 /// paper's figures 4–6 (C_PR) or 7–9 (C_RP) — joint displacements, joint forces, tip
 /// deflection and slope; each file whole ([`crate::output::file::write_atomic`]).

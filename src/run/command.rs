@@ -14,11 +14,12 @@ use super::{InverseSolver, RunError, setup};
 use crate::integrate::Method;
 use crate::inverse::{InverseOutcome, bisection, horizon, replay};
 use crate::model::Model;
-use crate::output::rows::{ForceRecord, RigidRecord};
+use crate::output::rows::{ForceRecord, InverseRecord, RigidRecord, SimulateRecord};
 use crate::output::summary::{HorizonSummary, InverseSummary};
 use crate::rigid::rigid_trajectory;
 use crate::scene::Scene;
 use crate::simulate::{Grid, JointDrive, Outcome, Simulation, forces::ForceInput};
+use std::path::Path;
 use std::time::Instant;
 
 /// The largest tip error of an accepted inverse answer, relative to the reach L1 + L2: 0.1
@@ -102,17 +103,22 @@ pub struct SimulateRun {
 /// `--forces`), else the scene's `[drive]`, else the rigid feed-forward of its trajectory;
 /// `substeps` overrides the scene's and the automatic choice. A table must cover the run:
 /// its first time at or before 0, its last at or after T.
+///
+/// `forces` is a CSV file with columns `t,f1,f2` (more allowed), read as held over
+/// (t_{i−1}, t_i] or, with `linear`, interpolated linearly.
 pub fn simulate(
     scene: &Scene,
     model: &Model,
-    forces: Option<(ForceInput, &str)>,
+    forces: Option<&Path>,
+    linear: bool,
     substeps: Option<usize>,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimulateRun, RunError> {
     let sv = setup::solver(scene, "`flexlink simulate`")?;
     let drive = match forces {
-        Some((table, file)) => {
-            check_coverage(&table, file, sv.duration)?;
+        Some(file) => {
+            let table = ForceInput::from_csv(file, linear)?;
+            check_coverage(&table, &file.display().to_string(), sv.duration)?;
             JointDrive::Forces(table)
         }
         None => setup::forward_drive(scene, model)?,
@@ -133,6 +139,13 @@ pub fn simulate(
         steps: grid.steps,
         substeps: grid.substeps,
     })
+}
+
+impl SimulateRun {
+    /// The rows as the CSV writes them.
+    pub fn records(&self) -> Vec<SimulateRecord> {
+        self.outcome.rows.iter().map(SimulateRecord::from).collect()
+    }
 }
 
 /// A table's times must reach from 0 to T \[s\] (to a relative 1e-9 of T, the slack with
@@ -163,6 +176,13 @@ pub struct InverseRun {
     pub summary: InverseSummary,
     /// One-line warnings: the self-check, the model's validity.
     pub warnings: Vec<String>,
+}
+
+impl InverseRun {
+    /// The rows as the CSV writes them.
+    pub fn records(&self) -> Vec<InverseRecord> {
+        self.outcome.rows.iter().map(InverseRecord::from).collect()
+    }
 }
 
 /// `flexlink inverse --solver SOLVER`: the joint forces that make the tip follow the
@@ -345,4 +365,54 @@ fn self_check(
             None
         }
     }
+}
+
+/// `flexlink sweep`: the error-against-run-time rows of the scene's setting list, or of its
+/// shard `K/N`; `progress(done, total, row)` after each row.
+pub fn sweep(
+    scene: &Scene,
+    shard: Option<&str>,
+    progress: &mut dyn FnMut(usize, usize, &crate::sweep::SweepRow),
+) -> Result<Vec<crate::sweep::SweepRecord>, crate::sweep::SweepError> {
+    let shard = shard.map_or(Ok((1, 1)), crate::sweep::parse_shard)?;
+    let plan = crate::sweep::default_plan(scene)?;
+    let rows = crate::sweep::sweep(scene, &plan, shard, progress)?;
+    Ok(crate::sweep::records(&rows))
+}
+
+/// `flexlink merge`: the sweep shards' rows read from `inputs`, joined and sorted by setting
+/// ([`crate::sweep::merge`]).
+pub fn merge(inputs: &[&Path]) -> Result<Vec<crate::sweep::SweepRecord>, crate::sweep::SweepError> {
+    let mut texts = vec![];
+    for p in inputs {
+        let file = p.display().to_string();
+        let text = std::fs::read_to_string(p).map_err(|e| crate::sweep::SweepError::Merge {
+            file: file.clone(),
+            message: format!("cannot read: {e}"),
+        })?;
+        texts.push((file, text));
+    }
+    crate::sweep::merge(&texts)
+}
+
+/// `flexlink suite DIR`: every scene of `dir` run as fits it ([`crate::suite::run_case`]),
+/// as the Markdown table.
+pub fn suite(dir: &Path) -> Result<String, RunError> {
+    let cases = crate::suite::cases(dir).map_err(|e| {
+        RunError::Request(format!(
+            "cannot read the suite directory {}: {e}",
+            dir.display()
+        ))
+    })?;
+    if cases.is_empty() {
+        return Err(RunError::Request(format!(
+            "{}: no scene files (*.toml)",
+            dir.display()
+        )));
+    }
+    let all: Vec<_> = cases
+        .iter()
+        .flat_map(|c| crate::suite::run_case(c))
+        .collect();
+    Ok(crate::suite::table(&all))
 }

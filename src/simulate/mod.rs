@@ -734,7 +734,7 @@ pub fn spin_softening_warning(model: &Model, max_rate: (f64, f64), q: [f64; 2]) 
         .first()?;
     (max_rate.0 > w1).then(|| {
         format!(
-            "link 2 turned at {} rad/s at t = {} s, above its first clamped frequency {w1} rad/s: without geometric stiffening the linear beam model is not valid there",
+            "link 2 turned at {:.4e} rad/s at t = {:.6} s, above its first clamped frequency {w1:.4e} rad/s: without geometric stiffening the linear beam model is not valid there",
             max_rate.0, max_rate.1
         )
     })
