@@ -161,7 +161,8 @@ fn forces() -> impl Strategy<Value = String> {
         |(row, colm, cell, header_ok, rows)| {
             let mut text = String::from(if header_ok { "t,f1,f2\n" } else { "t,f1\n" });
             for i in 0..rows {
-                let mut cells = vec![format!("{}", i as f64 * 0.01), "0.1".into(), "0.01".into()];
+                let mut cells: [String; 3] =
+                    [format!("{}", i as f64 * 0.01), "0.1".into(), "0.01".into()];
                 if i == row {
                     cells[colm] = cell.clone();
                 }
