@@ -1,4 +1,4 @@
-//! Convergence and timing study of the whole-horizon inverse (README, "Whole-horizon
+//! Convergence and timing study of the whole-horizon inverse (docs/horizon.md, "Whole-horizon
 //! inverse"): `cargo run --release --example horizon_study -- SCENE K LAMBDA CAP [PRE [REG [W]]]`
 //! (REG `rigid` or `smooth`, default the CLI's, `Regularization::DEFAULT`)
 //! prints each accepted Levenberg–Marquardt cost with its wall time, then the figures of the

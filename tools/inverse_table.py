@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
-"""Runs the paper's inverse algorithm on variants of the Table 2 scenes and prints README's
-table (stop time, max |w_tip|, max |slope|, max |q - q_rigid|, failed steps, forward
+"""Runs the paper's inverse algorithm on variants of the Table 2 scenes and prints the table
+of docs/paper-algorithm.md (stop time, max |w_tip|, max |slope|, max |q - q_rigid|, failed steps, forward
 integrations, wall time, cause).
 
     python3 tools/inverse_table.py [--flexlink target/release/flexlink]
 """
-import argparse, csv, os, re, subprocess, tempfile
+import argparse, csv, json, os, re, subprocess, tempfile
 
 VARIANTS = [
     ("C_PR", "cpr.toml", "paper settings (m = 400, ε = 1e-6, κ = 3)", []),
@@ -47,16 +47,16 @@ def main():
             scene = os.path.join(tmp, file)
             open(scene, "w").write(variant_text(text, edits))
             out = os.path.join(tmp, "out.csv")
-            p = subprocess.run([args.flexlink, "inverse", scene, "-o", out],
-                               capture_output=True, text=True)
+            p = subprocess.run([args.flexlink, "inverse", scene, "--solver", "bisection",
+                                "--json", "-o", out], capture_output=True, text=True)
             rows = list(csv.DictReader(open(out)))
             f = lambda k: max(abs(float(r[k])) for r in rows)
             dq = max(max(abs(float(r["q1"]) - float(r["q1_rigid"])),
                          abs(float(r["q2"]) - float(r["q2_rigid"]))) for r in rows)
-            summ = p.stdout
-            failed = re.search(r"failed steps (\d+)", summ).group(1)
-            integ = re.search(r"forward integrations (\d+)", summ).group(1)
-            wall = re.search(r"wall ([0-9.]+) s", summ).group(1)
+            summ = json.loads(p.stdout.strip().splitlines()[-1])
+            failed = summ["failed_steps"]
+            integ = summ["forward_integrations"]
+            wall = f"{summ['wall_s']:.3f}"
             err = p.stderr.strip().splitlines()[-1] if p.returncode else ""
             cause = ("deflection > L2" if "diverged" in err else
                      "tip left the path" if "left the path" in err else

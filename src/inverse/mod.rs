@@ -2,7 +2,7 @@
 //!
 //! [`bisection`] is the paper's causal, step-by-step algorithm (My & Bien 2020, §"Inverse
 //! dynamics analysis", steps 1–6; SPEC §2). [`horizon`] is the whole-horizon least-squares
-//! inverse (issue 8): all the held forces at once, by Levenberg–Marquardt.
+//! inverse: all the held forces at once, by Levenberg–Marquardt.
 
 pub mod bisection;
 pub mod horizon;

@@ -1,4 +1,4 @@
-//! The whole-horizon least-squares inverse (`flexlink inverse --solver horizon`, issue 8).
+//! The whole-horizon least-squares inverse (`flexlink inverse --solver horizon`, the default inverse solver).
 //!
 //! The paper's causal step-by-step inversion ([`super::bisection`]) tracks the tip exactly at
 //! each step and so inverts the non-minimum-phase tip dynamics; its elastic response grows
@@ -111,10 +111,10 @@ use problem::{Problem, Run};
 /// with the open-loop trials of earlier revisions: on C_RP 1e-5 gave 0.72 mm max tip error
 /// (1e-3: 1.97 mm); on C_PR (single phase) 1e-5 33 mm, 1e-3 39 mm, 1e-7 47 mm. With the
 /// closed-loop solver C_PR is sensitive to it (1e-6 and 1e-4: 26–35 mm depending on the build,
-/// the fixed-start C_PR solve being chaotic in the rounding; README).
+/// the fixed-start C_PR solve being chaotic in the rounding; docs/horizon.md).
 pub const DEFAULT_LAMBDA: f64 = 1e-5;
 /// The largest integration substep the default [`default_substeps`] allows \[s\]: 0.25 ms,
-/// 40 substeps on the 10 ms grids of Table 2. From the README's convergence study on C_PR:
+/// 40 substeps on the 10 ms grids of Table 2. From the convergence study on C_PR (docs/integration-step.md):
 /// for the same forces, the tip at K and 2K substeps differs by 8.2, 1.8, 0.68 and 0.30 mm at
 /// K = 10, 20, 40, 80 (1 ms … 0.125 ms), and the forces solved at K = 40 replay at 80 within
 /// 1 mm.
@@ -138,12 +138,12 @@ pub fn default_substeps(automatic: usize, dt: f64) -> usize {
 /// Each evaluation is reused over its block of substeps, an approximation of relative size the
 /// state's change over the block that leaves the Gauss–Newton iteration inexact but the cost
 /// exact — and the iteration is sensitive to it. Max tip error / self-check \[mm\] at K = 40,
-/// 30 + 30 iterations (README), on C_PR, C_PR undamped and C_PR with n = 8:
+/// 30 + 30 iterations (docs/horizon.md), on C_PR, C_PR undamped and C_PR with n = 8:
 /// 10 ms 32.9 (stops early, "converged" to the inexact model) on C_PR; 5 ms 17.2 on C_PR;
 /// 2 ms 3.4 / 0.11, 25 / 30 (stalled, forces on integration error), 13 / 0.17 (stalled);
 /// 1 ms 2.9 / 0.28, 10.0 / 0.17, 3.2 / 0.41; 0.5 ms 14.5 / 0.08, 9.2 / 0.09, 3.8 / 0.11;
-/// every substep (exact) 2.6 / 0.70, 3.3 / 0.51, 3.0 / 0.10 (all of the second session's build;
-/// the C_PR figures move with the rounding, README) — not monotone (a nonconvex
+/// every substep (exact) 2.6 / 0.70, 3.3 / 0.51, 3.0 / 0.10 (the C_PR figures move with the
+/// rounding, docs/horizon.md) — not monotone (a nonconvex
 /// problem, stopped at its cap), 1 ms the cheapest that held all three within 10 mm, at about
 /// 1.6× the cost of 2 ms and half that of the exact linearization. A time, not a count per
 /// grid step, so that a coarser grid (m = 100: 40 ms steps) is linearized as finely.
@@ -230,7 +230,7 @@ impl PreStart {
     /// The default (`solver.pre_actuation_start` absent): [`PreStart::Path`] — on C_PR
     /// (K = 40) T_pre = 2 s from the path gives 0.105 mm max tip error, while from rest (with
     /// the open-loop trials of earlier revisions) the arm swings wildly before t = 0
-    /// (T_pre = 1 s at K = 10: 160 mm, |w_tip| 4.8 m; README).
+    /// (T_pre = 1 s at K = 10: 160 mm, |w_tip| 4.8 m; docs/horizon.md).
     pub const DEFAULT: PreStart = PreStart::Path;
     /// Every start with its name in `solver.pre_actuation_start`.
     pub const NAMED: &'static [(&'static str, PreStart)] =
@@ -318,7 +318,7 @@ pub struct HorizonOutcome {
     /// With a coarse phase: its final cost at its own substeps and the cost of the same forces
     /// at the solver's \[m²\] (the final phase's start). On C_PR every run that missed the
     /// targets had a factor of 7–250 between them, but so had held-out runs that met them
-    /// easily (RR, n = 8: 52 at a cost of 7e-6 m²), so it is reported, not judged (README).
+    /// easily (RR, n = 8: 52 at a cost of 7e-6 m²), so it is reported, not judged (docs/horizon.md).
     pub coarse_transfer: Option<(f64, f64)>,
 }
 
