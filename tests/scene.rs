@@ -333,7 +333,10 @@ fn golden_scenes_parse() {
             parsed += 1;
         }
     }
-    assert!(parsed >= 4, "golden/scenes holds the Table 2, RR and PP scenes");
+    assert!(
+        parsed >= 4,
+        "golden/scenes holds the Table 2, RR and PP scenes"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
