@@ -1,5 +1,7 @@
 //! A small expression language in the time variable `t`, used for desired tip paths
-//! (`[trajectory] kind = "expr"`) and drives (`[drive]`) in scene files (SPEC §3).
+//! (`[trajectory] kind = "expr"`) and drives (`[drive]`) in scene files (SPEC §3), and the one
+//! grammar that other formula languages of the crate share ([`crate::paper::formula`]: the
+//! paper's printed mass-matrix entries, in symbols such as `m2` and `le` instead of `t`).
 //!
 //! Grammar (lowest precedence first):
 //!
@@ -8,24 +10,30 @@
 //! term    := unary (('*' | '/') unary)*
 //! unary   := ('-' | '+') unary | power
 //! power   := primary ('^' unary)?          right-associative: 2^3^2 = 2^(3^2)
-//! primary := number | 't' | 'pi' | func '(' expr (',' expr)* ')' | '(' expr ')'
+//! primary := number | variable | constant | func '(' expr (',' expr)* ')' | '(' expr ')'
 //! ```
 //!
-//! `^` binds tighter than unary minus, so `-t^2` is `-(t^2)`; its exponent may carry a sign
-//! (`2^-t`). Functions of one argument: `sin cos tan exp ln sqrt abs`; of two: `min max`.
-//! Numbers are decimal with an optional exponent (`1e-3`, `.5`, `2.`). There is no implicit
-//! multiplication: write `2*t`, not `2t`.
+//! Here the variable is `t` and the constant `pi`; another language names its own (its
+//! vocabulary). `^` binds tighter than unary minus, so `-t^2` is `-(t^2)`; its exponent may
+//! carry a sign (`2^-t`). Functions of one argument: `sin cos tan exp ln sqrt abs`; of two:
+//! `min max`. Numbers are decimal with an optional exponent (`1e-3`, `.5`, `2.`). There is no
+//! implicit multiplication: write `2*t`, not `2t`.
 //!
 //! Evaluation is generic over num-dual's [`DualNum`], so time derivatives are exact
-//! (automatic differentiation), never finite differences.
+//! (automatic differentiation), never finite differences. A power `x^p` with a constant
+//! non-integer p > 1 at x = 0 takes the analytic limits of its derivatives where they are
+//! finite (see [`Expr::eval`]); [`Expr::checked_derivatives`] turns any value or derivative that
+//! is still not finite into an [`EvalError`] naming the scene key, the expression and the time.
 
 use std::fmt;
+use std::marker::PhantomData;
 
-use num_dual::{Dual2, DualNum};
+use num_dual::{Dual2, Dual64, DualNum};
 
-/// How deeply the parser may recurse (each parenthesis, function call, sign or exponent costs
-/// one or two levels). It bounds the parser's, the evaluator's and the destructor's stack use so
-/// that no input can overflow the stack; real expressions use a handful of levels.
+/// How deeply the parser may recurse in an expression in `t` (each parenthesis, function call,
+/// sign or exponent costs one or two levels). It bounds the parser's, the evaluator's and the
+/// destructor's stack use so that no input can overflow the stack; real expressions use a
+/// handful of levels.
 pub const MAX_NESTING: usize = 256;
 
 /// The function names the language knows, for error messages.
@@ -54,13 +62,15 @@ pub enum ExprError {
         /// the literal's text
         text: String,
     },
-    /// An identifier that is neither `t`, `pi` nor a function.
-    #[error("unknown identifier `{name}` at column {pos} (the variable is `t`, the constant `pi`)")]
+    /// An identifier that is neither a variable or constant of the language nor a function.
+    #[error("unknown identifier `{name}` at column {pos} ({known})")]
     UnknownIdentifier {
         /// column where the identifier starts
         pos: usize,
         /// the identifier
         name: String,
+        /// what the language knows instead, e.g. "the variable is `t`, the constant `pi`"
+        known: &'static str,
     },
     /// A call of a function the language does not have.
     #[error("unknown function `{name}` at column {pos} (known: {KNOWN_FUNCTIONS})")]
@@ -105,25 +115,133 @@ pub enum ExprError {
         /// column of the `)`
         pos: usize,
     },
-    /// Nesting beyond [`MAX_NESTING`].
+    /// Nesting beyond the language's limit ([`MAX_NESTING`] for expressions in `t`).
     #[error("expression nested too deeply at column {pos} (limit {limit} levels)")]
     TooDeep {
         /// column where the limit was reached
         pos: usize,
-        /// the limit, [`MAX_NESTING`]
+        /// the limit
         limit: usize,
     },
+}
+
+/// A number for a one-line message: at most 6 significant digits (`0.1`, `-5e15`,
+/// `1.23457e-300`), never the long expansion that `{}` gives some `f64`; NaN and ±inf as such.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Short(pub f64);
+
+impl fmt::Display for Short {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        if !x.is_finite() || x == 0.0 {
+            return write!(f, "{x}");
+        }
+        // rounded to 6 significant digits; `{}` of the rounded value is then short
+        let r: f64 = format!("{x:.5e}").parse().unwrap_or(x);
+        if (1e-4..1e6).contains(&r.abs()) {
+            write!(f, "{r}")
+        } else {
+            write!(f, "{r:e}")
+        }
+    }
+}
+
+/// An expression whose value or one of its time derivatives is not finite at a time where it
+/// is evaluated (a pole, `ln(0)`, the infinite rate of `sqrt(t)` at t = 0, ...). The message
+/// names the scene key, the expression and the time, and gives what was found: the value from
+/// `f64`, the first derivative from a first-order dual number and the second from `Dual2`, so
+/// that each is reported as finite if it is.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{key} = \"{expr}\" is not finite at t = {t} s: {found}", t = Short(*t), found = self.found())]
+pub struct EvalError {
+    /// The scene key, e.g. `drive.f1` or `trajectory.x`.
+    pub key: &'static str,
+    /// The expression's source text.
+    pub expr: String,
+    /// The time \[s\].
+    pub t: f64,
+    /// The value there.
+    pub value: f64,
+    /// The first time derivative there, if it was asked for.
+    pub first: Option<f64>,
+    /// The second time derivative there, if it was asked for.
+    pub second: Option<f64>,
+}
+
+impl EvalError {
+    fn found(&self) -> String {
+        let mut s = format!("value {}", Short(self.value));
+        if let Some(d) = self.first {
+            s += &format!(", first derivative {}", Short(d));
+        }
+        if let Some(d) = self.second {
+            s += &format!(", second derivative {}", Short(d));
+        }
+        s
+    }
+}
+
+/// The variable and constant names of a language built on this grammar, and its limits.
+/// Function names are the grammar's own and common to every language.
+pub(crate) trait Vocabulary {
+    /// The language's variables (the time `t`; the symbols of a formula).
+    type Var: Copy + fmt::Debug + PartialEq;
+    /// What an identifier that is not a function names, if anything.
+    fn lookup(name: &str) -> Option<Leaf<Self::Var>>;
+    /// What [`ExprError::UnknownIdentifier`] lists as known.
+    const KNOWN: &'static str;
+    /// What an error says the grammar expects where an operand goes.
+    const OPERAND: &'static str;
+    /// The nesting limit ([`ExprError::TooDeep`]).
+    const MAX_NESTING: usize;
+    /// Whether subtrees without variables are folded to their value at parse time (a formula
+    /// keeps every number literal, so that each can be changed on its own).
+    const FOLD: bool;
+    /// Whether an identifier may end in a braced part, as in `u{2j-1}`.
+    const BRACED: bool;
+}
+
+/// What an identifier names.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Leaf<V> {
+    /// A variable.
+    Var(V),
+    /// A named constant (`pi`).
+    Const(f64),
+}
+
+/// The time `t`, the one variable of scene expressions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Time;
+
+/// The vocabulary of scene expressions: `t` and `pi`.
+struct TimeVocabulary;
+
+impl Vocabulary for TimeVocabulary {
+    type Var = Time;
+    fn lookup(name: &str) -> Option<Leaf<Time>> {
+        match name {
+            "t" => Some(Leaf::Var(Time)),
+            "pi" => Some(Leaf::Const(std::f64::consts::PI)),
+            _ => None,
+        }
+    }
+    const KNOWN: &'static str = "the variable is `t`, the constant `pi`";
+    const OPERAND: &'static str = "a number, `t`, `pi`, a function or `(`";
+    const MAX_NESTING: usize = MAX_NESTING;
+    const FOLD: bool = true;
+    const BRACED: bool = false;
 }
 
 /// A parsed expression in `t`, with the source it came from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Expr {
-    root: Node,
+    root: Node<Time>,
     source: String,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Func1 {
+pub(crate) enum Func1 {
     Sin,
     Cos,
     Tan,
@@ -134,35 +252,58 @@ enum Func1 {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Func2 {
+pub(crate) enum Func2 {
     Min,
     Max,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum AddOp {
+pub(crate) enum AddOp {
     Add,
     Sub,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum MulOp {
+pub(crate) enum MulOp {
     Mul,
     Div,
 }
 
-/// The syntax tree. Chains of `+ -` and `* /` are n-ary so that a long sum does not make a deep
-/// tree; nesting depth is bounded by [`MAX_NESTING`]. Subtrees without `t` are folded to `Num`.
+/// The syntax tree over variables `V`. Chains of `+ -` and `* /` are n-ary so that a long sum
+/// does not make a deep tree; nesting depth is bounded by the language's limit. In a language
+/// that folds, subtrees without variables are folded to `Num`.
 #[derive(Clone, Debug, PartialEq)]
-enum Node {
+pub(crate) enum Node<V> {
     Num(f64),
-    T,
-    Neg(Box<Node>),
-    Sum(Box<Node>, Vec<(AddOp, Node)>),
-    Product(Box<Node>, Vec<(MulOp, Node)>),
-    Pow(Box<Node>, Box<Node>),
-    Call1(Func1, Box<Node>),
-    Call2(Func2, Box<Node>, Box<Node>),
+    Var(V),
+    Neg(Box<Node<V>>),
+    Sum(Box<Node<V>>, Vec<(AddOp, Node<V>)>),
+    Product(Box<Node<V>>, Vec<(MulOp, Node<V>)>),
+    Pow(Box<Node<V>>, Box<Node<V>>),
+    Call1(Func1, Box<Node<V>>),
+    Call2(Func2, Box<Node<V>>, Box<Node<V>>),
+}
+
+/// Parses `src` in the language `L`; see the [module documentation](self) for the grammar.
+pub(crate) fn parse_in<L: Vocabulary>(src: &str) -> Result<Node<L::Var>, ExprError> {
+    let tokens = lex(src, L::BRACED)?;
+    let mut parser = Parser::<L> {
+        tokens,
+        at: 0,
+        depth: 0,
+        open_parens: 0,
+        language: PhantomData,
+    };
+    if parser.peek().tok == Tok::End {
+        return Err(ExprError::Empty);
+    }
+    let root = parser.expr()?;
+    let next = parser.peek();
+    match next.tok {
+        Tok::End => Ok(root),
+        Tok::Close => Err(ExprError::UnmatchedParen { pos: next.pos }),
+        _ => Err(parser.unexpected("an operator or the end of the expression")),
+    }
 }
 
 impl Expr {
@@ -172,26 +313,10 @@ impl Expr {
     /// [`ExprError`] naming the problem and its column: empty input, unknown identifiers or
     /// functions, wrong argument counts, unbalanced parentheses, trailing garbage.
     pub fn parse(src: &str) -> Result<Expr, ExprError> {
-        let tokens = lex(src)?;
-        let mut parser = Parser {
-            tokens,
-            at: 0,
-            depth: 0,
-            open_parens: 0,
-        };
-        if parser.peek().tok == Tok::End {
-            return Err(ExprError::Empty);
-        }
-        let root = parser.expr()?;
-        let next = parser.peek();
-        match next.tok {
-            Tok::End => Ok(Expr {
-                root,
-                source: src.to_string(),
-            }),
-            Tok::Close => Err(ExprError::UnmatchedParen { pos: next.pos }),
-            _ => Err(parser.unexpected("an operator or the end of the expression")),
-        }
+        Ok(Expr {
+            root: parse_in::<TimeVocabulary>(src)?,
+            source: src.to_string(),
+        })
     }
 
     /// The source text the expression was parsed from.
@@ -207,8 +332,13 @@ impl Expr {
     /// Evaluates the expression at `t` (in s) in any num-dual scalar, so that derivatives with
     /// respect to `t` come out exact. Outside a function's domain (`ln` of a negative number,
     /// `sqrt(-1)`, a non-integer power of a negative base) the result is NaN, as in `f64`.
+    ///
+    /// A power `x^p` with a constant non-integer p > 1 at x = 0 exactly is 0 with every
+    /// derivative the scalar carries 0 when those are the analytic limits (e.g. `t^2.5` at
+    /// t = 0, up to the second derivative; `t^1.5` up to the first); where a derivative of
+    /// x^p is infinite there the result is not finite, as in `f64`.
     pub fn eval<D: DualNum<Primitive = f64> + Copy>(&self, t: D) -> D {
-        eval_node(&self.root, t)
+        self.root.eval(&|_| t)
     }
 
     /// Evaluates the expression at `t` (in s).
@@ -222,6 +352,46 @@ impl Expr {
         let x = Dual2::<f64>::from_re(t).derivative();
         let y = self.eval(x);
         (y.re, y.v1, y.v2)
+    }
+
+    /// The value at `t` \[s\], or an [`EvalError`] naming `key` (the scene key the expression
+    /// came from), the expression and the time if it is not finite.
+    pub fn checked_value(&self, key: &'static str, t: f64) -> Result<f64, EvalError> {
+        let v = self.eval_f64(t);
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.eval_error(key, t, false))
+        }
+    }
+
+    /// [`Expr::derivatives`], or an [`EvalError`] naming `key`, the expression and the time if
+    /// the value or either derivative is not finite.
+    pub fn checked_derivatives(
+        &self,
+        key: &'static str,
+        t: f64,
+    ) -> Result<(f64, f64, f64), EvalError> {
+        let d = self.derivatives(t);
+        if d.0.is_finite() && d.1.is_finite() && d.2.is_finite() {
+            Ok(d)
+        } else {
+            Err(self.eval_error(key, t, true))
+        }
+    }
+
+    /// The error at `t`: the value in `f64` and, with `rates`, the first derivative from
+    /// `Dual64` and the second from `Dual2`, each in the lowest-order scalar that carries it
+    /// (a higher-order one can turn a finite lower derivative into NaN through `inf·0`).
+    fn eval_error(&self, key: &'static str, t: f64, rates: bool) -> EvalError {
+        EvalError {
+            key,
+            expr: self.source.clone(),
+            t,
+            value: self.eval_f64(t),
+            first: rates.then(|| self.eval(Dual64::from_re(t).derivative()).eps),
+            second: rates.then(|| self.derivatives(t).2),
+        }
     }
 }
 
@@ -246,90 +416,183 @@ impl std::str::FromStr for Expr {
     }
 }
 
-fn eval_node<D: DualNum<Primitive = f64> + Copy>(node: &Node, t: D) -> D {
-    match node {
-        Node::Num(c) => D::from(*c),
-        Node::T => t,
-        Node::Neg(a) => -eval_node(a, t),
-        Node::Sum(first, rest) => rest
-            .iter()
-            .fold(eval_node(first, t), |acc, (op, n)| match op {
-                AddOp::Add => acc + eval_node(n, t),
-                AddOp::Sub => acc - eval_node(n, t),
+/// Below this order of derivative [`pow_real`]'s limit at zero is exact for any inner
+/// expression (see there); num-dual scalars of higher order get the plain `powf`.
+const POW_LIMIT_ORDER: usize = 2;
+
+/// `b^p` for a constant real, non-integer `p`.
+///
+/// `powf` of a dual number at `b.re() = 0` forms 0^(p−3) = inf and multiplies it by 0, so even
+/// the value of `t^2.5` at t = 0 would come out NaN. For p > 1 the exact result is known: the
+/// j-th derivative of x^p at 0 is 0 for j < p and infinite for j > p. Let m be the lowest
+/// order in which the inner `b` has a non-zero derivative, so that b^p behaves as τ^(m·p) in
+/// the differentiation variable τ; every derivative up to the scalar's order N is then 0 if
+/// m·p > N and some is infinite otherwise. For N ≤ [`POW_LIMIT_ORDER`] and p > 1 that is the
+/// case exactly when b^⌈p⌉ is zero in the scalar's truncated algebra (m = 1: ⌈p⌉ > N ⟺ p > N;
+/// m = 2, N = 2: always, as 2·p > 2; m > N: b is zero), so the result is zero then, and
+/// `powf` (not finite, as the derivative is) otherwise. For p < 1 the first derivative is
+/// infinite unless b vanishes to all carried orders, where b's unseen higher terms would
+/// decide; `powf` keeps it not finite.
+fn pow_real<D: DualNum<Primitive = f64> + Copy>(b: D, p: f64) -> D {
+    if b.re() == 0.0 && p > 1.0 && D::NDERIV <= POW_LIMIT_ORDER {
+        // p is not an integer here and at most i32::MAX in size, so the cast is exact
+        let k = p.ceil() as i32;
+        if b.powi(k).is_zero() {
+            return D::zero();
+        }
+    }
+    b.powf(p)
+}
+
+impl<V: Copy> Node<V> {
+    /// The value with the variables given by `var`, in any num-dual scalar.
+    pub(crate) fn eval<D: DualNum<Primitive = f64> + Copy>(&self, var: &impl Fn(V) -> D) -> D {
+        match self {
+            Node::Num(c) => D::from(*c),
+            Node::Var(v) => var(*v),
+            Node::Neg(a) => -a.eval(var),
+            Node::Sum(first, rest) => rest.iter().fold(first.eval(var), |acc, (op, n)| match op {
+                AddOp::Add => acc + n.eval(var),
+                AddOp::Sub => acc - n.eval(var),
             }),
-        Node::Product(first, rest) => {
-            rest.iter()
-                .fold(eval_node(first, t), |acc, (op, n)| match op {
-                    MulOp::Mul => acc * eval_node(n, t),
-                    MulOp::Div => acc / eval_node(n, t),
+            Node::Product(first, rest) => {
+                rest.iter().fold(first.eval(var), |acc, (op, n)| match op {
+                    MulOp::Mul => acc * n.eval(var),
+                    MulOp::Div => acc / n.eval(var),
                 })
-        }
-        Node::Pow(base, exponent) => {
-            let b = eval_node(base, t);
-            match **exponent {
-                Node::Num(c) if c.fract() == 0.0 && c.abs() <= f64::from(i32::MAX) => {
-                    // exact integer exponent: the cast is lossless
-                    b.powi(c as i32)
+            }
+            Node::Pow(base, exponent) => {
+                let b = base.eval(var);
+                match exponent.constant() {
+                    Some(c) if c.fract() == 0.0 && c.abs() <= f64::from(i32::MAX) => {
+                        // exact integer exponent: the cast is lossless
+                        b.powi(c as i32)
+                    }
+                    Some(c) => pow_real(b, c),
+                    None => b.powd(exponent.eval(var)),
                 }
-                Node::Num(c) => b.powf(c),
-                ref e => b.powd(eval_node(e, t)),
             }
-        }
-        Node::Call1(f, a) => {
-            let x = eval_node(a, t);
-            match f {
-                Func1::Sin => x.sin(),
-                Func1::Cos => x.cos(),
-                Func1::Tan => x.tan(),
-                Func1::Exp => x.exp(),
-                Func1::Ln => x.ln(),
-                Func1::Sqrt => x.sqrt(),
-                Func1::Abs => x.abs(),
+            Node::Call1(f, a) => {
+                let x = a.eval(var);
+                match f {
+                    Func1::Sin => x.sin(),
+                    Func1::Cos => x.cos(),
+                    Func1::Tan => x.tan(),
+                    Func1::Exp => x.exp(),
+                    Func1::Ln => x.ln(),
+                    Func1::Sqrt => x.sqrt(),
+                    Func1::Abs => x.abs(),
+                }
             }
-        }
-        Node::Call2(f, a, b) => {
-            let (x, y) = (eval_node(a, t), eval_node(b, t));
-            // branch on the real part; NaN propagates
-            if x.re().is_nan() {
-                return x;
+            Node::Call2(f, a, b) => {
+                let (x, y) = (a.eval(var), b.eval(var));
+                // branch on the real part; NaN propagates
+                if x.re().is_nan() {
+                    return x;
+                }
+                if y.re().is_nan() {
+                    return y;
+                }
+                // At a tie the two branches have the same value but may differ in their
+                // derivatives: take the mean of the two (the midpoint of the subdifferential),
+                // so that a piecewise path written as f(min(t, T)) + g(max(t − T, 0)) has the
+                // right one-sided-mean rate at its joint.
+                if x.re() == y.re() {
+                    return (x + y) * 0.5;
+                }
+                let x_first = match f {
+                    Func2::Min => x.re() < y.re(),
+                    Func2::Max => x.re() > y.re(),
+                };
+                if x_first { x } else { y }
             }
-            if y.re().is_nan() {
-                return y;
-            }
-            // At a tie the two branches have the same value but may differ in their
-            // derivatives: take the mean of the two (the midpoint of the subdifferential), so
-            // that a piecewise path written as f(min(t, T)) + g(max(t − T, 0)) has the right
-            // one-sided-mean rate at its joint.
-            if x.re() == y.re() {
-                return (x + y) * 0.5;
-            }
-            let x_first = match f {
-                Func2::Min => x.re() < y.re(),
-                Func2::Max => x.re() > y.re(),
-            };
-            if x_first { x } else { y }
         }
     }
-}
 
-/// Replaces a node whose children are all numbers by its value.
-fn fold(node: Node) -> Node {
-    let constant = match &node {
-        Node::Num(_) | Node::T => return node,
-        Node::Neg(a) | Node::Call1(_, a) => is_num(a),
-        Node::Sum(a, rest) => is_num(a) && rest.iter().all(|(_, n)| is_num(n)),
-        Node::Product(a, rest) => is_num(a) && rest.iter().all(|(_, n)| is_num(n)),
-        Node::Pow(a, b) | Node::Call2(_, a, b) => is_num(a) && is_num(b),
-    };
-    if constant {
-        Node::Num(eval_node(&node, 0.0_f64))
-    } else {
-        node
+    /// The value of a subtree without variables (`None` if it has one).
+    fn constant(&self) -> Option<f64> {
+        match self {
+            Node::Num(c) => Some(*c),
+            _ if self.has_var() => None,
+            _ => Some(self.eval(&|_| f64::NAN)),
+        }
     }
-}
 
-fn is_num(n: &Node) -> bool {
-    matches!(n, Node::Num(_))
+    fn has_var(&self) -> bool {
+        let mut found = false;
+        self.visit(&mut |n| found |= matches!(n, Node::Var(_)));
+        found
+    }
+
+    /// Visits every node in pre-order, operands left to right (number literals therefore in
+    /// source order).
+    pub(crate) fn visit<'a>(&'a self, f: &mut impl FnMut(&'a Node<V>)) {
+        f(self);
+        match self {
+            Node::Num(_) | Node::Var(_) => {}
+            Node::Neg(a) | Node::Call1(_, a) => a.visit(f),
+            Node::Pow(a, b) | Node::Call2(_, a, b) => {
+                a.visit(f);
+                b.visit(f);
+            }
+            Node::Sum(a, rest) => {
+                a.visit(f);
+                rest.iter().for_each(|(_, n)| n.visit(f));
+            }
+            Node::Product(a, rest) => {
+                a.visit(f);
+                rest.iter().for_each(|(_, n)| n.visit(f));
+            }
+        }
+    }
+
+    /// Replaces the `k`-th number literal (in [`Node::visit`] order) by `value`, counting `k`
+    /// down; whether it was found.
+    pub(crate) fn replace_literal(&mut self, k: &mut usize, value: f64) -> bool {
+        match self {
+            Node::Num(v) => {
+                if *k == 0 {
+                    *v = value;
+                    return true;
+                }
+                *k -= 1;
+                false
+            }
+            Node::Var(_) => false,
+            Node::Neg(a) | Node::Call1(_, a) => a.replace_literal(k, value),
+            Node::Pow(a, b) | Node::Call2(_, a, b) => {
+                a.replace_literal(k, value) || b.replace_literal(k, value)
+            }
+            Node::Sum(a, rest) => {
+                a.replace_literal(k, value)
+                    || rest.iter_mut().any(|(_, n)| n.replace_literal(k, value))
+            }
+            Node::Product(a, rest) => {
+                a.replace_literal(k, value)
+                    || rest.iter_mut().any(|(_, n)| n.replace_literal(k, value))
+            }
+        }
+    }
+
+    /// Replaces a node whose children are all numbers by its value.
+    fn fold(self) -> Node<V> {
+        let constant = match &self {
+            Node::Num(_) | Node::Var(_) => return self,
+            Node::Neg(a) | Node::Call1(_, a) => a.is_num(),
+            Node::Sum(a, rest) => a.is_num() && rest.iter().all(|(_, n)| n.is_num()),
+            Node::Product(a, rest) => a.is_num() && rest.iter().all(|(_, n)| n.is_num()),
+            Node::Pow(a, b) | Node::Call2(_, a, b) => a.is_num() && b.is_num(),
+        };
+        if constant {
+            Node::Num(self.eval(&|_| f64::NAN))
+        } else {
+            self
+        }
+    }
+
+    fn is_num(&self) -> bool {
+        matches!(self, Node::Num(_))
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -354,7 +617,8 @@ struct Token {
     pos: usize,
 }
 
-fn lex(src: &str) -> Result<Vec<Token>, ExprError> {
+/// The tokens of `src`; with `braced`, an identifier may end in `{...}` (part of its name).
+fn lex(src: &str, braced: bool) -> Result<Vec<Token>, ExprError> {
     let chars: Vec<char> = src.chars().collect();
     let mut tokens = Vec::new();
     let mut i = 0;
@@ -410,6 +674,12 @@ fn lex(src: &str) -> Result<Vec<Token>, ExprError> {
             while i < chars.len() && (chars[i].is_ascii_alphanumeric() || chars[i] == '_') {
                 i += 1;
             }
+            if braced && chars.get(i) == Some(&'{') {
+                while i < chars.len() && chars[i] != '}' {
+                    i += 1;
+                }
+                i = (i + 1).min(chars.len());
+            }
             tokens.push(Token {
                 tok: Tok::Ident(chars[start..i].iter().collect()),
                 pos,
@@ -438,16 +708,17 @@ fn parse_number(text: &str) -> Option<f64> {
     text.parse::<f64>().ok().filter(|v| v.is_finite())
 }
 
-struct Parser {
+struct Parser<L: Vocabulary> {
     tokens: Vec<Token>,
     at: usize,
-    /// current recursion depth, bounded by [`MAX_NESTING`]
+    /// current recursion depth, bounded by the language's nesting limit
     depth: usize,
     /// `(` consumed and not yet closed
     open_parens: usize,
+    language: PhantomData<L>,
 }
 
-impl Parser {
+impl<L: Vocabulary> Parser<L> {
     fn peek(&self) -> &Token {
         // the token list always ends with `End`, and `at` never moves past it
         &self.tokens[self.at.min(self.tokens.len() - 1)]
@@ -485,17 +756,21 @@ impl Parser {
 
     fn enter(&mut self) -> Result<(), ExprError> {
         self.depth += 1;
-        if self.depth > MAX_NESTING {
+        if self.depth > L::MAX_NESTING {
             Err(ExprError::TooDeep {
                 pos: self.peek().pos,
-                limit: MAX_NESTING,
+                limit: L::MAX_NESTING,
             })
         } else {
             Ok(())
         }
     }
 
-    fn expr(&mut self) -> Result<Node, ExprError> {
+    fn fold(node: Node<L::Var>) -> Node<L::Var> {
+        if L::FOLD { node.fold() } else { node }
+    }
+
+    fn expr(&mut self) -> Result<Node<L::Var>, ExprError> {
         self.enter()?;
         let first = self.term()?;
         let mut rest = Vec::new();
@@ -512,11 +787,11 @@ impl Parser {
         Ok(if rest.is_empty() {
             first
         } else {
-            fold(Node::Sum(Box::new(first), rest))
+            Self::fold(Node::Sum(Box::new(first), rest))
         })
     }
 
-    fn term(&mut self) -> Result<Node, ExprError> {
+    fn term(&mut self) -> Result<Node<L::Var>, ExprError> {
         let first = self.unary()?;
         let mut rest = Vec::new();
         loop {
@@ -531,16 +806,16 @@ impl Parser {
         Ok(if rest.is_empty() {
             first
         } else {
-            fold(Node::Product(Box::new(first), rest))
+            Self::fold(Node::Product(Box::new(first), rest))
         })
     }
 
-    fn unary(&mut self) -> Result<Node, ExprError> {
+    fn unary(&mut self) -> Result<Node<L::Var>, ExprError> {
         self.enter()?;
         let node = match self.peek().tok {
             Tok::Minus => {
                 self.bump();
-                fold(Node::Neg(Box::new(self.unary()?)))
+                Self::fold(Node::Neg(Box::new(self.unary()?)))
             }
             Tok::Plus => {
                 self.bump();
@@ -552,18 +827,18 @@ impl Parser {
         Ok(node)
     }
 
-    fn power(&mut self) -> Result<Node, ExprError> {
+    fn power(&mut self) -> Result<Node<L::Var>, ExprError> {
         let base = self.primary()?;
         if self.peek().tok == Tok::Caret {
             self.bump();
             let exponent = self.unary()?;
-            Ok(fold(Node::Pow(Box::new(base), Box::new(exponent))))
+            Ok(Self::fold(Node::Pow(Box::new(base), Box::new(exponent))))
         } else {
             Ok(base)
         }
     }
 
-    fn primary(&mut self) -> Result<Node, ExprError> {
+    fn primary(&mut self) -> Result<Node<L::Var>, ExprError> {
         let token = self.peek().clone();
         match token.tok {
             Tok::Num(v) => {
@@ -584,7 +859,7 @@ impl Parser {
             Tok::Close if self.open_parens == 0 => {
                 Err(ExprError::UnmatchedParen { pos: token.pos })
             }
-            _ => Err(self.unexpected("a number, `t`, `pi`, a function or `(`")),
+            _ => Err(self.unexpected(L::OPERAND)),
         }
     }
 
@@ -601,14 +876,12 @@ impl Parser {
         }
     }
 
-    fn identifier(&mut self, name: &str, pos: usize) -> Result<Node, ExprError> {
+    fn identifier(&mut self, name: &str, pos: usize) -> Result<Node<L::Var>, ExprError> {
         enum Known {
             One(Func1, &'static str),
             Two(Func2, &'static str),
         }
         let known = match name {
-            "t" => return Ok(Node::T),
-            "pi" => return Ok(Node::Num(std::f64::consts::PI)),
             "sin" => Known::One(Func1::Sin, "sin"),
             "cos" => Known::One(Func1::Cos, "cos"),
             "tan" => Known::One(Func1::Tan, "tan"),
@@ -618,17 +891,20 @@ impl Parser {
             "abs" => Known::One(Func1::Abs, "abs"),
             "min" => Known::Two(Func2::Min, "min"),
             "max" => Known::Two(Func2::Max, "max"),
-            _ if self.peek().tok == Tok::Open => {
-                return Err(ExprError::UnknownFunction {
-                    pos,
-                    name: name.to_string(),
-                });
-            }
             _ => {
-                return Err(ExprError::UnknownIdentifier {
-                    pos,
-                    name: name.to_string(),
-                });
+                return match L::lookup(name) {
+                    Some(Leaf::Var(v)) => Ok(Node::Var(v)),
+                    Some(Leaf::Const(c)) => Ok(Node::Num(c)),
+                    None if self.peek().tok == Tok::Open => Err(ExprError::UnknownFunction {
+                        pos,
+                        name: name.to_string(),
+                    }),
+                    None => Err(ExprError::UnknownIdentifier {
+                        pos,
+                        name: name.to_string(),
+                        known: L::KNOWN,
+                    }),
+                };
             }
         };
         if self.peek().tok != Tok::Open {
@@ -666,6 +942,6 @@ impl Parser {
                 });
             }
         };
-        Ok(fold(node))
+        Ok(Self::fold(node))
     }
 }

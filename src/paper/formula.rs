@@ -1,21 +1,19 @@
 //! The formula language of the `derivations/*.toml` tables: the paper's printed entries and their
 //! corrected closed forms, as data that can be evaluated, listed and mutated.
 //!
-//! Grammar (lowest precedence first; the same shape as [`crate::expr`], other symbols):
+//! The grammar, tokenizer, parser and evaluator are those of [`crate::expr`] (one parser for
+//! both languages); a formula has the [`Symbol`]s where an expression has `t`:
 //!
 //! ```text
-//! sum     := product (('+' | '-') product)*
-//! product := unary (('*' | '/') unary)*
-//! unary   := ('-' | '+') unary | power
-//! power   := primary ('^' unary)?          right-associative
-//! primary := number | symbol | ('sin' | 'cos') '(' sum ')' | '(' sum ')'
-//! symbol  := m2 | le | j | L1 | L2 | d2 | theta2 | alpha0 | beta0
-//!          | u{2j-1} | u{2j} | u{2j+1} | u{2j+2}
+//! variable := m2 | le | j | L1 | L2 | d2 | theta2 | alpha0 | beta0
+//!           | u{2j-1} | u{2j} | u{2j+1} | u{2j+2}
 //! ```
 //!
-//! There is no implicit multiplication (`m2*le`, not `m2 le`); numbers are decimal with an
-//! optional exponent. Every number literal is a coefficient that [`Formula::with_literal`] can
-//! change, which is how the tests show that each coefficient of a closed form is pinned down.
+//! and no named constant (no `pi`). The functions are the expression language's (the tables use
+//! `sin` and `cos`). There is no implicit multiplication (`m2*le`, not `m2 le`); numbers are
+//! decimal with an optional exponent. Nothing is folded: every number literal is a coefficient
+//! that [`Formula::with_literal`] can change, which is how the tests show that each coefficient
+//! of a closed form is pinned down.
 //!
 //! # References
 //! My & Bien (2020), eqs. 6, 9–15 (the symbols).
@@ -23,12 +21,14 @@
 use std::collections::BTreeSet;
 use std::fmt;
 
+use crate::expr::{ExprError, Leaf, Node, Vocabulary, parse_in};
 use crate::kinematics::Geometry;
 use crate::model::Model;
 use crate::scene::JointKind;
 
-/// How deeply the parser may recurse (each parenthesis, call, sign or exponent is one level). It
-/// bounds the depth of the formula tree, so evaluation and drop cannot overflow the stack.
+/// How deeply the parser may recurse in a formula (each parenthesis, call, sign or exponent
+/// costs one or two levels). It bounds the depth of the formula tree, so evaluation and drop
+/// cannot overflow the stack; the tables' formulas nest a few levels.
 pub const MAX_NESTING: usize = 64;
 
 /// A symbol of the element mass matrix formulas (paper eqs. 9–15).
@@ -176,171 +176,42 @@ impl Symbols {
     }
 }
 
-/// Why a formula failed to parse. Positions are 1-based character columns.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum FormulaError {
-    /// The source is empty or only whitespace.
-    #[error("empty formula")]
-    Empty,
-    /// A character that is no part of the language.
-    #[error("unexpected character {ch:?} at column {pos}")]
-    UnexpectedChar {
-        /// column of the character
-        pos: usize,
-        /// the character
-        ch: char,
-    },
-    /// A number literal that does not parse.
-    #[error("malformed number `{text}` at column {pos}")]
-    BadNumber {
-        /// column where the literal starts
-        pos: usize,
-        /// the literal's text
-        text: String,
-    },
-    /// An identifier that is neither a symbol nor a function.
-    #[error("unknown symbol `{name}` at column {pos}")]
-    UnknownSymbol {
-        /// column where the identifier starts
-        pos: usize,
-        /// the identifier
-        name: String,
-    },
-    /// Something else was expected here.
-    #[error("expected {what} at column {pos}")]
-    Expected {
-        /// column (one past the end for the end of input)
-        pos: usize,
-        /// what was expected
-        what: &'static str,
-    },
-    /// Deeper than [`MAX_NESTING`].
-    #[error("formula nested deeper than {MAX_NESTING} levels at column {pos}")]
-    TooDeep {
-        /// column where the limit was reached
-        pos: usize,
-    },
-}
+/// Why a formula failed to parse: the errors of the shared grammar ([`crate::expr`]), with
+/// 1-based character columns.
+pub type FormulaError = ExprError;
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Func {
-    Sin,
-    Cos,
-}
+/// The vocabulary of formulas: the [`Symbol`]s, no constants, every number literal kept.
+struct FormulaVocabulary;
 
-#[derive(Clone, Debug, PartialEq)]
-enum Node {
-    Num(f64),
-    Sym(Symbol),
-    Neg(Box<Node>),
-    /// Σ ±terms (`true`: subtracted).
-    Sum(Vec<(bool, Node)>),
-    /// Π factors^(±1) (`true`: divided by).
-    Product(Vec<(bool, Node)>),
-    Pow(Box<Node>, Box<Node>),
-    Call(Func, Box<Node>),
-}
-
-impl Node {
-    fn eval(&self, s: &Symbols) -> f64 {
-        match self {
-            Node::Num(v) => *v,
-            Node::Sym(k) => s.get(*k),
-            Node::Neg(a) => -a.eval(s),
-            Node::Sum(terms) => terms.iter().fold(0.0, |acc, (minus, t)| {
-                if *minus {
-                    acc - t.eval(s)
-                } else {
-                    acc + t.eval(s)
-                }
-            }),
-            Node::Product(fs) => fs.iter().fold(1.0, |acc, (div, f)| {
-                if *div {
-                    acc / f.eval(s)
-                } else {
-                    acc * f.eval(s)
-                }
-            }),
-            Node::Pow(a, b) => {
-                let (x, y) = (a.eval(s), b.eval(s));
-                if y.fract() == 0.0 && y.abs() <= 64.0 {
-                    x.powi(y as i32)
-                } else {
-                    x.powf(y)
-                }
-            }
-            Node::Call(Func::Sin, a) => a.eval(s).sin(),
-            Node::Call(Func::Cos, a) => a.eval(s).cos(),
-        }
+impl Vocabulary for FormulaVocabulary {
+    type Var = Symbol;
+    fn lookup(name: &str) -> Option<Leaf<Symbol>> {
+        Symbol::from_name(name).map(Leaf::Var)
     }
-
-    /// Visits every node in a fixed (pre-)order.
-    fn visit<'a>(&'a self, f: &mut impl FnMut(&'a Node)) {
-        f(self);
-        match self {
-            Node::Num(_) | Node::Sym(_) => {}
-            Node::Neg(a) | Node::Call(_, a) => a.visit(f),
-            Node::Pow(a, b) => {
-                a.visit(f);
-                b.visit(f);
-            }
-            Node::Sum(v) | Node::Product(v) => v.iter().for_each(|(_, n)| n.visit(f)),
-        }
-    }
-
-    /// Replaces the `k`-th number literal (in [`Node::visit`] order), counting down `k`.
-    fn replace_literal(&mut self, k: &mut usize, value: f64) -> bool {
-        match self {
-            Node::Num(v) => {
-                if *k == 0 {
-                    *v = value;
-                    return true;
-                }
-                *k -= 1;
-                false
-            }
-            Node::Sym(_) => false,
-            Node::Neg(a) | Node::Call(_, a) => a.replace_literal(k, value),
-            Node::Pow(a, b) => a.replace_literal(k, value) || b.replace_literal(k, value),
-            Node::Sum(v) | Node::Product(v) => {
-                v.iter_mut().any(|(_, n)| n.replace_literal(k, value))
-            }
-        }
-    }
+    const KNOWN: &'static str = "the symbols are m2, le, j, L1, L2, d2, theta2, alpha0, beta0, \
+                                 u{2j-1}, u{2j}, u{2j+1}, u{2j+2}";
+    const OPERAND: &'static str = "a number, a symbol, a function or `(`";
+    const MAX_NESTING: usize = MAX_NESTING;
+    const FOLD: bool = false;
+    const BRACED: bool = true;
 }
 
 /// A parsed formula: its source text and its tree.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Formula {
     source: String,
-    root: Node,
+    root: Node<Symbol>,
 }
 
 impl Formula {
     /// Parses `src` (grammar in the module docs).
+    ///
+    /// # Errors
+    /// [`FormulaError`] naming the problem and its column.
     pub fn parse(src: &str) -> Result<Formula, FormulaError> {
-        let chars: Vec<char> = src.chars().collect();
-        let mut p = Parser {
-            chars: &chars,
-            pos: 0,
-            depth: 0,
-        };
-        p.skip_ws();
-        if p.pos == chars.len() {
-            return Err(FormulaError::Empty);
-        }
-        let root = p.sum()?;
-        p.skip_ws();
-        if p.pos != chars.len() {
-            return Err(FormulaError::Expected {
-                pos: p.pos + 1,
-                what: "an operator or the end of the formula",
-            });
-        }
         Ok(Formula {
             source: src.to_string(),
-            root,
+            root: parse_in::<FormulaVocabulary>(src)?,
         })
     }
 
@@ -351,14 +222,14 @@ impl Formula {
 
     /// The value at `s`.
     pub fn eval(&self, s: &Symbols) -> f64 {
-        self.root.eval(s)
+        self.root.eval(&|k| s.get(k))
     }
 
     /// The symbols the formula uses.
     pub fn symbols(&self) -> BTreeSet<Symbol> {
         let mut out = BTreeSet::new();
         self.root.visit(&mut |n| {
-            if let Node::Sym(s) = n {
+            if let Node::Var(s) = n {
                 out.insert(*s);
             }
         });
@@ -395,190 +266,6 @@ impl fmt::Display for Formula {
     }
 }
 
-struct Parser<'a> {
-    chars: &'a [char],
-    pos: usize,
-    depth: usize,
-}
-
-impl Parser<'_> {
-    fn skip_ws(&mut self) {
-        while self.chars.get(self.pos).is_some_and(|c| c.is_whitespace()) {
-            self.pos += 1;
-        }
-    }
-
-    fn peek(&mut self) -> Option<char> {
-        self.skip_ws();
-        self.chars.get(self.pos).copied()
-    }
-
-    fn enter(&mut self) -> Result<(), FormulaError> {
-        self.depth += 1;
-        if self.depth > MAX_NESTING {
-            Err(FormulaError::TooDeep { pos: self.pos + 1 })
-        } else {
-            Ok(())
-        }
-    }
-
-    fn sum(&mut self) -> Result<Node, FormulaError> {
-        let mut terms = vec![(false, self.product()?)];
-        while let Some(c @ ('+' | '-')) = self.peek() {
-            self.pos += 1;
-            terms.push((c == '-', self.product()?));
-        }
-        Ok(if terms.len() == 1 {
-            terms.remove(0).1
-        } else {
-            Node::Sum(terms)
-        })
-    }
-
-    fn product(&mut self) -> Result<Node, FormulaError> {
-        let mut factors = vec![(false, self.unary()?)];
-        while let Some(c @ ('*' | '/')) = self.peek() {
-            self.pos += 1;
-            factors.push((c == '/', self.unary()?));
-        }
-        Ok(if factors.len() == 1 {
-            factors.remove(0).1
-        } else {
-            Node::Product(factors)
-        })
-    }
-
-    fn unary(&mut self) -> Result<Node, FormulaError> {
-        match self.peek() {
-            Some(c @ ('+' | '-')) => {
-                self.pos += 1;
-                self.enter()?;
-                let a = self.unary()?;
-                self.depth -= 1;
-                Ok(if c == '-' { Node::Neg(Box::new(a)) } else { a })
-            }
-            _ => self.power(),
-        }
-    }
-
-    fn power(&mut self) -> Result<Node, FormulaError> {
-        let base = self.primary()?;
-        if self.peek() == Some('^') {
-            self.pos += 1;
-            self.enter()?;
-            let exp = self.unary()?;
-            self.depth -= 1;
-            return Ok(Node::Pow(Box::new(base), Box::new(exp)));
-        }
-        Ok(base)
-    }
-
-    fn expect(&mut self, ch: char, what: &'static str) -> Result<(), FormulaError> {
-        if self.peek() == Some(ch) {
-            self.pos += 1;
-            Ok(())
-        } else {
-            Err(FormulaError::Expected {
-                pos: self.pos + 1,
-                what,
-            })
-        }
-    }
-
-    fn primary(&mut self) -> Result<Node, FormulaError> {
-        let Some(c) = self.peek() else {
-            return Err(FormulaError::Expected {
-                pos: self.pos + 1,
-                what: "a number, a symbol or '('",
-            });
-        };
-        if c == '(' {
-            self.pos += 1;
-            self.enter()?;
-            let inner = self.sum()?;
-            self.depth -= 1;
-            self.expect(')', "')'")?;
-            return Ok(inner);
-        }
-        if c.is_ascii_digit() || c == '.' {
-            return self.number();
-        }
-        if c.is_ascii_alphabetic() {
-            return self.identifier();
-        }
-        Err(FormulaError::UnexpectedChar {
-            pos: self.pos + 1,
-            ch: c,
-        })
-    }
-
-    fn number(&mut self) -> Result<Node, FormulaError> {
-        let start = self.pos;
-        let at = |p: &Self, i: usize| p.chars.get(i).copied();
-        while at(self, self.pos).is_some_and(|c| c.is_ascii_digit() || c == '.') {
-            self.pos += 1;
-        }
-        if at(self, self.pos).is_some_and(|c| c == 'e' || c == 'E') {
-            let mut k = self.pos + 1;
-            if at(self, k).is_some_and(|c| c == '+' || c == '-') {
-                k += 1;
-            }
-            if at(self, k).is_some_and(|c| c.is_ascii_digit()) {
-                self.pos = k;
-                while at(self, self.pos).is_some_and(|c| c.is_ascii_digit()) {
-                    self.pos += 1;
-                }
-            }
-        }
-        let text: String = self.chars[start..self.pos].iter().collect();
-        match text.parse::<f64>() {
-            Ok(v) if v.is_finite() => Ok(Node::Num(v)),
-            _ => Err(FormulaError::BadNumber {
-                pos: start + 1,
-                text,
-            }),
-        }
-    }
-
-    fn identifier(&mut self) -> Result<Node, FormulaError> {
-        let start = self.pos;
-        while self
-            .chars
-            .get(self.pos)
-            .is_some_and(|c| c.is_ascii_alphanumeric())
-        {
-            self.pos += 1;
-        }
-        // `u{…}`: the braces are part of the name.
-        if self.chars.get(self.pos) == Some(&'{') {
-            while self.pos < self.chars.len() && self.chars[self.pos] != '}' {
-                self.pos += 1;
-            }
-            self.pos = (self.pos + 1).min(self.chars.len());
-        }
-        let name: String = self.chars[start..self.pos].iter().collect();
-        let func = match name.as_str() {
-            "sin" => Some(Func::Sin),
-            "cos" => Some(Func::Cos),
-            _ => None,
-        };
-        if let Some(func) = func {
-            self.expect('(', "'(' after a function name")?;
-            self.enter()?;
-            let arg = self.sum()?;
-            self.depth -= 1;
-            self.expect(')', "')'")?;
-            return Ok(Node::Call(func, Box::new(arg)));
-        }
-        Symbol::from_name(&name)
-            .map(Node::Sym)
-            .ok_or(FormulaError::UnknownSymbol {
-                pos: start + 1,
-                name,
-            })
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -608,7 +295,8 @@ mod tests {
         assert_eq!(f.symbols().len(), 4);
         assert_eq!(
             Formula::parse("-x^2").unwrap_err().to_string(),
-            "unknown symbol `x` at column 2"
+            "unknown identifier `x` at column 2 (the symbols are m2, le, j, L1, L2, d2, theta2, \
+             alpha0, beta0, u{2j-1}, u{2j}, u{2j+1}, u{2j+2})"
         );
     }
 
