@@ -146,6 +146,23 @@ impl fmt::Display for Short {
     }
 }
 
+/// A number for a message at full precision but bounded length: Rust's shortest round-trip
+/// `{}` where that has no long run of padding zeros (1e-5 ≤ |x| < 1e16: at most 17 significant
+/// digits), else the same digits in exponent form (`1.2345e-300`, not 300 digits).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plain(pub f64);
+
+impl fmt::Display for Plain {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        if !x.is_finite() || x == 0.0 || (1e-5..1e16).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
+}
+
 /// An expression whose value or one of its time derivatives is not finite at a time where it
 /// is evaluated (a pole, `ln(0)`, the infinite rate of `sqrt(t)` at t = 0, ...). The message
 /// names the scene key, the expression and the time, and gives what was found: the value from

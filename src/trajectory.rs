@@ -8,7 +8,7 @@ use std::fmt;
 
 use num_dual::{Dual2, DualNum};
 
-use crate::expr::Expr;
+use crate::expr::{EvalError, Expr};
 
 /// The desired tip path χ(t) in the base frame XOY.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -87,6 +87,34 @@ impl Trajectory {
     pub fn derivatives(&self, t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
         second_derivatives(t, |d| self.position(d))
     }
+
+    /// [`Trajectory::derivatives`], or an [`EvalError`] naming the key (`trajectory.x` or
+    /// `trajectory.y`; `trajectory (circle) x` or `y` for a circle), the expression and the time `t` \[s\] where
+    /// a coordinate or one of its first two derivatives is not finite.
+    pub fn checked_derivatives(&self, t: f64) -> Result<([f64; 2], [f64; 2], [f64; 2]), EvalError> {
+        match self {
+            Trajectory::Expr { x, y, .. } => {
+                let (x0, x1, x2) = x.checked_derivatives("trajectory.x", t)?;
+                let (y0, y1, y2) = y.checked_derivatives("trajectory.y", t)?;
+                Ok(([x0, y0], [x1, y1], [x2, y2]))
+            }
+            Trajectory::Circle { .. } => {
+                let (p, v, a) = self.derivatives(t);
+                let bad = |k: usize| !(p[k].is_finite() && v[k].is_finite() && a[k].is_finite());
+                match (0..2).find(|&k| bad(k)) {
+                    None => Ok((p, v, a)),
+                    Some(k) => Err(EvalError {
+                        key: ["trajectory (circle) x", "trajectory (circle) y"][k],
+                        expr: self.to_string(),
+                        t,
+                        value: p[k],
+                        first: Some(v[k]),
+                        second: Some(a[k]),
+                    }),
+                }
+            }
+        }
+    }
 }
 
 impl fmt::Display for Trajectory {
@@ -155,7 +183,22 @@ impl Drive {
     pub fn derivatives(&self, t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
         second_derivatives(t, |d| self.values(d))
     }
+
+    /// The scene keys of the two members, joint 1 first: `drive.f1`, `drive.f2` or `drive.q1`,
+    /// `drive.q2`.
+    pub fn keys(&self) -> [&'static str; 2] {
+        if self.is_forces() {
+            FORCE_KEYS
+        } else {
+            MOTION_KEYS
+        }
+    }
 }
+
+/// The scene keys of joint-force drives, joint 1 first.
+pub const FORCE_KEYS: [&str; 2] = ["drive.f1", "drive.f2"];
+/// The scene keys of prescribed joint motions, joint 1 first.
+pub const MOTION_KEYS: [&str; 2] = ["drive.q1", "drive.q2"];
 
 impl fmt::Display for Drive {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

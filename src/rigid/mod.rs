@@ -8,4 +8,4 @@ pub mod ik;
 pub mod inverse;
 
 pub use ik::{IkError, JointState, inverse_kinematics, joint_state};
-pub use inverse::{RigidRow, rigid_force, rigid_trajectory};
+pub use inverse::{RigidRow, path_state, rigid_force, rigid_trajectory};
