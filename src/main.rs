@@ -240,11 +240,8 @@ fn simulate(
     let (q0, qd0) = match (&s.initial, &s.trajectory) {
         (Some(i), _) => (i.q, i.qd),
         (None, Some(t)) => {
-            let st = flexlink::rigid::joint_state(&m.geometry, s.joints.branch, 0.0, {
-                let (p, v, a) = t.derivatives(0.0);
-                [p, v, a]
-            })
-            .map_err(|e| anyhow!("{}: trajectory start: {e}", s.source))?;
+            let st = flexlink::rigid::path_state(&m.geometry, s.joints.branch, t, 0.0)
+                .map_err(|e| anyhow!("{}: trajectory start: {e}", s.source))?;
             (st.q, st.qd)
         }
         (None, None) => ([0.0; 2], [0.0; 2]),

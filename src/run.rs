@@ -5,7 +5,7 @@
 use crate::integrate::{Method, auto_substeps};
 use crate::inverse::{InverseOutcome, bisection, horizon};
 use crate::model::Model;
-use crate::rigid::{IkError, inverse_kinematics, joint_state, rigid_trajectory};
+use crate::rigid::{IkError, inverse_kinematics, path_state, rigid_trajectory};
 use crate::scene::{Scene, Solver};
 use crate::simulate::{Grid, JointDrive, Outcome, Simulation, forces::ForceInput};
 use crate::trajectory::{Drive, Trajectory};
@@ -303,14 +303,12 @@ pub fn forward_start(scene: &Scene, model: &Model) -> Result<([f64; 2], [f64; 2]
     match (&scene.initial, &scene.trajectory) {
         (Some(i), _) => Ok((i.q, i.qd)),
         (None, Some(t)) => {
-            let (p, v, a) = t.derivatives(0.0);
-            let st =
-                joint_state(&model.geometry, scene.joints.branch, 0.0, [p, v, a]).map_err(|e| {
-                    RunError::Ik {
-                        file: scene.source.clone(),
-                        source: e,
-                    }
-                })?;
+            let st = path_state(&model.geometry, scene.joints.branch, t, 0.0).map_err(|e| {
+                RunError::Ik {
+                    file: scene.source.clone(),
+                    source: e,
+                }
+            })?;
             Ok((st.q, st.qd))
         }
         (None, None) => Ok(([0.0; 2], [0.0; 2])),
@@ -364,6 +362,7 @@ pub fn forward_stop_kind(e: &crate::simulate::SimError) -> &'static str {
         E::Step(S::NonFinite { .. }) => "non-finite",
         E::OutOfLink { .. } => "out-of-link",
         E::SingularInitial => "singular-initial",
+        E::Drive(_) => "drive",
     }
 }
 

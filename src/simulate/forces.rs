@@ -4,7 +4,8 @@
 //! writes it; row 0 holds at t_0 and before), or, with linear interpolation, the value at t_i.
 //! After the last row the last value holds.
 
-use crate::expr::Expr;
+use crate::expr::{EvalError, Expr};
+use crate::trajectory::FORCE_KEYS;
 use std::path::Path;
 
 /// Errors reading a force table, naming the file and the line.
@@ -133,6 +134,19 @@ impl ForceInput {
             return Err(ForcesError::Empty { file });
         }
         Ok(ForceInput::Table { t, f, linear })
+    }
+
+    /// The force at time `t` \[s\], or for expressions an [`EvalError`] naming the key
+    /// (`drive.f1`, `drive.f2`), the expression and the time where one is not finite (a table's
+    /// values are finite by construction).
+    pub fn checked_at(&self, t: f64) -> Result<[f64; 2], EvalError> {
+        match self {
+            ForceInput::Expr(e) => Ok([
+                e[0].checked_value(FORCE_KEYS[0], t)?,
+                e[1].checked_value(FORCE_KEYS[1], t)?,
+            ]),
+            _ => Ok(self.at(t)),
+        }
     }
 
     /// The force at time `t` \[s\].

@@ -16,9 +16,13 @@
 
 pub mod forces;
 
-use crate::expr::Expr;
+use std::cell::Cell;
+use std::rc::Rc;
+
+use crate::expr::{EvalError, Expr};
 use crate::integrate::{Counters, State, StepContext, StepError, Stepper};
 use crate::model::Model;
+use crate::trajectory::MOTION_KEYS;
 use forces::ForceInput;
 
 /// Margin \[relative to L2\] by which d2 must pass a node's threshold before a release fires:
@@ -130,6 +134,10 @@ pub enum SimError {
     /// The initial accelerations could not be solved for.
     #[error("singular mass matrix at the initial state")]
     SingularInitial,
+    /// A drive expression (`drive.f1`, ..., `drive.q2`) is not finite at a time the run
+    /// evaluates it; the run stops there.
+    #[error(transparent)]
+    Drive(#[from] EvalError),
 }
 
 /// Everything a forward run produced.
@@ -208,6 +216,16 @@ pub struct Simulation<'a> {
     booking: bool,
     /// The last state [`Simulation::restart`] saw, with its M_ff factor and force-free residual.
     restart_cache: Option<RestartCache>,
+    /// The first drive evaluation that was not finite, if any: the integrator sees NaN there
+    /// (and fails at once), and the driver stops with [`SimError::Drive`] after the step
+    /// ([`Simulation::drive_failure`]). Shared with the force closures of a run.
+    drive_error: Rc<Cell<Option<EvalError>>>,
+}
+
+/// Keeps the first of the drive errors in `cell`.
+fn record(cell: &Cell<Option<EvalError>>, e: EvalError) {
+    let first = cell.take().unwrap_or(e);
+    cell.set(Some(first));
 }
 
 /// See [`Simulation::restart`].
@@ -232,6 +250,15 @@ impl<'a> Simulation<'a> {
             power: None,
             booking: true,
             restart_cache: None,
+            drive_error: Rc::default(),
+        }
+    }
+
+    /// [`SimError::Drive`] if a drive evaluation since the last call was not finite.
+    fn drive_failure(&self) -> Result<(), SimError> {
+        match self.drive_error.take() {
+            Some(e) => Err(SimError::Drive(e)),
+            None => Ok(()),
         }
     }
 
@@ -257,7 +284,12 @@ impl<'a> Simulation<'a> {
         let mut out = vec![];
         if let JointDrive::Motion(e) = self.drive {
             for (k, ek) in e.iter().enumerate() {
-                let (q, v, a) = ek.derivatives(t);
+                let (q, v, a) = ek
+                    .checked_derivatives(MOTION_KEYS[k], t)
+                    .unwrap_or_else(|err| {
+                        record(&self.drive_error, err);
+                        (f64::NAN, f64::NAN, f64::NAN)
+                    });
                 out.push((k, q, v, a));
             }
         }
@@ -314,6 +346,7 @@ impl<'a> Simulation<'a> {
     /// restarts bit for bit as its trial did.
     fn restart(&mut self, s: &mut State, force: [f64; 2]) -> Result<(), SimError> {
         s.apply_fixed(&self.fixed(s.t));
+        self.drive_failure()?;
         let free = self.free();
         for &i in &free {
             s.acc[i] = 0.0;
@@ -372,16 +405,29 @@ impl<'a> Simulation<'a> {
         let model = self.model;
         if let JointDrive::Motion(e) = self.drive {
             for (k, ek) in e.iter().enumerate() {
-                let (q, v, _) = ek.derivatives(0.0);
-                s.q[k] = q;
-                s.v[k] = v;
+                match ek.checked_derivatives(MOTION_KEYS[k], 0.0) {
+                    Ok((q, v, _)) => {
+                        s.q[k] = q;
+                        s.v[k] = v;
+                    }
+                    Err(err) => {
+                        let mut out = Outcome::starting_at(s);
+                        out.failure = Some(SimError::Drive(err));
+                        return out;
+                    }
+                }
             }
         }
         let mut out = Outcome::starting_at(s.clone());
-        let force_at = |t: f64| match self.drive {
-            JointDrive::Forces(fi) => fi.at(t),
+        let (drive, failed) = (self.drive, Rc::clone(&self.drive_error));
+        let checked_force = move |t: f64| match drive {
+            JointDrive::Forces(fi) => fi.checked_at(t).unwrap_or_else(|e| {
+                record(&failed, e);
+                [f64::NAN; 2]
+            }),
             JointDrive::Motion(_) => [0.0, 0.0],
         };
+        let force_at = &checked_force;
         if self.hub {
             if s.q[1] > model.geometry.l2 * (1.0 + crate::boundary::HUB_TOLERANCE) {
                 out.failure = Some(SimError::OutOfLink { t: 0.0, d2: s.q[1] });
@@ -433,6 +479,12 @@ impl<'a> Simulation<'a> {
                 Some((_, _, f)) if self.prescribed() => f,
                 _ => self.joint_forces(&s, force(tb)),
             };
+            if let Err(e) = self.drive_failure() {
+                out.failure = Some(e);
+                out.counters = stepper.counters();
+                out.last = s;
+                return out;
+            }
             out.rows.push(self.row(&s, f));
             if self.hub {
                 least_d2 = least_d2.min(s.q[1]);
@@ -553,7 +605,11 @@ impl<'a> Simulation<'a> {
             let limit = MAX_INCREMENT * (self.model.geometry.l1 + self.model.geometry.l2).max(1.0);
             let trial = loop {
                 let can_halve = h > span / (1u64 << MAX_HALVINGS) as f64;
-                match stepper.step(self.model, s, h, &ctx) {
+                let step = stepper.step(self.model, s, h, &ctx);
+                // a drive that is not finite where the step evaluated it stops the run there
+                // (halving would only creep towards a pole)
+                self.drive_failure()?;
+                match step {
                     Ok(t) => {
                         let jump =
                             t.q.iter()
@@ -607,7 +663,9 @@ impl<'a> Simulation<'a> {
                 } else {
                     0.5 * (lo + hi)
                 };
-                let st = stepper.step(self.model, s, tau, &ctx)?;
+                let st = stepper.step(self.model, s, tau, &ctx);
+                self.drive_failure()?;
+                let st = st?;
                 let g = st.q[1] - target;
                 best = st;
                 if g.abs() <= EVENT_TOLERANCE * l2 || hi - lo <= 1e-14 * h.max(1e-300) {
