@@ -20,6 +20,22 @@ pub enum SceneError {
         /// the operating system's reason
         message: String,
     },
+    /// The file is not valid UTF-8 (TOML is UTF-8).
+    #[error(
+        "{file}:{line}:{column}: the file is not valid UTF-8: byte 0x{byte:02x} at byte offset {offset}"
+    )]
+    InvalidUtf8 {
+        /// the path
+        file: String,
+        /// 1-based line of the first invalid byte
+        line: usize,
+        /// 1-based column (in characters) of the first invalid byte on its line
+        column: usize,
+        /// 0-based byte offset of the first invalid byte in the file
+        offset: usize,
+        /// the byte itself
+        byte: u8,
+    },
     /// The text is not valid TOML.
     #[error("{file}:{line}:{column}: TOML syntax error: {message}")]
     Toml {
@@ -112,6 +128,7 @@ impl SceneError {
     pub fn file(&self) -> &str {
         match self {
             SceneError::Io { file, .. }
+            | SceneError::InvalidUtf8 { file, .. }
             | SceneError::Toml { file, .. }
             | SceneError::UnknownKey { file, .. }
             | SceneError::MissingKey { file, .. }
@@ -126,7 +143,9 @@ impl SceneError {
     /// The dotted key the error is about, if it is about one.
     pub fn key(&self) -> Option<&str> {
         match self {
-            SceneError::Io { .. } | SceneError::Toml { .. } => None,
+            SceneError::Io { .. } | SceneError::InvalidUtf8 { .. } | SceneError::Toml { .. } => {
+                None
+            }
             SceneError::UnknownKey { key, .. }
             | SceneError::MissingKey { key, .. }
             | SceneError::WrongType { key, .. }

@@ -386,10 +386,11 @@ impl Scene {
     /// [`SceneError::Io`] if the file cannot be read, else as [`Scene::from_str`].
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
         let source = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+        let bytes = std::fs::read(path).map_err(|e| SceneError::Io {
             file: reader::printable(&source),
             message: e.to_string(),
         })?;
+        let text = reader::decode(bytes, &source)?;
         Scene::from_str(&text, &source)
     }
 

@@ -51,6 +51,25 @@ pub(super) struct Section<'a> {
     table: &'a Table,
 }
 
+/// The text of a scene file's `bytes`, or [`SceneError::InvalidUtf8`] naming `file`, the line,
+/// the column and the byte offset of the first byte that is not UTF-8.
+pub(super) fn decode(bytes: Vec<u8>, file: &str) -> Result<String> {
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let offset = e.utf8_error().valid_up_to();
+        // everything before `offset` is valid UTF-8
+        let before = std::str::from_utf8(&bytes[..offset]).unwrap_or("");
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        SceneError::InvalidUtf8 {
+            file: printable(file),
+            line: before.matches('\n').count() + 1,
+            column: before[line_start..].chars().count() + 1,
+            offset,
+            byte: bytes[offset],
+        }
+    })
+}
+
 /// `file` made safe for a one-line message (control characters escaped).
 pub(super) fn printable(file: &str) -> String {
     if file.chars().any(char::is_control) {
