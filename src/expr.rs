@@ -25,10 +25,11 @@
 //! finite (see [`Expr::eval`]); [`Expr::checked_derivatives`] turns any value or derivative that
 //! is still not finite into an [`EvalError`] naming the scene key, the expression and the time.
 
+use std::any::Any;
 use std::fmt;
 use std::marker::PhantomData;
 
-use num_dual::{Dual2, Dual64, DualNum};
+use num_dual::{Dual2, Dual2_64, Dual64, DualNum};
 
 /// How deeply the parser may recurse in an expression in `t` (each parenthesis, function call,
 /// sign or exponent costs one or two levels). It bounds the parser's, the evaluator's and the
@@ -350,10 +351,10 @@ impl Expr {
     /// respect to `t` come out exact. Outside a function's domain (`ln` of a negative number,
     /// `sqrt(-1)`, a non-integer power of a negative base) the result is NaN, as in `f64`.
     ///
-    /// A power `x^p` with a constant non-integer p > 1 at x = 0 exactly is 0 with every
-    /// derivative the scalar carries 0 when those are the analytic limits (e.g. `t^2.5` at
-    /// t = 0, up to the second derivative; `t^1.5` up to the first); where a derivative of
-    /// x^p is infinite there the result is not finite, as in `f64`.
+    /// A power `x^p` with a constant non-integer p > 1 at x = 0 exactly takes the analytic
+    /// limits: value and first derivative 0, the second 0 for p > 2 and +inf for 1 < p < 2
+    /// (`t^2.5` at t = 0 is (0, 0, 0), `t^1.5` is (0, 0, inf)), in `f64`, `Dual64` and
+    /// `Dual2_64`; other scalars get `powf`.
     pub fn eval<D: DualNum<Primitive = f64> + Copy>(&self, t: D) -> D {
         self.root.eval(&|_| t)
     }
@@ -433,32 +434,45 @@ impl std::str::FromStr for Expr {
     }
 }
 
-/// Below this order of derivative [`pow_real`]'s limit at zero is exact for any inner
-/// expression (see there); num-dual scalars of higher order get the plain `powf`.
-const POW_LIMIT_ORDER: usize = 2;
-
 /// `b^p` for a constant real, non-integer `p`.
 ///
 /// `powf` of a dual number at `b.re() = 0` forms 0^(p−3) = inf and multiplies it by 0, so even
-/// the value of `t^2.5` at t = 0 would come out NaN. For p > 1 the exact result is known: the
-/// j-th derivative of x^p at 0 is 0 for j < p and infinite for j > p. Let m be the lowest
-/// order in which the inner `b` has a non-zero derivative, so that b^p behaves as τ^(m·p) in
-/// the differentiation variable τ; every derivative up to the scalar's order N is then 0 if
-/// m·p > N and some is infinite otherwise. For N ≤ [`POW_LIMIT_ORDER`] and p > 1 that is the
-/// case exactly when b^⌈p⌉ is zero in the scalar's truncated algebra (m = 1: ⌈p⌉ > N ⟺ p > N;
-/// m = 2, N = 2: always, as 2·p > 2; m > N: b is zero), so the result is zero then, and
-/// `powf` (not finite, as the derivative is) otherwise. For p < 1 the first derivative is
-/// infinite unless b vanishes to all carried orders, where b's unseen higher terms would
-/// decide; `powf` keeps it not finite.
+/// the value of `t^2.5` at t = 0 would come out NaN. For p > 1 the limits are known
+/// ([`pow_at_zero`]); elsewhere, and for p < 1 (whose first derivative is infinite at 0),
+/// `powf`.
 fn pow_real<D: DualNum<Primitive = f64> + Copy>(b: D, p: f64) -> D {
-    if b.re() == 0.0 && p > 1.0 && D::NDERIV <= POW_LIMIT_ORDER {
-        // p is not an integer here and at most i32::MAX in size, so the cast is exact
-        let k = p.ceil() as i32;
-        if b.powi(k).is_zero() {
-            return D::zero();
+    if b.re() == 0.0 && p > 1.0 {
+        if let Some(r) = pow_at_zero(b, p) {
+            return r;
         }
     }
     b.powf(p)
+}
+
+/// `b^p` at `b.re() = 0` for a non-integer p > 1 by the chain rule with the analytic
+/// derivatives of x^p at 0: (x^p)′ = p·x^(p−1) = 0, and (x^p)″ = p(p−1)·x^(p−2) = 0 for p > 2,
+/// +inf for 1 < p < 2. So the value and the first derivative are 0, and the second,
+/// p(p−1)·b^(p−2)·ḃ² + p·b^(p−1)·b̈, is 0 for p > 2 and +inf for 1 < p < 2 where ḃ ≠ 0; where
+/// ḃ = 0, b behaves as b̈·τ²/2 and b^p as τ^(2p) with 2p > 2, so it is 0 again. Done for the
+/// scalars the toolkit differentiates expressions in (`f64`, `Dual64`, `Dual2_64`), whose
+/// parts it reads; `None` for any other scalar (the caller falls back to `powf`).
+fn pow_at_zero<D: DualNum<Primitive = f64> + Copy>(b: D, p: f64) -> Option<D> {
+    let any = &b as &dyn Any;
+    let out: Box<dyn Any> = if any.is::<f64>() {
+        Box::new(0.0_f64)
+    } else if any.is::<Dual64>() {
+        Box::new(Dual64::new(0.0, 0.0))
+    } else if let Some(d) = any.downcast_ref::<Dual2_64>() {
+        let v2 = if p > 2.0 || d.v1 == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        };
+        Box::new(Dual2_64::new(0.0, 0.0, v2))
+    } else {
+        return None;
+    };
+    out.downcast_ref::<D>().copied()
 }
 
 impl<V: Copy> Node<V> {

@@ -351,3 +351,99 @@ fn check_no_panic(src: &str) -> Result<(), TestCaseError> {
     }
     Ok(())
 }
+
+/// x^p with a constant non-integer p at x = 0: the analytic limits where they are finite.
+/// Expected values: d/dt t^p = p·t^(p−1), d²/dt² t^p = p(p−1)·t^(p−2), evaluated by hand at
+/// t = 0 (0 for every order below p; 2 for the second derivative of t²).
+#[test]
+fn powers_at_zero_take_their_analytic_limits() {
+    let at0: &[(&str, [f64; 3])] = &[
+        ("t^2.5", [0.0, 0.0, 0.0]),
+        ("t^3", [0.0, 0.0, 0.0]),
+        ("t^2", [0.0, 0.0, 2.0]),
+        ("0.5 + 0.1*t^2.5", [0.5, 0.0, 0.0]),
+        // (t²)^1.5 = t³
+        ("(t^2)^1.5", [0.0, 0.0, 0.0]),
+        // (2t)^2.5 = 2^2.5·t^2.5
+        ("(2*t)^2.5", [0.0, 0.0, 0.0]),
+    ];
+    for (src, want) in at0 {
+        let e = parse(src);
+        let (f, d1, d2) = e.checked_derivatives("test", 0.0).unwrap();
+        assert_eq!([f, d1, d2], *want, "{src} at t = 0");
+        assert_eq!(e.eval_f64(0.0), want[0], "{src} in f64");
+    }
+    // and away from 0 the usual values: 0.5 + 0.1·t^2.5 at t = 0.7
+    let t: f64 = 0.7;
+    let (f, d1, d2) = parse("0.5 + 0.1*t^2.5").derivatives(t);
+    let want = [
+        0.5 + 0.1 * t.powf(2.5),
+        0.25 * t.powf(1.5),
+        0.375 * t.powf(0.5),
+    ];
+    for (got, want) in [f, d1, d2].into_iter().zip(want) {
+        assert!(close(got, want, DERIV_TOL), "got {got}, want {want}");
+    }
+    // t^1.5: value and first derivative 0 at t = 0, the second derivative 0.75·t^(−0.5) is
+    // +inf: an error that names the key, the expression and the time
+    let e = parse("t^1.5");
+    assert_eq!(e.eval_f64(0.0), 0.0);
+    assert_eq!(num_dual::first_derivative(|x| e.eval(x), 0.0), (0.0, 0.0));
+    assert_eq!(e.derivatives(0.0), (0.0, 0.0, f64::INFINITY));
+    let err = e.checked_derivatives("trajectory.x", 0.0).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "trajectory.x = \"t^1.5\" is not finite at t = 0 s: value 0, first derivative 0, \
+         second derivative inf"
+    );
+    // (t²)^1.25 = t^2.5: ḃ = 0 at 0, so the second derivative is 0 again
+    assert_eq!(parse("(t^2)^1.25").derivatives(0.0), (0.0, 0.0, 0.0));
+}
+
+#[test]
+fn non_finite_values_are_errors_naming_key_expression_and_time() {
+    let e = parse("0.5 + 0.1*sqrt(t)");
+    let err = e.checked_derivatives("trajectory.x", 0.0).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "trajectory.x = \"0.5 + 0.1*sqrt(t)\" is not finite at t = 0 s: value 0.5, first \
+         derivative NaN, second derivative NaN"
+    );
+    // the rate of sqrt is finite for t > 0
+    assert!(e.checked_derivatives("trajectory.x", 0.01).is_ok());
+    let pole = parse("1/(t-0.1)");
+    let err = pole.checked_value("drive.f1", 0.1).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "drive.f1 = \"1/(t-0.1)\" is not finite at t = 0.1 s: value inf"
+    );
+    assert_eq!(
+        pole.checked_value("drive.f1", 0.2).unwrap(),
+        1.0 / (0.2 - 0.1)
+    );
+}
+
+#[test]
+fn numbers_in_messages_are_short() {
+    use flexlink::expr::{Plain, Short};
+    let cases: &[(f64, &str)] = &[
+        (0.1, "0.1"),
+        (0.30000000000000004, "0.3"),
+        (-5e15, "-5e15"),
+        (1e-300, "1e-300"),
+        (1.234567891e-300, "1.23457e-300"),
+        (123456.7, "123457"),
+        (0.0, "0"),
+        (f64::INFINITY, "inf"),
+        (f64::NAN, "NaN"),
+    ];
+    for &(x, want) in cases {
+        assert_eq!(Short(x).to_string(), want);
+    }
+    assert_eq!(
+        Plain(0.30000000000000004).to_string(),
+        "0.30000000000000004"
+    );
+    assert_eq!(Plain(1e-300).to_string(), "1e-300");
+    assert_eq!(Plain(-1.5e300).to_string(), "-1.5e300");
+}

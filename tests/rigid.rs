@@ -303,3 +303,92 @@ fn paper_scenes_run_on_their_grid() {
         }
     }
 }
+
+/// An RR arm with L1 = L2 = 0.5 m on a circle of radius 0.25 m about (0.25, 0): the circle
+/// passes through the base, where ∂χ/∂θ1 = (−y, x) vanishes.
+fn through_the_base(phase: f64) -> (Model, Trajectory) {
+    let geometry = Geometry {
+        configuration: Configuration::RR,
+        l1: 0.5,
+        l2: 0.5,
+        alpha0: 0.0,
+        beta0: 0.0,
+    };
+    let m = Model::new(geometry, 0, 0.4, 0.3, 1.0, None, None, None);
+    let traj = Trajectory::Circle {
+        center: [0.25, 0.0],
+        radius: 0.25,
+        omega: 1.0,
+        phase,
+    };
+    (m, traj)
+}
+
+/// Phase π: the tip is at the base at t = 0, a singular pose (the reach-scaled smallest
+/// singular value of J is of the order of rounding there).
+#[test]
+fn a_path_through_the_base_at_a_grid_time_is_singular() {
+    let (m, traj) = through_the_base(std::f64::consts::PI);
+    let e = rigid_trajectory(&m, &traj, Branch::Positive, 1.0, 10).unwrap_err();
+    assert!(matches!(e, IkError::Singular { t, .. } if t == 0.0), "{e}");
+    let s = e.to_string();
+    assert!(s.starts_with("t = 0 s: point (0, "), "{s}");
+    assert!(s.contains("smallest singular value"), "{s}");
+    assert_eq!(s.lines().count(), 1);
+}
+
+/// Phase 3: the tip passes through the base at t = π − 3 ≈ 0.1416 s, between the grid times
+/// 0.1 and 0.2. The polar angle of a point on a circle through the origin moves at ω/2 and
+/// jumps by π at the origin (inscribed angle), so θ1 jumps by π while q̇1 ≈ 0.5 rad/s at both
+/// ends predicts about 0.05 rad: a branch change naming both times and points.
+#[test]
+fn a_path_through_the_base_between_grid_times_is_a_branch_change() {
+    let (m, traj) = through_the_base(3.0);
+    for (steps, t0, t1) in [(10, 0.1, 0.2), (1000, 0.141, 0.142)] {
+        let e = rigid_trajectory(&m, &traj, Branch::Positive, 1.0, steps).unwrap_err();
+        match &e {
+            IkError::BranchChange {
+                t0: a,
+                t1: b,
+                joint,
+                dq,
+                ..
+            } => {
+                assert!((a - t0).abs() < 1e-12 && (b - t1).abs() < 1e-12, "{e}");
+                assert_eq!(*joint, 1);
+                assert!((dq.abs() - std::f64::consts::PI).abs() < 0.2, "{e}");
+            }
+            other => panic!("expected a branch change, got {other}"),
+        }
+        let s = e.to_string();
+        assert!(s.contains("point (") && s.contains("t = "), "{s}");
+        assert_eq!(s.lines().count(), 1);
+    }
+    // the same circle shifted off the base is accepted on both grids
+    let mut off = traj.clone();
+    if let Trajectory::Circle { center, .. } = &mut off {
+        *center = [0.35, 0.0];
+    }
+    for steps in [10, 1000] {
+        assert!(rigid_trajectory(&m, &off, Branch::Positive, 1.0, steps).is_ok());
+    }
+}
+
+/// A path expression with an infinite rate at a grid time names the key, the expression and
+/// the time through the rigid sampler.
+#[test]
+fn a_path_with_an_infinite_rate_is_an_error_of_the_sampler() {
+    let m = robot(Configuration::RR, 0.0, 0.0);
+    let traj = Trajectory::from_exprs("0.5 + 0.1*sqrt(t)", "0.3").unwrap();
+    let e = rigid_trajectory(&m, &traj, Branch::Positive, 0.5, 5).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "trajectory.x = \"0.5 + 0.1*sqrt(t)\" is not finite at t = 0 s: value 0.5, first \
+         derivative NaN, second derivative NaN"
+    );
+    // 0.5 + 0.1·t^2.5 has finite derivatives at 0 (0.5, 0, 0): the tip starts at rest
+    let traj = Trajectory::from_exprs("0.5 + 0.1*t^2.5", "0.3").unwrap();
+    let rows = rigid_trajectory(&m, &traj, Branch::Positive, 0.5, 5).unwrap();
+    assert_eq!(rows[0].state.qd, [0.0, 0.0]);
+    assert_eq!(rows[0].state.qdd.map(f64::abs), [0.0, 0.0]);
+}

@@ -1064,3 +1064,22 @@ proptest! {
 fn the_mutation_strategy_starts_from_a_valid_scene() {
     ok(&render(&base_entries()));
 }
+
+/// A scene file that is not UTF-8 names the file, the line and column and the byte offset of
+/// the first invalid byte (counted by hand: line 1 is 21 bytes with its newline, then `# caf`).
+#[test]
+fn invalid_utf8_names_file_line_and_offset() {
+    let dir = std::env::temp_dir().join(format!("flexlink-utf8-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    let path = dir.join("latin1.toml");
+    std::fs::write(&path, b"configuration = \"RR\"\n# caf\xe9\n").unwrap_or_else(|e| panic!("{e}"));
+    let m = Scene::from_file(&path).err().map(|e| e.to_string());
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(
+        m,
+        Some(format!(
+            "{}:2:6: the file is not valid UTF-8: byte 0xe9 at byte offset 26",
+            path.display()
+        ))
+    );
+}

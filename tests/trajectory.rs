@@ -114,3 +114,92 @@ fn display() {
     let e = Trajectory::from_exprs("t", "2*t").unwrap_or_else(|(_, e)| panic!("{e}"));
     assert_eq!(e.to_string(), "expr: x(t) = t m, y(t) = 2*t m");
 }
+
+/// A path expression that is not finite at a grid time is an error naming the key, the
+/// expression and the time (here √t, whose rate 1/(2√t) is infinite at t = 0).
+#[test]
+fn a_path_with_an_infinite_rate_is_an_error_naming_key_and_time() {
+    let path = Trajectory::from_exprs("0.5 + 0.1*sqrt(t)", "0.3").unwrap();
+    let e = path.checked_derivatives(0.0).unwrap_err();
+    assert_eq!(e.key, "trajectory.x");
+    assert_eq!(e.t, 0.0);
+    assert!(path.checked_derivatives(0.1).is_ok());
+    let path = Trajectory::from_exprs("0.5", "ln(t - 1)").unwrap();
+    let e = path.checked_derivatives(0.5).unwrap_err();
+    assert_eq!(e.key, "trajectory.y");
+    assert_eq!(
+        e.to_string(),
+        "trajectory.y = \"ln(t - 1)\" is not finite at t = 0.5 s: value NaN, first derivative \
+         -2, second derivative -4"
+    );
+}
+
+const POLE_SCENE: &str = "configuration = \"RR\"
+[link1]
+length = 0.5
+mass = 0.5
+[link2]
+length = 0.5
+mass_per_length = 0.3
+youngs_modulus = 7e10
+second_moment = 1e-11
+elements = 2
+[solver]
+duration = 0.5
+steps = 50
+";
+
+fn forward(drive: &str) -> flexlink::simulate::Outcome {
+    use flexlink::simulate::{Grid, JointDrive, Simulation, forces::ForceInput};
+    let scene = Scene::from_str(&format!("{POLE_SCENE}[drive]\n{drive}"), "pole.toml").unwrap();
+    let model = flexlink::model::Model::from_scene(&scene).unwrap();
+    let drive = match scene.drive.as_ref().unwrap() {
+        Drive::Forces { f1, f2 } => JointDrive::Forces(ForceInput::Expr([f1.clone(), f2.clone()])),
+        Drive::Motion { q1, q2 } => JointDrive::Motion([q1.clone(), q2.clone()]),
+    };
+    let sv = scene.solver.as_ref().unwrap();
+    let grid = Grid {
+        duration: sv.duration,
+        steps: sv.steps,
+        substeps: 2,
+    };
+    let mut stepper = flexlink::integrate::Method::from_solver(sv).stepper();
+    Simulation::new(&model, &drive).run(stepper.as_mut(), grid, [0.0; 2], [0.0; 2], &mut |_| {})
+}
+
+/// A pole of a drive at a grid time stops the run there with an error naming the key, the
+/// expression and the time (t_10 = 0.5·10/50 = 0.1 exactly), never a hang; the rows before it
+/// are finite.
+#[test]
+fn a_drive_pole_at_a_grid_time_stops_the_run() {
+    use flexlink::simulate::SimError;
+    let out = forward("f1 = \"1/(t-0.1)\"\nf2 = \"0\"\n");
+    match &out.failure {
+        Some(SimError::Drive(e)) => {
+            assert_eq!((e.key, e.t), ("drive.f1", 0.1));
+            assert_eq!(
+                out.failure.as_ref().unwrap().to_string(),
+                "drive.f1 = \"1/(t-0.1)\" is not finite at t = 0.1 s: value inf"
+            );
+        }
+        other => panic!("expected a drive error, got {other:?}"),
+    }
+    assert_eq!(out.rows.len(), 10);
+    assert!(
+        out.rows
+            .iter()
+            .all(|r| r.q.iter().chain(&r.f).all(|x| x.is_finite()))
+    );
+    // a prescribed motion: ln(t) is −inf at the start
+    let out = forward("q1 = \"ln(t)\"\nq2 = \"0.5\"\n");
+    match &out.failure {
+        Some(SimError::Drive(e)) => assert_eq!((e.key, e.t), ("drive.q1", 0.0)),
+        other => panic!("expected a drive error, got {other:?}"),
+    }
+    // q2's rate is infinite at t = 0.2, a grid time
+    let out = forward("q1 = \"0.1*t\"\nq2 = \"0.5 + sqrt(abs(t - 0.2))\"\n");
+    match &out.failure {
+        Some(SimError::Drive(e)) => assert_eq!(e.key, "drive.q2"),
+        other => panic!("expected a drive error, got {other:?}"),
+    }
+}
