@@ -10,6 +10,9 @@ use num_dual::{Dual2, DualNum};
 
 use crate::expr::{EvalError, Expr};
 
+/// (χ \[m\], χ̇ \[m/s\], χ̈ \[m/s²\]) at one time.
+pub type PathDerivatives = ([f64; 2], [f64; 2], [f64; 2]);
+
 /// The desired tip path χ(t) in the base frame XOY.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]
@@ -91,7 +94,7 @@ impl Trajectory {
     /// [`Trajectory::derivatives`], or an [`EvalError`] naming the key (`trajectory.x` or
     /// `trajectory.y`; `trajectory (circle) x` or `y` for a circle), the expression and the time `t` \[s\] where
     /// a coordinate or one of its first two derivatives is not finite.
-    pub fn checked_derivatives(&self, t: f64) -> Result<([f64; 2], [f64; 2], [f64; 2]), EvalError> {
+    pub fn checked_derivatives(&self, t: f64) -> Result<PathDerivatives, EvalError> {
         match self {
             Trajectory::Expr { x, y, .. } => {
                 let (x0, x1, x2) = x.checked_derivatives("trajectory.x", t)?;
