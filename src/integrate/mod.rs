@@ -73,7 +73,7 @@ pub struct StepContext<'a> {
 pub enum StepError {
     /// Newton's method did not converge.
     #[error(
-        "Newton did not converge at t = {t} s ({iterations} iterations, last correction {correction:e})"
+        "Newton did not converge at t = {t} s ({iterations} iterations, last correction {correction:.3e})", t = crate::expr::Short(*t)
     )]
     Newton {
         /// Time \[s\].
@@ -84,13 +84,13 @@ pub enum StepError {
         correction: f64,
     },
     /// The mass matrix on the free coordinates is not positive definite.
-    #[error("the mass matrix is singular at t = {t} s")]
+    #[error("the mass matrix is singular at t = {t} s", t = crate::expr::Short(*t))]
     SingularMass {
         /// Time \[s\].
         t: f64,
     },
     /// The explicit integrator failed (step size underflow, too many steps).
-    #[error("explicit integrator failed at t = {t} s: {reason}")]
+    #[error("explicit integrator failed at t = {t} s: {reason}", t = crate::expr::Short(*t))]
     Explicit {
         /// Time \[s\].
         t: f64,
@@ -98,7 +98,7 @@ pub enum StepError {
         reason: String,
     },
     /// The state became NaN or infinite.
-    #[error("the state is not finite at t = {t} s (coordinate {index})")]
+    #[error("the state is not finite at t = {t} s (coordinate {index})", t = crate::expr::Short(*t))]
     NonFinite {
         /// Time \[s\].
         t: f64,

@@ -60,7 +60,7 @@ pub enum InverseError {
     #[error(transparent)]
     Forward(#[from] crate::simulate::SimError),
     /// The elastic response grew without bound.
-    #[error("the elastic response diverged at t = {t} s (max |w| = {w} m exceeds L2 = {l2} m)")]
+    #[error("the elastic response diverged at t = {t} s (max |w| = {w} m exceeds L2 = {l2} m)", t = crate::expr::Short(*t), w = crate::expr::Short(*w), l2 = crate::expr::Short(*l2))]
     Diverged {
         /// Time \[s\].
         t: f64,
@@ -71,7 +71,7 @@ pub enum InverseError {
     },
     /// The tip left the path by more than the robot's reach.
     #[error(
-        "the tip left the path at t = {t} s (tip error {error} m exceeds the reach L1 + L2 = {reach} m)"
+        "the tip left the path at t = {t} s (tip error {error} m exceeds the reach L1 + L2 = {reach} m)", t = crate::expr::Short(*t), error = crate::expr::Short(*error), reach = crate::expr::Short(*reach)
     )]
     LostPath {
         /// Time \[s\].

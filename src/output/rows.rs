@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 #[non_exhaustive]
 pub enum TableError {
     /// A value is NaN or infinite.
-    #[error("column `{column}` is NaN or infinite at t = {t:.6} s: the run's output is not finite")]
+    #[error("column `{column}` is NaN or infinite at t = {t} s: the run's output is not finite", t = crate::expr::Short(*t))]
     NonFinite {
         /// The column.
         column: String,

@@ -11,6 +11,7 @@
 //!   is refused: its rows are still returned (and written), its summary says why in `stopped`.
 
 use super::{InverseSolver, RunError, setup};
+use crate::expr::Short;
 use crate::integrate::Method;
 use crate::inverse::{InverseOutcome, bisection, horizon, replay};
 use crate::model::Model;
@@ -79,7 +80,7 @@ pub fn modes(
         if v.is_some_and(|v| !v.is_finite()) {
             return Err(RunError::Request(format!(
                 "{name}: {} is not a finite number",
-                v.unwrap_or_default()
+                Short(v.unwrap_or_default())
             )));
         }
     }
@@ -158,7 +159,10 @@ fn check_coverage(table: &ForceInput, file: &str, duration: f64) -> Result<(), R
     let (first, last) = (t[0], t[t.len() - 1]);
     if first > slack || last < duration - slack {
         return Err(RunError::Request(format!(
-            "{file}: the forces cover t = {first:.6} … {last:.6} s, the run needs t = 0 … {duration:.6} s"
+            "{file}: the forces cover t = {} … {} s, the run needs t = 0 … {} s",
+            Short(first),
+            Short(last),
+            Short(duration)
         )));
     }
     Ok(())
@@ -323,11 +327,11 @@ fn insane_answer(o: &InverseOutcome, reach: f64) -> Option<String> {
     let bound = SANE_TIP_ERROR * reach;
     (worst.tip_error.is_nan() || worst.tip_error > bound).then(|| {
         format!(
-            "the answer is refused: the tip is {:.4e} m from the path at t = {:.6} s, beyond {} % of the reach L1 + L2 = {:.4} m; the forces do not make the tip follow the path",
-            worst.tip_error,
-            worst.t,
+            "the answer is refused: the tip is {} m from the path at t = {} s, beyond {} % of the reach L1 + L2 = {} m; the forces do not make the tip follow the path",
+            Short(worst.tip_error),
+            Short(worst.t),
             100.0 * SANE_TIP_ERROR,
-            reach
+            Short(reach)
         )
     })
 }
@@ -348,7 +352,8 @@ fn self_check(
         Ok(d) => {
             if d > SELF_CHECK_WARNING * scale {
                 warnings.push(format!(
-                    "the refined replay (substeps x{REFINE}) differs from {what} by {d:.4e} m at the tip: {consequence}"
+                    "the refined replay (substeps x{REFINE}) differs from {what} by {} m at the tip: {consequence}",
+                    Short(d)
                 ));
             }
             Some(d)

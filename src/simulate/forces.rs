@@ -41,7 +41,7 @@ pub enum ForcesError {
         text: String,
     },
     /// Times do not increase.
-    #[error("{file}: line {line}: t = {t} does not increase")]
+    #[error("{file}: line {line}: t = {t} does not increase", t = crate::expr::Short(*t))]
     NotIncreasing {
         /// File.
         file: String,

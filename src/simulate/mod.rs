@@ -54,7 +54,7 @@ pub fn energy_balance_warning(o: &Outcome) -> Option<String> {
         format!(
             "the energy balance is off by {residual:.3e} J ({:.1} % of the run's energy scale {scale:.3e} J) at t = {} s: the step does not resolve the motion; refine it (solver.substeps or steps)",
             100.0 * residual.abs() / scale,
-            b.t
+            crate::expr::Short(b.t)
         )
     })
 }
@@ -124,7 +124,7 @@ pub enum SimError {
     #[error(transparent)]
     Step(#[from] StepError),
     /// d2 > L2: the hub ran out of link.
-    #[error("the hub ran out of link at t = {t} s (d2 = {d2} m > L2)")]
+    #[error("the hub ran out of link at t = {t} s (d2 = {d2} m > L2)", t = crate::expr::Short(*t), d2 = crate::expr::Short(*d2))]
     OutOfLink {
         /// Time \[s\].
         t: f64,
@@ -792,8 +792,9 @@ pub fn spin_softening_warning(model: &Model, max_rate: (f64, f64), q: [f64; 2]) 
         .first()?;
     (max_rate.0 > w1).then(|| {
         format!(
-            "link 2 turned at {:.4e} rad/s at t = {:.6} s, above its first clamped frequency {w1:.4e} rad/s: without geometric stiffening the linear beam model is not valid there",
-            max_rate.0, max_rate.1
+            "link 2 turned at {:.4e} rad/s at t = {} s, above its first clamped frequency {w1:.4e} rad/s: without geometric stiffening the linear beam model is not valid there",
+            max_rate.0,
+            crate::expr::Short(max_rate.1)
         )
     })
 }
