@@ -1,29 +1,13 @@
 //! The command line as a user scripts it (SPEC §4): names, keys, sizes, exit codes, one-line
 //! errors. Numbers are checked against the library's independent reference path.
 
+mod common;
+
+use common::{bin, golden, temp_text};
 use flexlink::model::Model;
 use flexlink::scene::Scene;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_flexlink"))
-}
-
-fn paper_scene(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("golden/scenes")
-        .join(name)
-}
-
-fn tmp(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexlink-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
 
 fn run_ok(cmd: &mut Command) -> String {
     let out = cmd.output().unwrap();
@@ -63,10 +47,10 @@ fn matrices_json_has_spec_keys_and_matches_reference() {
         ("cpr.toml", vec![0.7]),
         ("crp.toml", vec![0.05, 0.33, 0.48, 0.8]),
     ] {
-        let path = paper_scene(scene);
+        let path = golden(scene);
         let model = Model::from_scene(&Scene::from_file(&path).unwrap()).unwrap();
         for q2 in q2s {
-            let st = tmp(&format!("state-{scene}-{q2}.json"), &state_json(14, q2));
+            let st = temp_text(&format!("state-{scene}-{q2}.json"), &state_json(14, q2));
             let out = run_ok(bin().args(["matrices"]).arg(&path).arg("--state").arg(&st));
             let v: Value = serde_json::from_str(&out).unwrap();
             for key in ["dofs", "active", "M", "K", "D", "coriolis", "tip"] {
@@ -106,7 +90,7 @@ fn matrices_json_has_spec_keys_and_matches_reference() {
 
 #[test]
 fn check_lists_included_and_left_out_terms() {
-    let text = run_ok(bin().arg("check").arg(paper_scene("cpr.toml")));
+    let text = run_ok(bin().arg("check").arg(golden("cpr.toml")));
     for needle in [
         "PR",
         "u12",
@@ -118,15 +102,12 @@ fn check_lists_included_and_left_out_terms() {
         assert!(text.contains(needle), "{needle} in {text}");
     }
     let json: Value = serde_json::from_str(&run_ok(
-        bin()
-            .arg("check")
-            .arg(paper_scene("crp.toml"))
-            .arg("--json"),
+        bin().arg("check").arg(golden("crp.toml")).arg("--json"),
     ))
     .unwrap();
     assert_eq!(json["configuration"], "RP");
     assert_eq!(json["dofs"], 14);
-    let rigid = tmp(
+    let rigid = temp_text(
         "rigid.toml",
         "configuration = \"RR\"\n[link1]\nlength = 0.5\nmass = 1.0\n[link2]\nlength = 0.5\nmass_per_length = 1.0\nyoungs_modulus = 1e9\nsecond_moment = 1e-10\nelements = 0\n",
     );
@@ -150,7 +131,7 @@ fn check_lists_included_and_left_out_terms() {
 #[test]
 fn modes_json_ascending_and_hz() {
     let v: Value =
-        serde_json::from_str(&run_ok(bin().arg("modes").arg(paper_scene("cpr.toml")))).unwrap();
+        serde_json::from_str(&run_ok(bin().arg("modes").arg(golden("cpr.toml")))).unwrap();
     let w: Vec<f64> = serde_json::from_value(v["omega"].clone()).unwrap();
     let hz: Vec<f64> = serde_json::from_value(v["hz"].clone()).unwrap();
     assert_eq!(w.len(), 10);
@@ -162,7 +143,7 @@ fn modes_json_ascending_and_hz() {
     let v: Value = serde_json::from_str(&run_ok(
         bin()
             .arg("modes")
-            .arg(paper_scene("crp.toml"))
+            .arg(golden("crp.toml"))
             .args(["--q1", "-0.3", "--q2", "0.8"]),
     ))
     .unwrap();
@@ -171,25 +152,25 @@ fn modes_json_ascending_and_hz() {
 
 #[test]
 fn bad_input_gives_one_line_errors() {
-    let cpr = paper_scene("cpr.toml");
-    let short = tmp("short.json", "{\"q\":[0,0],\"qd\":[0,0]}");
+    let cpr = golden("cpr.toml");
+    let short = temp_text("short.json", "{\"q\":[0,0],\"qd\":[0,0]}");
     let e = run_err(bin().arg("matrices").arg(&cpr).arg("--state").arg(&short));
     assert!(e.contains("short.json") && e.contains("expected 14"), "{e}");
-    let nan = tmp("nan.json", &state_json(14, 0.5).replace("0.4", "1e999"));
+    let nan = temp_text("nan.json", &state_json(14, 0.5).replace("0.4", "1e999"));
     let e = run_err(bin().arg("matrices").arg(&cpr).arg("--state").arg(&nan));
     assert!(e.contains("nan.json"), "{e}");
-    let out = tmp("out.json", &state_json(14, 0.9));
+    let out = temp_text("out.json", &state_json(14, 0.9));
     let e = run_err(
         bin()
             .arg("matrices")
-            .arg(paper_scene("crp.toml"))
+            .arg(golden("crp.toml"))
             .arg("--state")
             .arg(&out),
     );
     assert!(e.contains("leave the hub"), "{e}");
     let e = run_err(bin().arg("check").arg("/nonexistent/scene.toml"));
     assert!(e.contains("/nonexistent/scene.toml"), "{e}");
-    let bad = tmp(
+    let bad = temp_text(
         "bad.toml",
         &std::fs::read_to_string(&cpr)
             .unwrap()
@@ -197,7 +178,7 @@ fn bad_input_gives_one_line_errors() {
     );
     let e = run_err(bin().arg("check").arg(&bad));
     assert!(e.contains("bad.toml") && e.contains("link2.length"), "{e}");
-    let e = run_err(bin().arg("rigid").arg(tmp(
+    let e = run_err(bin().arg("rigid").arg(temp_text(
         "notraj.toml",
         "configuration = \"RR\"\n[link1]\nlength = 0.5\nmass = 1.0\n[link2]\nlength = 0.5\nmass_per_length = 1.0\nyoungs_modulus = 1e9\nsecond_moment = 1e-10\nelements = 0\n",
     )));
@@ -215,13 +196,13 @@ const SIM_HEADER: &str = "t,q1,q2,q1d,q2d,f1,f2,tip_x,tip_y,w_tip,slope_tip,ener
 fn simulate_columns_and_force_replay() {
     let mut bias = vec![];
     for steps in [50, 100] {
-        let scene = tmp(
+        let scene = temp_text(
             &format!("sim{steps}.toml"),
             &format!(
                 "configuration = \"RR\"\n[link1]\nlength = 0.5\nmass = 0.5\n[link2]\nlength = 0.6\nmass_per_length = 0.3\nyoungs_modulus = 7e10\nsecond_moment = 1e-11\nelements = 4\n[drive]\nf1 = \"0.2*sin(2*t)\"\nf2 = \"-0.05*sin(3*t)\"\n[solver]\nduration = 0.5\nsteps = {steps}\nsubsteps = 4\n"
             ),
         );
-        let out = tmp(&format!("sim{steps}.csv"), "");
+        let out = temp_text(&format!("sim{steps}.csv"), "");
         run_ok(bin().arg("simulate").arg(&scene).arg("-o").arg(&out));
         let text = std::fs::read_to_string(&out).unwrap();
         let mut lines = text.lines();
@@ -232,7 +213,7 @@ fn simulate_columns_and_force_replay() {
         assert_eq!(rows.len(), steps + 1);
         assert!(rows.iter().flatten().all(|x| x.is_finite()));
         assert!((rows[steps][0] - 0.5).abs() < 1e-15);
-        let replay = tmp(&format!("replay{steps}.csv"), "");
+        let replay = temp_text(&format!("replay{steps}.csv"), "");
         run_ok(
             bin()
                 .arg("simulate")
@@ -268,19 +249,19 @@ fn simulate_columns_and_force_replay() {
 
 #[test]
 fn simulate_bad_inputs_are_one_line_errors() {
-    let scene = paper_scene("cpr.toml");
-    let bad = tmp("bad_forces.csv", "t,f1\n0,1\n");
+    let scene = golden("cpr.toml");
+    let bad = temp_text("bad_forces.csv", "t,f1\n0,1\n");
     let e = run_err(bin().arg("simulate").arg(&scene).arg("--forces").arg(&bad));
     assert!(e.contains("bad_forces.csv") && e.contains("f2"), "{e}");
-    let bad = tmp("nan_forces.csv", "t,f1,f2\n0,1,2\n0.1,x,2\n");
+    let bad = temp_text("nan_forces.csv", "t,f1,f2\n0,1,2\n0.1,x,2\n");
     let e = run_err(bin().arg("simulate").arg(&scene).arg("--forces").arg(&bad));
     assert!(e.contains("line 3") && e.contains("f1"), "{e}");
     // An RP run whose prescribed d2 leaves the hub stops with the time, rows written so far.
-    let rp = tmp(
+    let rp = temp_text(
         "out_of_link.toml",
         "configuration = \"RP\"\n[link1]\nlength = 0.2\nmass = 0.2\n[link2]\nlength = 0.8\nmass_per_length = 0.08\nyoungs_modulus = 2e10\nsecond_moment = 2e-13\nelements = 5\n[drive]\nq1 = \"0\"\nq2 = \"0.7 + 0.2*t\"\n[solver]\nduration = 1.0\nsteps = 100\n",
     );
-    let out = tmp("out_of_link.csv", "");
+    let out = temp_text("out_of_link.csv", "");
     let e = run_err(bin().arg("simulate").arg(&rp).arg("-o").arg(&out));
     assert!(e.contains("ran out of link at t = 0.5"), "{e}");
     let n = std::fs::read_to_string(&out).unwrap().lines().count();
@@ -292,10 +273,9 @@ fn simulate_bad_inputs_are_one_line_errors() {
 /// and a file in a directory that does not exist, for `inverse`, `simulate` and `rigid`.
 #[test]
 fn unwritable_outputs_fail_before_the_run() {
-    let dir = std::env::temp_dir().join(format!("flexlink-cli-dir-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir();
     let missing = dir.join("no/such/dir/out.csv");
-    let scene = paper_scene("cpr.toml");
+    let scene = golden("cpr.toml");
     for target in [&dir, &missing] {
         let msgs = [
             run_err(

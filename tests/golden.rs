@@ -40,13 +40,16 @@
 //! To accept a reviewed change: `INSTA_UPDATE=always cargo test --release --test golden`, then
 //! review `git diff golden/snapshots`.
 
+mod common;
+
+use common::golden;
 use flexlink::model::Model;
 use flexlink::output::{check, matrices};
 use flexlink::rigid::rigid_trajectory;
 use flexlink::run::{self, InverseSolver};
 use flexlink::scene::Scene;
 use serde_json::{Value, json};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Significant digits of well-conditioned quantities.
 const SMOOTH_DIGITS: usize = 6;
@@ -95,15 +98,9 @@ fn round_all(v: &[f64], digits: usize, floor: f64) -> Value {
     )
 }
 
-fn scene_path(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("golden/scenes")
-        .join(rel)
-}
-
 /// The scene, with its link-2 constants scaled by `1 + eta`.
 fn load(rel: &str, eta: f64) -> (Scene, Model) {
-    let mut s = Scene::from_file(&scene_path(rel)).unwrap();
+    let mut s = Scene::from_file(&golden(rel)).unwrap();
     s.link2.mass_per_length *= 1.0 + eta;
     s.link2.youngs_modulus *= 1.0 + eta;
     if let Some(p) = s.payload.as_mut() {
@@ -388,7 +385,7 @@ fn snapshot(rel: &str) {
 fn all_scenes() -> Vec<String> {
     let mut v = vec![];
     for dir in ["", "forward", "extreme"] {
-        let d = scene_path(dir);
+        let d = golden(dir);
         for e in std::fs::read_dir(&d).unwrap() {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "toml") {

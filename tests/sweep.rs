@@ -2,37 +2,28 @@
 //! deterministic shard partition whose merge equals the unsharded sweep, one-line errors.
 //! On a 0.05 s cut of C_PR so that the whole sweep takes a few seconds.
 
+mod common;
+
+use common::{bin, golden, temp_dir};
 use flexlink::sweep::{COLUMNS, default_plan};
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
 /// SPEC §4's columns, in order, first.
 const SPEC: &str = "method,steps,epsilon,elements,wall_s,max_tip_error,rms_tip_error,max_delta,forward_steps,failed_steps";
 
-fn tmp() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexlink-sweep-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// C_PR over its first 0.05 s (5 steps of 10 ms).
 fn short_cpr() -> PathBuf {
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/cpr.toml"),
-    )
-    .unwrap()
-    .replace("duration = 4.0", "duration = 0.05")
-    .replace("steps = 400", "steps = 5");
-    let p = tmp().join("cpr_short.toml");
+    let text = std::fs::read_to_string(golden("cpr.toml"))
+        .unwrap()
+        .replace("duration = 4.0", "duration = 0.05")
+        .replace("steps = 400", "steps = 5");
+    let p = temp_dir().join("cpr_short.toml");
     std::fs::write(&p, text).unwrap();
     p
 }
 
 fn flexlink(args: &[&std::ffi::OsStr]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_flexlink"))
-        .args(args)
-        .output()
-        .unwrap()
+    bin().args(args).output().unwrap()
 }
 
 /// The CSV without the wall_s column (the only one that differs between runs).
@@ -59,7 +50,7 @@ fn without_wall(csv: &str) -> Vec<String> {
 #[test]
 fn sweep_shards_merge_and_plot() {
     let scene = short_cpr();
-    let d = tmp();
+    let d = temp_dir();
     let (full, s1, s2, merged, svg) = (
         d.join("full.csv"),
         d.join("s1.csv"),
@@ -127,7 +118,7 @@ fn sweep_shards_merge_and_plot() {
 
 #[test]
 fn merge_refuses_a_mismatched_header_naming_the_file() {
-    let d = tmp();
+    let d = temp_dir();
     let a = d.join("a.csv");
     let b = d.join("b.csv");
     std::fs::write(&a, format!("{}\n", COLUMNS.join(","))).unwrap();
@@ -163,7 +154,7 @@ fn bad_shard_and_missing_sections_are_one_line_errors() {
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
         assert!(err.contains("--shard"), "{err}");
     }
-    let p = tmp().join("nosolver.toml");
+    let p = temp_dir().join("nosolver.toml");
     let text = std::fs::read_to_string(&scene).unwrap();
     std::fs::write(&p, &text[..text.find("[solver]").unwrap()]).unwrap();
     let out = flexlink(&["sweep".as_ref(), p.as_os_str()]);

@@ -1,4 +1,5 @@
-//! Shared helpers of the integration tests: model strategies and tolerances.
+//! Shared helpers of the integration tests: model strategies, tolerances, the binary, the
+//! golden scenes, per-test scratch files and the CSV and JSON readers.
 #![allow(dead_code)]
 
 use flexlink::kinematics::Geometry;
@@ -197,23 +198,53 @@ pub fn rigid_by_hand(model: &Model, q: [f64; 2], qd: [f64; 2]) -> (DMatrix<f64>,
     }
 }
 
-/// The `flexlink` binary of this build.
+/// The `flexlink` binary that `cargo test` built for these tests.
 pub fn bin() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
 }
 
-/// A scene of `golden/scenes/`.
+/// A scene of `golden/scenes/` (`name` may name a subfolder: `extreme/d2_push.toml`).
 pub fn golden(name: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("golden/scenes")
         .join(name)
 }
 
-/// A path `name` in a per-process temporary directory tagged `tag`.
-pub fn temp_file(tag: &str, name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexlink-{tag}-{}", std::process::id()));
+/// The calling test's own scratch directory, created on first use:
+/// `flexlink-tests-<pid>/<test name>` in the system's temporary directory. The process id
+/// separates the test binaries (and reruns) and the test name separates the tests of one
+/// binary, which libtest runs in parallel on threads named after them; a test on an unnamed
+/// thread gets `main`.
+pub fn temp_dir() -> std::path::PathBuf {
+    let test: String = std::thread::current()
+        .name()
+        .unwrap_or("main")
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    let dir = std::env::temp_dir()
+        .join(format!("flexlink-tests-{}", std::process::id()))
+        .join(test);
     std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    dir
+}
+
+/// The path `name` in the calling test's [`temp_dir`] (not created).
+pub fn temp_file(name: &str) -> std::path::PathBuf {
+    temp_dir().join(name)
+}
+
+/// The file `name` in the calling test's [`temp_dir`], written with `text`.
+pub fn temp_text(name: &str, text: &str) -> std::path::PathBuf {
+    let p = temp_file(name);
+    std::fs::write(&p, text).unwrap();
+    p
 }
 
 /// A numeric CSV: its header and rows.
@@ -233,7 +264,6 @@ pub fn read_csv(p: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
 }
 
 /// The index of column `name` in a CSV header.
-#[allow(dead_code)]
 pub fn col(header: &[String], name: &str) -> usize {
     header
         .iter()
@@ -242,7 +272,6 @@ pub fn col(header: &[String], name: &str) -> usize {
 }
 
 /// The inverse summary printed by `--json` (the last line of `stdout` that is a JSON object).
-#[allow(dead_code)]
 pub fn summary_json(stdout: &str) -> serde_json::Value {
     let line = stdout
         .lines()
@@ -254,7 +283,6 @@ pub fn summary_json(stdout: &str) -> serde_json::Value {
 
 /// The number at the JSON pointer `key` (e.g. `/max_tip_error`, `/horizon/cost/1`) of a
 /// summary.
-#[allow(dead_code)]
 pub fn summary_figure(summary: &serde_json::Value, key: &str) -> f64 {
     summary
         .pointer(key)
@@ -266,7 +294,6 @@ pub fn summary_figure(summary: &serde_json::Value, key: &str) -> f64 {
 /// `max_force_difference`) are those of the written rows: computed by the same maxima of the
 /// same f64 values, they agree to the last bit up to the CSV's round trip (exact: the CSV
 /// writes the shortest text that reads back to the same f64).
-#[allow(dead_code)]
 pub fn assert_force_maxima(summary: &serde_json::Value, header: &[String], rows: &[Vec<f64>]) {
     for k in 1..=2 {
         let (f, fr) = (

@@ -8,18 +8,19 @@
 //! of its two stop tests (deflection beyond L2, tip farther from the path than the reach) may
 //! fire first, or with a prismatic joint 2 the hub may run off the link first; all are accepted.
 
+mod common;
+
+use common::{bin, golden, temp_dir, temp_file};
 use flexlink::suite::{CaseOutcome, CaseResult, run_case};
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
 /// The paper's algorithm ran away: either stop test, or (P joint 2) the hub sliding off the
 /// end of link 2 on the way.
 const RAN_AWAY: &[&str] = &["diverged", "lost-path", "out-of-link"];
 
+/// A scene of `golden/scenes/extreme/`.
 fn case(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("golden/scenes/extreme")
-        .join(format!("{name}.toml"))
+    golden(&format!("extreme/{name}.toml"))
 }
 
 /// `None`: must complete; `Some(kinds)`: must stop with one of them.
@@ -56,16 +57,14 @@ fn assert_outcome(r: &CaseResult, expect: Expect) {
 
 /// Runs the binary on the case and checks exit code, stderr and CSV.
 fn binary(name: &str, run: &str, ok: bool) {
-    let dir = std::env::temp_dir().join(format!("flexlink-stability-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let csv = dir.join(format!("{name}-{run}.csv"));
+    let csv = temp_file(&format!("{name}-{run}.csv"));
     // The suite runs the paper's algorithm.
     let solver: &[&str] = if run == "inverse" {
         &["--solver", "bisection"]
     } else {
         &[]
     };
-    let out = Command::new(env!("CARGO_BIN_EXE_flexlink"))
+    let out = bin()
         .arg(run)
         .args(solver)
         .arg(case(name))
@@ -187,15 +186,10 @@ fn point_outside_the_workspace() {
 
 #[test]
 fn suite_command_survives_a_bad_scene() {
-    let dir = std::env::temp_dir().join(format!("flexlink-suite-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir();
     std::fs::copy(case("d2_push"), dir.join("a_push.toml")).unwrap();
     std::fs::write(dir.join("b_bad.toml"), "configuration = \"XX\"\n").unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_flexlink"))
-        .arg("suite")
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let out = bin().arg("suite").arg(&dir).output().unwrap();
     assert!(out.status.success());
     let table = String::from_utf8(out.stdout).unwrap();
     assert!(
@@ -210,11 +204,7 @@ fn suite_command_survives_a_bad_scene() {
     assert!(!table.contains("NaN"));
     let empty = dir.join("empty");
     std::fs::create_dir_all(&empty).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_flexlink"))
-        .arg("suite")
-        .arg(&empty)
-        .output()
-        .unwrap();
+    let out = bin().arg("suite").arg(&empty).output().unwrap();
     assert!(!out.status.success());
     assert_eq!(String::from_utf8_lossy(&out.stderr).lines().count(), 1);
 }

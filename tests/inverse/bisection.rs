@@ -2,11 +2,10 @@
 //! reported on one line with the rows written, and replay of the written forces through
 //! `flexlink simulate` (the same integrator) reproducing the tip path.
 
-mod common;
-
-use common::{assert_force_maxima, bin, golden, read_csv, summary_figure, summary_json};
+use crate::common::{
+    assert_force_maxima, bin, golden, read_csv, summary_figure, summary_json, temp_file,
+};
 use flexlink::inverse::bisection::delta;
-use std::path::PathBuf;
 
 /// δ is the distance from χ^C to the tangent line of the path at χ(t_i) (eq. 21): the normal
 /// component of Δχ; |Δχ| where the path stands still.
@@ -26,7 +25,7 @@ const HEADER: &str = "t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,ti
 /// written forces, replayed through `simulate`, reproduce the tip path that was reported.
 #[test]
 fn cpr_diverges_honestly_and_replays() {
-    let out = tmp("cpr_inv.csv");
+    let out = temp_file("cpr_inv.csv");
     let o = bin()
         .args(["inverse", "--solver", "bisection", "--json"])
         .arg(golden("cpr.toml"))
@@ -71,9 +70,9 @@ fn cpr_diverges_honestly_and_replays() {
         .unwrap()
         .replace("duration = 4.0", &format!("duration = {}", rows[k][0]))
         .replace("steps = 400", &format!("steps = {k}"));
-    let short = tmp("cpr_short.toml");
+    let short = temp_file("cpr_short.toml");
     std::fs::write(&short, text).unwrap();
-    let replay = tmp("cpr_replay.csv");
+    let replay = temp_file("cpr_replay.csv");
     let _ = bin()
         .arg("simulate")
         .arg(&short)
@@ -121,9 +120,9 @@ fn rigid_robot_accepts_its_rigid_forces() {
             .replace("epsilon = 1e-6", "epsilon = 1e-4")
             .replace("duration = 4.0", "duration = 0.5")
             .replace("steps = 400", &format!("steps = {steps}"));
-        let scene = tmp(&format!("rr_rigid_{steps}.toml"));
+        let scene = temp_file(&format!("rr_rigid_{steps}.toml"));
         std::fs::write(&scene, text).unwrap();
-        let out = tmp(&format!("rr_rigid_inv_{steps}.csv"));
+        let out = temp_file(&format!("rr_rigid_inv_{steps}.csv"));
         let o = bin()
             .args(["inverse", "--solver", "bisection", "--json"])
             .arg(&scene)
@@ -144,7 +143,7 @@ fn rigid_robot_accepts_its_rigid_forces() {
             assert!(summary_figure(&summary, &format!("/max_force/{k}")) > 0.0);
         }
         drift.push(rows.last().unwrap()[14]);
-        let replay = tmp(&format!("rr_rigid_replay_{steps}.csv"));
+        let replay = temp_file(&format!("rr_rigid_replay_{steps}.csv"));
         let o = bin()
             .arg("simulate")
             .arg(&scene)
@@ -186,10 +185,6 @@ fn the_papers_loop_can_lose_the_root() {
         if df < prev { fu = fm } else { fr = fm }
     }
     assert!(fm >= 2.0 && d(fm) >= 1.0, "ended at {fm}");
-}
-
-fn tmp(name: &str) -> PathBuf {
-    common::temp_file("inv", name)
 }
 
 /// The self-check (`inverse::replay`): the refined replay's difference from the run estimates
@@ -239,7 +234,7 @@ fn inverse_warns_where_the_linear_beam_is_not_valid() {
     let run = |solver: &str| {
         let o = bin()
             .args(["inverse", "--solver", solver, "-o"])
-            .arg(tmp(&format!("rr_{solver}.csv")))
+            .arg(temp_file(&format!("rr_{solver}.csv")))
             .arg(golden("rr.toml"))
             .output()
             .unwrap();

@@ -3,9 +3,9 @@
 //! tracking on a short C_PR horizon, replay through `flexlink simulate`, pre-actuation, and
 //! the scene keys' errors.
 
-mod common;
-
-use common::{assert_force_maxima, bin, col, golden, read_csv, summary_figure, summary_json};
+use crate::common::{
+    assert_force_maxima, bin, col, golden, read_csv, summary_figure, summary_json, temp_file,
+};
 use flexlink::integrate::State;
 use flexlink::integrate::generalized_alpha::GeneralizedAlpha;
 use flexlink::inverse::horizon::linearize::{Recorder, Space, grid_step_map};
@@ -267,7 +267,7 @@ fn short_cpr(name: &str, extra: &str) -> PathBuf {
         .unwrap()
         .replace("duration = 4.0", "duration = 1.0")
         .replace("steps = 400", "steps = 100");
-    let p = tmp(name);
+    let p = temp_file(name);
     let k = if extra.contains("horizon_substeps") {
         String::new()
     } else {
@@ -299,7 +299,7 @@ fn inverse_horizon(scene: &Path, out: &Path) -> serde_json::Value {
 /// Largest tip error of a run written by `simulate --substeps SHORT_K` against the path of
 /// the short C_PR.
 fn open_loop_error(scene: &Path, forces: &Path) -> (Vec<[f64; 2]>, f64) {
-    let out = tmp(&format!(
+    let out = temp_file(&format!(
         "replay-{}.csv",
         forces.file_name().unwrap().to_string_lossy()
     ));
@@ -342,7 +342,7 @@ const REPLAY_TOL: f64 = 1e-9;
 #[test]
 fn short_cpr_tracks_and_replays() {
     let scene = short_cpr("short.toml", "");
-    let out = tmp("short_h.csv");
+    let out = temp_file("short_h.csv");
     let summary = inverse_horizon(&scene, &out);
     for key in [
         "/max_delta",
@@ -380,7 +380,7 @@ fn short_cpr_tracks_and_replays() {
     }
     assert!((replay_err - max_err).abs() <= REPLAY_TOL);
     // The rigid forces open-loop.
-    let rigid = tmp("short_rigid.csv");
+    let rigid = temp_file("short_rigid.csv");
     let o = bin()
         .arg("rigid")
         .arg(&scene)
@@ -465,8 +465,8 @@ fn cost_decreases_monotonically() {
 fn pre_actuation_runs_and_reports() {
     let solve = |extra: &str, name: &str| {
         let scene = short_cpr(&format!("{name}.toml"), extra);
-        let out = tmp(&format!("{name}.csv"));
-        let pre = tmp(&format!("{name}_pre.csv"));
+        let out = temp_file(&format!("{name}.csv"));
+        let pre = temp_file(&format!("{name}_pre.csv"));
         let o = bin()
             .arg("inverse")
             .arg(&scene)
@@ -573,7 +573,7 @@ fn simulate_substeps_option() {
         assert!(!o.status.success(), "--substeps {bad}");
     }
     let run = |k: &str| {
-        let out = tmp(&format!("simk{k}.csv"));
+        let out = temp_file(&format!("simk{k}.csv"));
         let o = bin()
             .arg("simulate")
             .arg(&scene)
@@ -738,10 +738,6 @@ fn pre_actuation_starts_differ_as_documented() {
     );
 }
 
-fn tmp(name: &str) -> PathBuf {
-    common::temp_file("horizon", name)
-}
-
 /// The grid step map with one linearization for all of a step's 8 substeps against the exact
 /// substep-by-substep map: they differ only by the staleness of R_Q, R_V over the step, a
 /// small fraction of each column.
@@ -832,7 +828,7 @@ fn assert_tracking_targets(scene: &Path, out: &Path) -> serde_json::Value {
 /// all perturbations), before calling it a regression.
 #[test]
 fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
-    let out = tmp("cpr_targets.csv");
+    let out = temp_file("cpr_targets.csv");
     let stdout = assert_tracking_targets(&golden("cpr.toml"), &out);
     assert_eq!(read_csv(&out).1.len(), 401);
     // The coarse phase's forces at 40 substeps are where the final phase starts.
@@ -848,7 +844,7 @@ fn cpr_horizon_meets_the_tracking_targets_from_its_fixed_start() {
 /// 0.5 s in three builds that differ in the order of operations). About 20 s in release.
 #[test]
 fn cpr_pre_actuated_meets_the_tracking_targets() {
-    let out = tmp("cpr_pre_targets.csv");
+    let out = temp_file("cpr_pre_targets.csv");
     assert_tracking_targets(&golden("horizon/cpr_pre.toml"), &out);
     assert_eq!(read_csv(&out).1.len(), 401);
 }
@@ -878,9 +874,9 @@ fn assert_variant_meets_the_targets(base: &str, name: &str, edits: &[(&str, &str
         assert_eq!(text.matches(from).count(), 1, "{base}: {from}");
         text = text.replace(from, to);
     }
-    let scene = tmp(name);
+    let scene = temp_file(name);
     std::fs::write(&scene, text).unwrap();
-    assert_tracking_targets(&scene, &tmp(&format!("{name}.csv")));
+    assert_tracking_targets(&scene, &temp_file(&format!("{name}.csv")));
 }
 
 /// Held-out scenes of the other two configurations, with the remedy README recommends: C_PR

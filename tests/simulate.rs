@@ -5,6 +5,9 @@
 
 #![allow(clippy::needless_range_loop)] // index loops read as the formulas do
 
+mod common;
+
+use common::golden;
 use flexlink::expr::Expr;
 use flexlink::integrate::explicit::Pair;
 use flexlink::integrate::{Method, State};
@@ -362,8 +365,7 @@ fn hub_events_located_in_both_directions() {
 fn spin_up_with_geometric_stiffening() {
     use flexlink::scene::Scene;
     use flexlink::trajectory::Drive;
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/forward/spinup.toml");
+    let path = golden("forward/spinup.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     for (ws, reference, stiff) in [
         (4.0, -0.400, true),
@@ -426,8 +428,7 @@ fn spin_up_with_geometric_stiffening() {
 fn unresolved_runs_are_reported_by_their_energy_balance() {
     use flexlink::run;
     use flexlink::simulate::energy_balance_warning;
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("golden/scenes/extreme/heavy_payload.toml");
+    let path = golden("extreme/heavy_payload.toml");
     let scene = flexlink::scene::Scene::from_file(&path).unwrap();
     let model = Model::from_scene(&scene).unwrap();
     let drive = run::forward_drive(&scene, &model).unwrap();
