@@ -284,8 +284,10 @@ fn implicit_agrees_with_explicit_reference() {
 /// Stiff: E × 10⁴ and n = 40 (highest mode 3.4e7 rad/s). Generalized-α takes the 1 ms grid
 /// step without blow-up over 0.2 s; the explicit method is bounded by the highest mode
 /// (h ≲ 3.3/ω_max ≈ 1e-7 s) and needs thousands of steps for each 1 ms one. Compared over
-/// the first 5 ms, where the explicit run is affordable.
+/// the first 5 ms, where the explicit run is affordable. Long (the explicit run takes over a
+/// minute in release): stage 2 of tools/test.sh.
 #[test]
+#[ignore = "long check (explicit reference at tiny steps): tools/test.sh stage 2"]
 fn stiff_beam_implicit_at_grid_step_explicit_needs_tiny_steps() {
     let m = rr_arm(0.7e4, 40, false);
     let o = run(&m, &torques(), ga(0.8), 0.2, 200);

@@ -16,6 +16,10 @@ echo "== cargo doc (warnings are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps
 echo "== cargo test --release (PROPTEST_CASES=$PROPTEST_CASES)"
 cargo test --release
+# Stage 2: the tests marked #[ignore = "... tools/test.sh stage 2"], each several seconds to a
+# minute or more in release (whole tracking solves, the stiff explicit reference; tests/README.md).
+echo "== long tracking checks (cargo test --release -- --ignored)"
+cargo test --release -- --ignored
 echo "== Pinocchio rigid-limit cross-check"
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
