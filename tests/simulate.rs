@@ -5,6 +5,9 @@
 
 #![allow(clippy::needless_range_loop)] // index loops read as the formulas do
 
+mod common;
+
+use common::golden;
 use flexlink::expr::Expr;
 use flexlink::integrate::explicit::Pair;
 use flexlink::integrate::{Method, State};
@@ -281,8 +284,10 @@ fn implicit_agrees_with_explicit_reference() {
 /// Stiff: E × 10⁴ and n = 40 (highest mode 3.4e7 rad/s). Generalized-α takes the 1 ms grid
 /// step without blow-up over 0.2 s; the explicit method is bounded by the highest mode
 /// (h ≲ 3.3/ω_max ≈ 1e-7 s) and needs thousands of steps for each 1 ms one. Compared over
-/// the first 5 ms, where the explicit run is affordable.
+/// the first 5 ms, where the explicit run is affordable. Long (the explicit run takes over a
+/// minute in release): stage 2 of tools/test.sh.
 #[test]
+#[ignore = "long check (explicit reference at tiny steps): tools/test.sh stage 2"]
 fn stiff_beam_implicit_at_grid_step_explicit_needs_tiny_steps() {
     let m = rr_arm(0.7e4, 40, false);
     let o = run(&m, &torques(), ga(0.8), 0.2, 200);
@@ -362,8 +367,7 @@ fn hub_events_located_in_both_directions() {
 fn spin_up_with_geometric_stiffening() {
     use flexlink::scene::Scene;
     use flexlink::trajectory::Drive;
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/forward/spinup.toml");
+    let path = golden("forward/spinup.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     for (ws, reference, stiff) in [
         (4.0, -0.400, true),
@@ -426,8 +430,7 @@ fn spin_up_with_geometric_stiffening() {
 fn unresolved_runs_are_reported_by_their_energy_balance() {
     use flexlink::run;
     use flexlink::simulate::energy_balance_warning;
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("golden/scenes/extreme/heavy_payload.toml");
+    let path = golden("extreme/heavy_payload.toml");
     let scene = flexlink::scene::Scene::from_file(&path).unwrap();
     let model = Model::from_scene(&scene).unwrap();
     let drive = run::forward_drive(&scene, &model).unwrap();
