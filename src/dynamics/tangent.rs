@@ -24,7 +24,7 @@
 //! gradients). No nested dual vectors. All three matrices come from one evaluation of about
 //! 92 k instructions on C_PR (n = 5, callgrind over the 8 800 evaluations of a 1 + 1
 //! iteration horizon solve; 269 k with duals over the six local coordinates, 2026-12-18).
-//! `tests/model.rs` holds all three against num-dual through the residual column by column,
+//! `tests/model/` holds all three against num-dual through the residual column by column,
 //! and their combination against central differences. The residual's kernel uses the same
 //! reduction, but is itself held against the literal reference (`model::reference`: hyper-dual
 //! Hessians of the kinetic energy over all coordinates, no reduction). A wrong shape-function

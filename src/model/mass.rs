@@ -424,7 +424,7 @@ impl Model {
     /// with α on a joint row or column only when `joints` (damping.joints) is true, so that the
     /// joint rows and the elastic rows may see different x. `la`, `lv`: the local Q̈, Q̇ (zero
     /// beyond k). Equal to M_j·x + C_j − G_j from [`Model::element_blocks`] in exact arithmetic
-    /// (`tests/model.rs` holds the residual equal to the assembled form to rounding), in about
+    /// (`tests/model/` holds the residual equal to the assembled form to rounding), in about
     /// half the operations: no 6 × 6 block, only a 2-vector per point.
     pub(crate) fn element_forces<T: Real>(
         &self,

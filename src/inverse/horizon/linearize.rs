@@ -35,7 +35,7 @@
 //! M·dQ̈ = E·dF − R_Q·dQ − R_V·dQ̇; before it, the event time's dependence on the state (the
 //! saltation term, `event_time_correction`: dτ = −dq2/q̇2 moves the switch from the pre- to
 //! the post-event dynamics, (Q̈⁻ − Q̈⁺)·dτ on the Q̇ rows). Without that term the map of a step
-//! with a capture was wrong by the size of its d2 and force columns (PP, `tests/horizon.rs`),
+//! with a capture was wrong by the size of its d2 and force columns (PP, `tests/inverse/horizon.rs`),
 //! and the horizon solver stalled on PP at 40 substeps. A jump of the held force (the exact
 //! hold's restart: Q, Q̇ and the free set unchanged) is a restart with no event time.
 
@@ -478,7 +478,7 @@ fn affine(x: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
 /// the last bit), carries the 2u + 2 columns through the substeps on the integrator's whole
 /// state (Q, Q̇, Q̈, a), and keeps the (Q, Q̇) rows at the end. The grid steps' Riccati
 /// recursion then runs on 2u + 2 instead of 4u + 2 (an eighth of the work); the reduction
-/// is exact (`tests/horizon.rs` checks that perturbing Q̈ or a leaves the step unchanged).
+/// is exact (`tests/inverse/horizon.rs` checks that perturbing Q̈ or a leaves the step unchanged).
 ///
 /// `refresh` ≥ 1: the residual Jacobians R_Q, R_V (and M) are evaluated afresh every
 /// `refresh` substeps, at the end state of the middle substep of each block, and reused

@@ -1,7 +1,11 @@
 //! The command line as a user scripts it (SPEC §4): names, keys, sizes, exit codes, one-line
 //! errors. Numbers are checked against the library's independent reference path.
 
+#[path = "../common/mod.rs"]
 mod common;
+
+mod hostile;
+mod outputs;
 
 use common::{bin, golden, temp_text};
 use flexlink::model::Model;

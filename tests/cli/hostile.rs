@@ -3,9 +3,10 @@
 //! finite output whose inverse tip stays within 10 % of the reach of the path, or in a
 //! non-zero exit with exactly one error line — never a panic, never NaN or infinity in a CSV.
 
+use crate::common::{bin, golden, temp_dir};
 use proptest::prelude::*;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::path::Path;
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 /// A run of the short scenes below takes well under a second; 60 s is the bound of a hang
@@ -14,21 +15,15 @@ const RUN_LIMIT: Duration = Duration::from_secs(60);
 
 /// The paper's C_PR, shortened to 0.1 s in 10 steps so that every run is cheap.
 fn base_scene() -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/cpr.toml"))
+    std::fs::read_to_string(golden("cpr.toml"))
         .unwrap()
         .replace("duration = 4.0", "duration = 0.1")
         .replace("steps = 400", "steps = 10")
 }
 
-fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexlink-hostile-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// Runs the binary with `args`, killing it after [`RUN_LIMIT`]: (success, stderr).
 fn run(args: &[&std::ffi::OsStr]) -> (bool, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_flexlink"))
+    let mut child = bin()
         .args(args)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -59,7 +54,10 @@ fn run(args: &[&std::ffi::OsStr]) -> (bool, String) {
 /// without NaN or infinity; an inverse success stays within 10 % of the reach (1 m here).
 fn assert_contract(what: &str, ok: bool, err: &str, csv: &Path) {
     assert!(!err.contains("panicked"), "{what}: {err}");
-    let errors: Vec<&str> = err.lines().filter(|l| l.contains("error")).collect();
+    let errors: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("flexlink: error"))
+        .collect();
     if !ok {
         assert_eq!(errors.len(), 1, "{what}: one error line: {err}");
         assert!(errors[0].len() < 600, "{what}: a short line: {}", errors[0]);
@@ -184,7 +182,7 @@ proptest! {
 
     #[test]
     fn mutated_scenes_end_in_an_error_or_a_sane_answer(text in scene()) {
-        let d = dir();
+        let d = temp_dir();
         let id = format!("{:016x}", {
             use std::hash::{Hash, Hasher};
             let mut h = std::collections::hash_map::DefaultHasher::new();
@@ -206,7 +204,7 @@ proptest! {
 
     #[test]
     fn mutated_force_tables_end_in_an_error_or_a_finite_run(table in forces()) {
-        let d = dir();
+        let d = temp_dir();
         let scene = d.join("forces-base.toml");
         std::fs::write(&scene, base_scene()).unwrap();
         let forces = d.join(format!("forces-{}.csv", table.len()));

@@ -1,0 +1,268 @@
+//! What the commands write (SPEC §4 "Inputs are never outputs", "Summaries", "Answers are
+//! finite and sane, or an error"): an output that is an input is refused before the run by
+//! path, symbolic link or hard link, and the input keeps its bytes; files are written whole;
+//! the inverse summary is a struct printed one item a line or as one JSON object with SPEC's
+//! keys, also when the run stops; a forces table must cover the run; an inverse answer
+//! farther from the path than 10 % of the reach is refused.
+
+use crate::common::{bin, golden, summary_json, temp_dir, temp_text};
+use flexlink::output::file::same_file;
+use flexlink::output::summary::{InverseSummary, sig4};
+use std::path::Path;
+
+/// C_PR shortened to `duration` s in `steps` steps, with `extra` lines in `[solver]`.
+fn short_cpr(name: &str, duration: &str, steps: &str, extra: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(golden("cpr.toml"))
+        .unwrap()
+        .replace("duration = 4.0", &format!("duration = {duration}"))
+        .replace("steps = 400", &format!("steps = {steps}"))
+        .replace("[solver]", &format!("[solver]\n{extra}"));
+    temp_text(name, &text)
+}
+
+/// Runs `args`, which must fail with one error line containing `want`; returns stderr.
+fn refused(args: &[&std::ffi::OsStr], want: &str) -> String {
+    let o = bin().args(args).output().unwrap();
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(!o.status.success(), "{args:?} should fail: {err}");
+    let errors: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("flexlink: error"))
+        .collect();
+    assert_eq!(errors.len(), 1, "{err}");
+    assert!(errors[0].contains(want), "{want:?} not in {err}");
+    err
+}
+
+#[test]
+fn an_input_is_never_an_output() {
+    let d = temp_dir();
+    let scene = short_cpr("s.toml", "0.1", "10", "");
+    let before = std::fs::read(&scene).unwrap();
+    let link = d.join("link.toml");
+    let hard = d.join("hard.toml");
+    let _ = std::fs::remove_file(&link);
+    let _ = std::fs::remove_file(&hard);
+    std::os::unix::fs::symlink(&scene, &link).unwrap();
+    std::fs::hard_link(&scene, &hard).unwrap();
+    for out in [&scene, &link, &hard] {
+        refused(
+            &[
+                "rigid".as_ref(),
+                scene.as_os_str(),
+                "-o".as_ref(),
+                out.as_os_str(),
+            ],
+            "is the same file as the input",
+        );
+    }
+    // the scene given through the link, written to the scene itself
+    refused(
+        &[
+            "rigid".as_ref(),
+            link.as_os_str(),
+            "-o".as_ref(),
+            scene.as_os_str(),
+        ],
+        "is the same file as the input",
+    );
+    // a figure or plot onto the input
+    refused(
+        &[
+            "sweep".as_ref(),
+            scene.as_os_str(),
+            "--plot".as_ref(),
+            scene.as_os_str(),
+        ],
+        "is the same file as the input",
+    );
+    assert_eq!(
+        std::fs::read(&scene).unwrap(),
+        before,
+        "the scene is unchanged"
+    );
+    // a forces table replayed onto itself
+    let forces = d.join("f.csv");
+    let o = bin()
+        .arg("rigid")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&forces)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let table = std::fs::read(&forces).unwrap();
+    refused(
+        &[
+            "simulate".as_ref(),
+            scene.as_os_str(),
+            "--forces".as_ref(),
+            forces.as_os_str(),
+            "-o".as_ref(),
+            forces.as_os_str(),
+        ],
+        "is the same file as the input",
+    );
+    assert_eq!(std::fs::read(&forces).unwrap(), table);
+    // merge names its output only by -o: shards alone are a usage error, not an overwrite
+    let o = bin()
+        .arg("merge")
+        .arg(&forces)
+        .arg(&forces)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr)
+            .trim_end()
+            .lines()
+            .count(),
+        1
+    );
+    assert_eq!(std::fs::read(&forces).unwrap(), table);
+}
+
+#[test]
+fn same_file_by_path_link_and_inode() {
+    let d = temp_dir();
+    let a = temp_text("a.txt", "a");
+    let b = temp_text("b.txt", "a");
+    assert!(same_file(&a, &a));
+    assert!(same_file(
+        &a,
+        &d.join("../").join(d.file_name().unwrap()).join("a.txt")
+    ));
+    assert!(!same_file(&a, &b), "equal contents are not the same file");
+    let new = d.join("new.csv");
+    assert!(
+        same_file(&new, &d.join(".").join("new.csv")),
+        "paths of files not yet written"
+    );
+    assert!(!same_file(&new, &a));
+}
+
+#[test]
+fn files_are_written_whole_and_a_stopped_run_keeps_its_rows() {
+    // The paper's algorithm diverges on C_PR: the run stops, exits non-zero, and the CSV holds
+    // the rows it reached, with no temporary sibling left beside it.
+    let d = temp_dir();
+    let out = d.join("cpr.csv");
+    let o = bin()
+        .args(["inverse", "--solver", "bisection", "--json"])
+        .arg(golden("cpr.toml"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let summary = summary_json(&String::from_utf8(o.stdout).unwrap());
+    for key in [
+        "solver",
+        "steps_written",
+        "steps_total",
+        "max_tip_error",
+        "rms_tip_error",
+        "failed_steps",
+        "forward_integrations",
+        "wall_s",
+        "substeps",
+        "self_check",
+        "stopped",
+    ] {
+        assert!(summary.get(key).is_some(), "SPEC §4 key {key}: {summary}");
+    }
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        text.lines().count() as u64,
+        summary["steps_written"].as_u64().unwrap() + 2,
+        "header, row 0 and every step written"
+    );
+    let siblings: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(siblings.is_empty(), "{siblings:?}");
+}
+
+#[test]
+fn a_forces_table_must_cover_the_run() {
+    let scene = short_cpr("cover.toml", "0.1", "10", "");
+    let part = temp_text("part.csv", "t,f1,f2\n0,0,0\n0.05,0.1,0.01\n");
+    let err = refused(
+        &[
+            "simulate".as_ref(),
+            scene.as_os_str(),
+            "--forces".as_ref(),
+            part.as_os_str(),
+        ],
+        "the forces cover t = 0 … 0.05 s, the run needs t = 0 … 0.1 s",
+    );
+    assert!(err.contains("part.csv"), "{err}");
+}
+
+#[test]
+fn an_inverse_answer_far_from_the_path_is_refused() {
+    // C_PR at ω = 50 rad/s over 0.1 s: no bounded force makes the flexible tip follow a circle
+    // of 0.3 m at 15 m/s; the horizon solver's best stays metres away (its tip error exceeds
+    // the reach), so the answer is refused, with its rows written and its summary's reason.
+    let text = std::fs::read_to_string(golden("cpr.toml"))
+        .unwrap()
+        .replace("omega = 1.0", "omega = 50.0")
+        .replace("duration = 4.0", "duration = 0.1")
+        .replace("steps = 400", "steps = 10")
+        .replace("[solver]", "[solver]\nhorizon_max_iterations = 2");
+    let scene = temp_text("fast.toml", &text);
+    let out = temp_dir().join("fast.csv");
+    let o = bin()
+        .args(["inverse", "--json"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let summary = summary_json(&String::from_utf8(o.stdout).unwrap());
+    let stopped = summary["stopped"].as_str().unwrap();
+    assert!(stopped.contains("beyond 10 % of the reach"), "{stopped}");
+    assert!(summary["max_tip_error"].as_f64().unwrap() > 0.1);
+    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 12);
+}
+
+#[test]
+fn the_summary_prints_one_item_a_line_with_four_digits() {
+    let s = InverseSummary {
+        solver: "horizon",
+        steps_written: 400,
+        steps_total: 400,
+        max_tip_error: 2.9604e-3,
+        rms_tip_error: 1.0e-3,
+        failed_steps: 0,
+        forward_integrations: 12345,
+        wall_s: 12.3456,
+        substeps: 40,
+        self_check: None,
+        stopped: Some("why".into()),
+        pre_actuation: 0.0,
+        max_delta: 1.0,
+        force_units: ["N", "N·m"],
+        max_force: [1.0, 2.0],
+        max_force_rigid: [1.0, 2.0],
+        max_force_difference: [0.0, 0.0],
+        max_link2_rate: [3.0, 0.5],
+        horizon: None,
+    };
+    let text = s.to_string();
+    assert!(text.lines().all(|l| l.contains(": ")), "{text}");
+    assert!(text.contains("\nmax tip error: 2.960e-3 m\n"), "{text}");
+    assert!(text.contains("\nwall time: 1.235e1 s"), "{text}");
+    assert!(text.contains("\nstopped: why\n"), "{text}");
+    assert!(text.contains("self-check (replay at twice the substeps): failed m"));
+    assert_eq!(sig4(0.0), "0");
+    assert_eq!(sig4(-123456.0), "-1.235e5");
+    let json: serde_json::Value = serde_json::to_value(&s).unwrap();
+    assert_eq!(json["self_check"], serde_json::Value::Null);
+    assert_eq!(json["stopped"], "why");
+    assert!(json.get("horizon").is_none());
+    let _ = Path::new("");
+}
