@@ -41,7 +41,7 @@ pub fn rigid_force(rigid: &Model, state: &JointState) -> [f64; 2] {
 
 /// Largest mismatch between a joint's change over a grid step and the change its rates and
 /// accelerations at both ends predict, relative to the size of that prediction's terms (see
-/// [`branch_change`]): 0.25. The prediction (the trapezoid rule with its end correction) is
+/// `branch_change`): 0.25. The prediction (the trapezoid rule with its end correction) is
 /// exact for cubics; on a smooth path its error is h⁵·|q⁽⁵⁾|/720, about (h·ω)⁴/720 of the
 /// step's change for motion at the rate ω \[rad/s\], so it reaches a quarter of it only at
 /// h·ω ≈ 3.6, a grid that cannot resolve the path at all. A branch change (q1 jumping by π as

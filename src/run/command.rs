@@ -68,8 +68,8 @@ pub fn rigid(scene: &Scene, model: &Model) -> Result<Vec<RigidRecord>, RunError>
 }
 
 /// `flexlink modes`: the natural frequencies ω \[rad/s\], ascending, of the elastic
-/// coordinates with the joints locked at (q1, q2) — by default the start of the forward run
-/// ([`setup::forward_start`]).
+/// coordinates with the joints locked at (q1, q2) — by default the trajectory's start (its
+/// rigid IK, an error where that fails), else `[initial]`, else q = 0 (SPEC §4).
 pub fn modes(
     scene: &Scene,
     model: &Model,
@@ -84,7 +84,18 @@ pub fn modes(
             )));
         }
     }
-    let (start, _) = setup::forward_start(scene, model)?;
+    let start = match (&scene.trajectory, &scene.initial) {
+        (Some(t), _) => {
+            crate::rigid::path_state(&model.geometry, scene.joints.branch, t, 0.0)
+                .map_err(|e| RunError::Ik {
+                    file: scene.source.clone(),
+                    source: e,
+                })?
+                .q
+        }
+        (None, Some(i)) => i.q,
+        (None, None) => [0.0; 2],
+    };
     crate::modes::natural_frequencies(model, q1.unwrap_or(start[0]), q2.unwrap_or(start[1]))
         .map_err(|e| RunError::Request(format!("{}: {e}", scene.source)))
 }

@@ -20,8 +20,8 @@
 //! | `solver.epsilon` | 1e-6 m |
 //! | `solver.kappa` | 3 |
 //! | `solver.max_iterations` | 60 |
-//! | `solver.integrator` | none (the toolkit's choice) |
-//! | `solver.substeps` | 1 |
+//! | `solver.integrator` | `"generalized-alpha"` (`"dopri5"`: explicit, with `solver.rtol` 1e-10 and `solver.atol` 1e-12) |
+//! | `solver.substeps` | automatic (`crate::run::substeps`: from the highest free vibration frequency at the trajectory's start) |
 //! | `solver.rho_inf` | 0.9 |
 //! | `solver.step4` | `"rigid-delta"` |
 //! | `solver.horizon_lambda` | λ = 1e-5 (`--solver horizon`: weight of the force penalty, relative to the reach and the RMS rigid force; see `crate::inverse::horizon`) |
@@ -33,7 +33,9 @@
 //! | `solver.pre_actuation_start` | `"path"` (on the rigid motion along the trajectory continued back to −T_pre; `"rest"`: at rest at the start pose) |
 //! | `initial.qd` | [0, 0] |
 //!
-//! `solver.duration` and `solver.steps` are required whenever `[solver]` is present.
+//! `solver.duration` and `solver.steps` are required whenever `[solver]` is present. The
+//! settings are grouped as they are used — [`Integration`], [`Bisection`], [`Horizon`] —
+//! and every name is resolved to its enum when the scene is read.
 
 mod error;
 mod reader;
