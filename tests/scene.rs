@@ -2,6 +2,8 @@
 //! rule refuses its bad scene with a one-line message that names the file and the key, and no
 //! input makes the reader panic.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -821,13 +823,8 @@ fn unreadable_file_names_the_path() {
 
 #[test]
 fn errors_from_files_name_the_path() {
-    let dir = std::env::temp_dir().join(format!("flexlink-scene-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
-    let path = dir.join("negative.toml");
-    std::fs::write(&path, base_with("length = 0.8", "length = -0.8"))
-        .unwrap_or_else(|e| panic!("{e}"));
+    let path = common::temp_text("negative.toml", &base_with("length = 0.8", "length = -0.8"));
     let m = Scene::from_file(&path).err().map(|e| e.to_string());
-    let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(
         m,
         Some(format!(

@@ -161,13 +161,21 @@ impl SimulateRun {
 }
 
 /// A table's times must reach from 0 to T \[s\] (to a relative 1e-9 of T, the slack with
-/// which [`ForceInput::at`] reads grid times written as text).
+/// which [`ForceInput::at`] reads grid times written as text), and start no earlier than 0:
+/// SPEC §4's replay from a negative first t is not implemented, and a run from 0 would
+/// silently drop the rows before it.
 fn check_coverage(table: &ForceInput, file: &str, duration: f64) -> Result<(), RunError> {
     let ForceInput::Table { t, .. } = table else {
         return Ok(());
     };
     let slack = 1e-9 * duration.max(1.0);
     let (first, last) = (t[0], t[t.len() - 1]);
+    if first < -slack {
+        return Err(RunError::Request(format!(
+            "{file}: the forces start at t = {} s, before the run's t = 0: a replay that starts before 0 is not supported; drop the rows with t < 0 to replay from t = 0",
+            Short(first)
+        )));
+    }
     if first > slack || last < duration - slack {
         return Err(RunError::Request(format!(
             "{file}: the forces cover t = {} … {} s, the run needs t = 0 … {} s",

@@ -77,24 +77,24 @@ pub enum ForceInput {
 }
 
 impl ForceInput {
-    /// Reads columns `t,f1,f2` (more columns allowed, in any order) from a CSV file.
+    /// Reads columns `t,f1,f2` (more columns allowed, in any order) from a CSV file with the
+    /// `csv` crate; every error names the file and, for a row, its line and column.
     pub fn from_csv(path: &Path, linear: bool) -> Result<ForceInput, ForcesError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ForcesError::Io {
+        let io = |message: String| ForcesError::Io {
             file: file.clone(),
-            message: e.to_string(),
-        })?;
-        let mut lines = text.lines();
-        let header: Vec<&str> = lines
-            .next()
-            .unwrap_or("")
-            .split(',')
-            .map(str::trim)
-            .collect();
+            message,
+        };
+        let text = std::fs::read(path).map_err(|e| io(e.to_string()))?;
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .flexible(true)
+            .from_reader(text.as_slice());
+        let header = reader.headers().map_err(|e| io(e.to_string()))?.clone();
         let col = |name: &'static str| {
             header
                 .iter()
-                .position(|h| *h == name)
+                .position(|h| h == name)
                 .ok_or(ForcesError::MissingColumn {
                     file: file.clone(),
                     column: name,
@@ -102,30 +102,27 @@ impl ForceInput {
         };
         let (ct, c1, c2) = (col("t")?, col("f1")?, col("f2")?);
         let (mut t, mut f) = (vec![], vec![]);
-        for (k, line) in lines.enumerate() {
-            if line.trim().is_empty() {
+        for record in reader.records() {
+            let record = record.map_err(|e| io(e.to_string()))?;
+            let line = record.position().map_or(0, |p| p.line() as usize);
+            if record.iter().all(str::is_empty) {
                 continue;
             }
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
             let num = |c: usize| -> Result<f64, ForcesError> {
-                let text = cells.get(c).copied().unwrap_or("");
+                let text = record.get(c).unwrap_or("");
                 text.parse::<f64>()
                     .ok()
                     .filter(|x| x.is_finite())
                     .ok_or_else(|| ForcesError::BadNumber {
                         file: file.clone(),
-                        line: k + 2,
+                        line,
                         column: header[c].to_string(),
                         text: text.to_string(),
                     })
             };
             let (ti, a, b) = (num(ct)?, num(c1)?, num(c2)?);
             if t.last().is_some_and(|&last| ti <= last) {
-                return Err(ForcesError::NotIncreasing {
-                    file,
-                    line: k + 2,
-                    t: ti,
-                });
+                return Err(ForcesError::NotIncreasing { file, line, t: ti });
             }
             t.push(ti);
             f.push([a, b]);

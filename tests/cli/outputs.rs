@@ -8,7 +8,6 @@
 use crate::common::{bin, golden, summary_json, temp_dir, temp_text};
 use flexlink::output::file::same_file;
 use flexlink::output::summary::{InverseSummary, sig4};
-use std::path::Path;
 
 /// C_PR shortened to `duration` s in `steps` steps, with `extra` lines in `[solver]`.
 fn short_cpr(name: &str, duration: &str, steps: &str, extra: &str) -> std::path::PathBuf {
@@ -199,6 +198,17 @@ fn a_forces_table_must_cover_the_run() {
         "the forces cover t = 0 … 0.05 s, the run needs t = 0 … 0.1 s",
     );
     assert!(err.contains("part.csv"), "{err}");
+    // a table from before t = 0 (a pre-actuation) is refused rather than silently cut
+    let early = temp_text("early.csv", "t,f1,f2\n-0.01,0,0\n0,0,0\n0.1,0,0\n");
+    refused(
+        &[
+            "simulate".as_ref(),
+            scene.as_os_str(),
+            "--forces".as_ref(),
+            early.as_os_str(),
+        ],
+        "the forces start at t = -0.01 s",
+    );
 }
 
 #[test]
@@ -264,5 +274,4 @@ fn the_summary_prints_one_item_a_line_with_four_digits() {
     assert_eq!(json["self_check"], serde_json::Value::Null);
     assert_eq!(json["stopped"], "why");
     assert!(json.get("horizon").is_none());
-    let _ = Path::new("");
 }

@@ -247,18 +247,13 @@ pub fn temp_text(name: &str, text: &str) -> std::path::PathBuf {
     p
 }
 
-/// A numeric CSV: its header and rows.
+/// A numeric CSV (read with the `csv` crate): its header and rows.
 pub fn read_csv(p: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(p).unwrap();
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+    let mut r = csv::Reader::from_path(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let header = r.headers().unwrap().iter().map(str::to_string).collect();
+    let rows = r
+        .records()
+        .map(|rec| rec.unwrap().iter().map(|x| x.parse().unwrap()).collect())
         .collect();
     (header, rows)
 }
