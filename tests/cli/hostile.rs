@@ -50,9 +50,24 @@ fn run(args: &[&std::ffi::OsStr]) -> (bool, String) {
     }
 }
 
+/// The reach L1 + L2 \[m\] of a scene's text (only read for a run that succeeded, whose scene
+/// therefore has both lengths).
+fn reach(scene: &str) -> f64 {
+    let t: toml::Table = scene.parse().unwrap();
+    ["link1", "link2"]
+        .iter()
+        .map(|l| {
+            t[*l]["length"]
+                .as_float()
+                .or(t[*l]["length"].as_integer().map(|i| i as f64))
+        })
+        .map(|x| x.unwrap())
+        .sum()
+}
+
 /// The outcome's contract: no panic; a failure is one error line; a success wrote a CSV
-/// without NaN or infinity; an inverse success stays within 10 % of the reach (1 m here).
-fn assert_contract(what: &str, ok: bool, err: &str, csv: &Path) {
+/// without NaN or infinity; an inverse success stays within 10 % of the `reach` L1 + L2 \[m\].
+fn assert_contract(what: &str, ok: bool, err: &str, csv: &Path, reach: f64) {
     assert!(!err.contains("panicked"), "{what}: {err}");
     let errors: Vec<&str> = err
         .lines()
@@ -74,7 +89,10 @@ fn assert_contract(what: &str, ok: bool, err: &str, csv: &Path) {
     {
         for line in text.lines().skip(1) {
             let e: f64 = line.split(',').nth(k).unwrap().parse().unwrap();
-            assert!(e <= 0.1, "{what}: tip error {e} m accepted");
+            assert!(
+                e <= 0.1 * reach,
+                "{what}: tip error {e} m accepted (reach {reach} m)"
+            );
         }
     }
 }
@@ -198,7 +216,8 @@ proptest! {
             args.push("-o".as_ref());
             args.push(csv.as_os_str());
             let (ok, err) = run(&args);
-            assert_contract(&format!("{cmd:?} on\n{text}"), ok, &err, &csv);
+            let r = if ok { reach(&text) } else { 0.0 };
+            assert_contract(&format!("{cmd:?} on\n{text}"), ok, &err, &csv, r);
         }
     }
 
@@ -218,6 +237,6 @@ proptest! {
             "-o".as_ref(),
             csv.as_os_str(),
         ]);
-        assert_contract(&format!("simulate --forces\n{table}"), ok, &err, &csv);
+        assert_contract(&format!("simulate --forces\n{table}"), ok, &err, &csv, 1.0);
     }
 }
