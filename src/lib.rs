@@ -18,6 +18,8 @@ pub mod model;
 pub mod modes;
 pub mod output;
 pub mod paper;
+#[cfg(feature = "python")]
+mod python;
 pub mod rigid;
 pub mod run;
 pub mod scene;

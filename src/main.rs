@@ -12,6 +12,7 @@ use flexlink::output::{check, matrices};
 use flexlink::run::InverseSolver;
 use flexlink::run::command::{self, Progress};
 use flexlink::scene::Scene;
+use flexlink::simulate::forces::ForceInput;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -128,11 +129,15 @@ fn run(cli: Cli) -> Result<()> {
                 &given(&[output.as_ref()]),
             )?;
             let (s, m) = load(&scene)?;
-            let linear = interp == "linear";
+            let source = forces.as_ref().map(|p| p.display().to_string());
+            let read = match &forces {
+                Some(p) => Some(ForceInput::from_csv(p, interp == "linear")?),
+                None => None,
+            };
             let k = substeps.map(|k| k as usize);
             let mut bar = Bar::default();
-            let r =
-                command::simulate(&s, &m, forces.as_deref(), linear, k, &mut |p| bar.report(p))?;
+            let forces = read.zip(source.as_deref());
+            let r = command::simulate(&s, &m, forces, k, &mut |p| bar.report(p))?;
             drop(bar);
             let rows = r.records();
             write_out(output.as_deref(), &table(&s, &rows)?)?;

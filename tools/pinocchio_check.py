@@ -4,8 +4,9 @@
 The rigid robot (link 2 with u = 0) is rebuilt here in Pinocchio, programmatically, from the
 scene files alone; nothing of flexlink's code is used. Subcommands:
 
-  check      (default) run `flexlink rigid` and `flexlink matrices` on every scene and compare
-             with Pinocchio: FK, tip Jacobian, tip acceleration, joint forces, M, C·q̇, tip.
+  check      (default) run flexlink's `rigid` and `Model.matrices` (the Python package, in this
+             process) on every scene and compare with Pinocchio: FK, tip Jacobian, tip
+             acceleration, joint forces, M, C·q̇, tip.
   golden     write golden/pinocchio/<stem>.json (reference states for `cargo test`).
   selftest   check the Pinocchio model itself against a SymPy Lagrangian of SPEC §1, the
              textbook closed forms (RR, PP mass matrices), finite differences and CRBA-vs-RNEA.
@@ -22,14 +23,10 @@ from __future__ import annotations
 
 import argparse
 import ast
-import csv
 import datetime
 import json
 import math
-import os
-import subprocess
 import sys
-import tempfile
 import tomllib
 import zlib
 from dataclasses import dataclass, field
@@ -447,31 +444,29 @@ class Failures:
         self.items.append((scene, column, where, err))
 
 
-def read_rigid_csv(path: Path):
-    with open(path, newline="") as fh:
-        rows = list(csv.reader(fh))
-    header = [h.strip() for h in rows[0]]
-    if header[:len(RIGID_COLUMNS)] != RIGID_COLUMNS:
-        raise ValueError(f"header {header} does not start with {RIGID_COLUMNS}")
-    data = np.array([[float(v) for v in r[:len(RIGID_COLUMNS)]] for r in rows[1:] if r])
-    return data
+def flexlink_package():
+    """The flexlink Python package (`pip install .`), imported only by `check`: the other
+    subcommands check the Pinocchio model alone."""
+    import flexlink
+    return flexlink
 
 
-def run(cmd):
-    return subprocess.run(cmd, capture_output=True, text=True)
+def rigid_table(fx, sc: Scene) -> np.ndarray:
+    """flexlink's `rigid` rows of the scene as an array with the columns RIGID_COLUMNS."""
+    cols = fx.rigid(fx.Scene.from_file(sc.path))
+    missing = [c for c in RIGID_COLUMNS if c not in cols]
+    if missing:
+        raise ValueError(f"rigid() has no columns {missing}")
+    return np.column_stack([np.asarray(cols[c], dtype=float) for c in RIGID_COLUMNS])
 
 
-def check_rigid(sc: Scene, robot: PinRobot, flexlink: str, work: Path, fails: Failures):
-    """(a)–(d) of the brief on every row of `flexlink rigid`. Returns {column: max rel error}."""
-    out = work / f"{sc.stem}.rigid.csv"
-    res = run([flexlink, "rigid", str(sc.path), "-o", str(out)])
-    if res.returncode != 0:
-        fails.add(sc.stem, "rigid", "exit", f"exit {res.returncode}: {res.stderr.strip()[:300]}")
-        return {}
+def check_rigid(sc: Scene, robot: PinRobot, fx, fails: Failures):
+    """(a)–(d) of the brief on every row of flexlink's `rigid` (the package's, the same rows as
+    `flexlink rigid`). Returns {column: max rel error}."""
     try:
-        data = read_rigid_csv(out)
-    except Exception as e:  # noqa: BLE001 - report any malformed output as a failure
-        fails.add(sc.stem, "rigid", "csv", str(e))
+        data = rigid_table(fx, sc)
+    except Exception as e:  # noqa: BLE001 - report any error or malformed output as a failure
+        fails.add(sc.stem, "rigid", "call", str(e)[:300])
         return {}
     T, m = sc.duration, sc.steps
     errs = {}
@@ -559,9 +554,8 @@ GOLDEN_METHOD = (
     "[0, L2) m; qd uniform in [-2, 2), qdd uniform in [-5, 5) (SI)")
 
 
-def check_matrices(sc: Scene, robot: PinRobot, flexlink: str, work: Path, fails: Failures,
-                   n_states: int = 3):
-    """`flexlink matrices` at u = 0, u̇ = 0 and the first golden states: joint block of M vs CRBA,
+def check_matrices(sc: Scene, robot: PinRobot, fx, fails: Failures, n_states: int = 3):
+    """flexlink's `Model.matrices` (the package's, `flexlink matrices` in one call) at u = 0, u̇ = 0 and the first golden states: joint block of M vs CRBA,
     coriolis[0:2] vs C·q̇ (RNEA without gravity), tip vs FK, and the joint blocks of K (0: the
     beam's strain energy does not depend on q) and D (α·M_jj with damping on the joints, else 0;
     β·K_jj = 0)."""
@@ -570,17 +564,15 @@ def check_matrices(sc: Scene, robot: PinRobot, flexlink: str, work: Path, fails:
     got = {"M": [], "coriolis": [], "tip": [], "D": [], "K": []}
     want = {"M": [], "coriolis": [], "tip": [], "D": [], "K": []}
     kscale = 0.0
+    try:
+        model = fx.Model(fx.Scene.from_file(sc.path))
+    except Exception as e:  # noqa: BLE001
+        fails.add(sc.stem, "matrices", "Model", str(e)[:300])
+        return {}
     for k, (q, qd, _) in enumerate(golden_states(sc)[:n_states]):
-        state = work / f"{sc.stem}.state{k}.json"
-        state.write_text(json.dumps({"q": q.tolist() + [0.0] * (size - 2),
-                                     "qd": qd.tolist() + [0.0] * (size - 2)}))
-        res = run([flexlink, "matrices", str(sc.path), "--state", str(state)])
-        if res.returncode != 0:
-            fails.add(sc.stem, "matrices", f"state {k}",
-                      f"exit {res.returncode}: {res.stderr.strip()[:300]}")
-            return {}
         try:
-            out = json.loads(res.stdout)
+            out = model.matrices(np.concatenate([q, np.zeros(size - 2)]),
+                                 np.concatenate([qd, np.zeros(size - 2)]))
             M = np.array(out["M"], float)
             if M.shape != (size, size):
                 raise ValueError(f"M is {M.shape}, expected ({size}, {size})")
@@ -589,7 +581,7 @@ def check_matrices(sc: Scene, robot: PinRobot, flexlink: str, work: Path, fails:
             cor = np.array(out["coriolis"], float)
             tip = np.array(out["tip"], float)
         except Exception as e:  # noqa: BLE001
-            fails.add(sc.stem, "matrices", f"state {k}", f"bad JSON output: {e}")
+            fails.add(sc.stem, "matrices", f"state {k}", f"error or bad output: {e}")
             return {}
         Mp = robot.mass_matrix(q)
         got["M"].append(M[:2, :2]); want["M"].append(Mp)
@@ -624,19 +616,12 @@ def check_matrices(sc: Scene, robot: PinRobot, flexlink: str, work: Path, fails:
     return errs
 
 
-def find_flexlink(arg: str) -> str | None:
-    for base in (Path.cwd(), REPO):
-        p = (base / arg) if not os.path.isabs(arg) else Path(arg)
-        if p.is_file() and os.access(p, os.X_OK):
-            return str(p)
-    return None
-
-
 def cmd_check(args) -> int:
-    flexlink = find_flexlink(args.flexlink)
-    if flexlink is None:
-        print(f"error: flexlink binary not found or not executable: {args.flexlink} "
-              f"(build it with `cargo build --release`)", file=sys.stderr)
+    try:
+        fx = flexlink_package()
+    except ImportError as e:
+        print(f"error: the flexlink Python package is not installed ({e}): "
+              f"`pip install .` at the repository root", file=sys.stderr)
         return 2
     scenes = select(args)
     fails = Failures()
@@ -651,20 +636,17 @@ def cmd_check(args) -> int:
             if problem:
                 fails.add(sc.stem, "golden", GOLDEN_DIR, problem)
         print("== flexlink against Pinocchio")
-    with tempfile.TemporaryDirectory(prefix="flexlink-pin-") as tmp:
-        work = Path(args.keep) if args.keep else Path(tmp)
-        work.mkdir(parents=True, exist_ok=True)
-        for sc in scenes:
-            robot = build_robot(sc)
-            n_before = len(fails.items)
-            errs = {}
-            if sc.trajectory is not None and sc.steps:
-                errs.update(check_rigid(sc, robot, flexlink, work, fails))
-            errs.update(check_matrices(sc, robot, flexlink, work, fails))
-            status = "ok  " if len(fails.items) == n_before else "FAIL"
-            cols = " ".join(f"{k}={v:.1e}" if k not in ("branch", "d2_bounds")
-                            else f"{k}={'ok' if v == 0 else int(v)}" for k, v in errs.items())
-            print(f"{status} {sc.rel} [{sc.config}] {cols}")
+    for sc in scenes:
+        robot = build_robot(sc)
+        n_before = len(fails.items)
+        errs = {}
+        if sc.trajectory is not None and sc.steps:
+            errs.update(check_rigid(sc, robot, fx, fails))
+        errs.update(check_matrices(sc, robot, fx, fails))
+        status = "ok  " if len(fails.items) == n_before else "FAIL"
+        cols = " ".join(f"{k}={v:.1e}" if k not in ("branch", "d2_bounds")
+                        else f"{k}={'ok' if v == 0 else int(v)}" for k, v in errs.items())
+        print(f"{status} {sc.rel} [{sc.config}] {cols}")
     for scene, column, where, err in fails.items:
         print(f"FAIL {scene}: column {column} at {where}: {err}", file=sys.stderr)
     failed = {f[0] for f in fails.items} & {sc.stem for sc in scenes}
@@ -976,13 +958,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("command", nargs="?", default="check",
                     choices=["check", "golden", "selftest", "workspace"])
-    ap.add_argument("--flexlink", default="target/release/flexlink",
-                    help="path to the flexlink binary (relative to the working directory or "
-                         "the repository root); default target/release/flexlink")
     ap.add_argument("--scene", dest="scenes", action="append",
                     help="only this scene file (repeatable); default golden/scenes/*.toml and "
                          "golden/scenes/pinocchio/*.toml")
-    ap.add_argument("--keep", help="check: keep flexlink's CSV/JSON outputs in this folder")
     ap.add_argument("--no-selftest", action="store_true",
                     help="check: skip the selftest and the golden-freshness test")
     args = ap.parse_args(argv)

@@ -111,26 +111,22 @@ pub struct SimulateRun {
     pub substeps: usize,
 }
 
-/// `flexlink simulate`: forward dynamics on the solver grid under `forces` (a table read from
-/// `--forces`), else the scene's `[drive]`, else the rigid feed-forward of its trajectory;
-/// `substeps` overrides the scene's and the automatic choice. A table must cover the run:
-/// its first time at or before 0, its last at or after T.
-///
-/// `forces` is a CSV file with columns `t,f1,f2` (more allowed), read as held over
-/// (t_{i−1}, t_i] or, with `linear`, interpolated linearly.
+/// `flexlink simulate`: forward dynamics on the solver grid under `forces` (a table, with the
+/// name of where it came from for its errors), else the scene's `[drive]`, else the rigid
+/// feed-forward of its trajectory; `substeps` overrides the scene's and the automatic choice.
+/// A table must cover the run: its first time at 0 (a replay from before 0 is refused), its
+/// last at or after T.
 pub fn simulate(
     scene: &Scene,
     model: &Model,
-    forces: Option<&Path>,
-    linear: bool,
+    forces: Option<(ForceInput, &str)>,
     substeps: Option<usize>,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimulateRun, RunError> {
     let sv = setup::solver(scene, "`flexlink simulate`")?;
     let drive = match forces {
-        Some(file) => {
-            let table = ForceInput::from_csv(file, linear)?;
-            check_coverage(&table, &file.display().to_string(), sv.duration)?;
+        Some((table, source)) => {
+            check_coverage(&table, source, sv.duration)?;
             JointDrive::Forces(table)
         }
         None => setup::forward_drive(scene, model)?,
