@@ -12,7 +12,7 @@ arrays in and out and the same results bit for bit on the same settings:
 
 Units are SI (m, kg, s, rad, N, N·m). Bad input raises ValueError with the CLI's one-line
 message; a run that stops early returns the rows it has, with the reason in
-summary["stopped"] (inverse) or ["stopped"] (simulate).
+summary["stopped"].
 """
 
 from ._native import Model, Scene, __version__, inverse, modes, paper_check, rigid, simulate

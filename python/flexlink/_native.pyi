@@ -49,7 +49,8 @@ def simulate(
     progress: Optional[Progress] = None,
 ) -> dict[str, Any]:
     """`flexlink simulate`: columns t, q1, q2, q1d, q2d, f1, f2, tip_x, tip_y [m], w_tip [m],
-    slope_tip [rad], energy [J]; and "substeps", "warnings", "stopped" (None if it completed).
+    slope_tip [rad], energy [J]; "summary" (steps_written, steps_total, substeps, and "stopped"
+    where the run stopped early) and "warnings".
     `forces`: a CSV path, a dict with "t", "f1", "f2" (an inverse result) or an (N, 3) array."""
 
 def inverse(

@@ -10,7 +10,7 @@
 //!
 //! Errors: bad input (a scene, a state, a forces table, an impossible request) raises
 //! `ValueError` with the CLI's one-line message; a run that stops early returns its rows with
-//! the reason (`summary["stopped"]`, or `"stopped"` of a simulation).
+//! the reason in `summary["stopped"]` (inverse and simulate alike).
 
 mod convert;
 mod runs;

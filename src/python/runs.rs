@@ -105,8 +105,9 @@ fn force_table(forces: &Bound<'_, PyAny>, linear: bool) -> PyResult<(ForceInput,
 /// `flexlink simulate`: forward dynamics on the solver grid. `forces` (see the stub) overrides
 /// the scene's drive; `interp` is `"hold"` (row i held over (t_{i−1}, t_i]) or `"linear"`;
 /// `substeps` overrides the scene's and the automatic choice. Returns the CSV's columns
-/// `t,q1,q2,q1d,q2d,f1,f2,tip_x,tip_y,w_tip,slope_tip,energy` (float64 arrays), `substeps`,
-/// `warnings` and `stopped` (the reason a run stopped early, else `None`).
+/// `t,q1,q2,q1d,q2d,f1,f2,tip_x,tip_y,w_tip,slope_tip,energy` (float64 arrays), `summary`
+/// (`steps_written`, `steps_total`, `substeps`, and `stopped`, the reason, where the run
+/// stopped early, e.g. the hub running out of link) and `warnings`.
 #[pyfunction]
 #[pyo3(signature = (scene, forces = None, substeps = None, interp = "hold", progress = None))]
 pub fn simulate<'py>(
@@ -140,10 +141,15 @@ pub fn simulate<'py>(
         })
         .map_err(value_error)?;
     let d = columns(py, &r.records())?;
-    d.set_item("substeps", r.substeps)?;
+    let summary = PyDict::new(py);
+    summary.set_item("steps_written", r.outcome.rows.len().saturating_sub(1))?;
+    summary.set_item("steps_total", r.steps)?;
+    summary.set_item("substeps", r.substeps)?;
+    if let Some(e) = &r.outcome.failure {
+        summary.set_item("stopped", e.to_string())?;
+    }
+    d.set_item("summary", summary)?;
     d.set_item("warnings", r.outcome.warnings.clone())?;
-    let stopped = r.outcome.failure.as_ref().map(|e| e.to_string());
-    d.set_item("stopped", stopped)?;
     Ok(d)
 }
 

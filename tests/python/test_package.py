@@ -103,8 +103,10 @@ def test_simulate_equals_the_cli(name, tmp_path):
     cli("simulate", path, "-o", out)
     sim = flexlink.simulate(flexlink.Scene.from_file(path))
     assert_same_columns(sim, read_csv(out))
-    assert sim["stopped"] is None
-    assert isinstance(sim["substeps"], int) and isinstance(sim["warnings"], list)
+    summary = sim["summary"]
+    assert "stopped" not in summary
+    assert summary["steps_written"] == summary["steps_total"] == len(sim["t"]) - 1
+    assert isinstance(summary["substeps"], int) and isinstance(sim["warnings"], list)
 
 
 def test_inverse_bisection_stops_like_the_cli(tmp_path):
@@ -203,6 +205,18 @@ def test_bad_requests_are_value_errors(tmp_path):
         flexlink.modes(scene, q1=float("nan"))
     with pytest.raises(ValueError):
         flexlink.Scene.from_str("configuration = 'XX'")
+
+
+def test_a_simulation_that_stops_returns_its_rows_and_the_reason(tmp_path):
+    # d2_push drives link 2 out of its hub: the CLI stops with exit 1 and the rows it has.
+    path = SCENES / "extreme" / "d2_push.toml"
+    out = tmp_path / "push.csv"
+    r = cli("simulate", path, "-o", out, ok=False)
+    assert r.returncode == 1
+    sim = flexlink.simulate(flexlink.Scene.from_file(path))
+    assert_same_columns(sim, read_csv(out))
+    stopped = sim["summary"]["stopped"]
+    assert "ran out of link" in stopped and stopped in r.stderr
 
 
 def test_progress_is_reported(tmp_path):
