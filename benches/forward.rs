@@ -58,6 +58,8 @@ fn forward(c: &mut Criterion) {
         duration: 2.0,
         steps: 2000,
         substeps: 1,
+        before: 0,
+        after: 0,
     };
     let mut g = c.benchmark_group("forward_runs");
     g.sample_size(20);
@@ -78,6 +80,8 @@ fn forward(c: &mut Criterion) {
         duration: 15.0,
         steps: 3000,
         substeps: 1,
+        before: 0,
+        after: 0,
     };
     g.bench_function("spinup_10_elements_3000_steps", |b| {
         b.iter(|| {

@@ -109,6 +109,8 @@ fn horizon(c: &mut Criterion) {
         pre_start: flexlink::inverse::horizon::PreStart::Rest,
         max_iterations: DEFAULT_MAX_ITERATIONS,
         continuation: flexlink::inverse::horizon::DEFAULT_CONTINUATION,
+        post_actuation: 0.0,
+        window_weights: [0.0; 2],
     };
     let mut g = c.benchmark_group("horizon");
     g.sample_size(10);
@@ -118,5 +120,32 @@ fn horizon(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, inverse, horizon);
+/// The stable inverse (`flexlink inverse`'s default) on Table 2's scenes and the project's RR
+/// and PP (m = 400 or 600, windows from the zeros, default substeps): one complete solve with
+/// its self-check and the timed replay of its forces. Each solve prints its cost in replays of
+/// its own output, measured in the same run (issue target: ≤ 10, under 1 s on C_PR).
+fn stable(c: &mut Criterion) {
+    use flexlink::run::stable_settings;
+    let mut g = c.benchmark_group("stable");
+    g.sample_size(10);
+    for name in ["cpr", "crp", "rr", "pp"] {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("golden/scenes/{name}.toml"));
+        let s = Scene::from_file(&p).unwrap();
+        let m = Model::from_scene(&s).unwrap();
+        let sv = s.solver.as_ref().unwrap();
+        let traj = s.trajectory.as_ref().unwrap();
+        let settings = stable_settings(&s, &m, sv.steps).unwrap();
+        let o = flexlink::inverse::stable::solve(&m, traj, settings, &mut |_, _| {}).unwrap();
+        eprintln!(
+            "stable_{name}: {} iterations, {} runs, cost {:.1} replays of its own output",
+            o.horizon.iterations, o.horizon.rollouts, o.replays
+        );
+        g.bench_function(format!("stable_{name}"), |b| {
+            b.iter(|| flexlink::inverse::stable::solve(&m, traj, settings, &mut |_, _| {}))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, inverse, horizon, stable);
 criterion_main!(benches);

@@ -86,9 +86,9 @@ pub enum Command {
         /// Write the paper's figures 4–9 for this scene (SVG) into DIR.
         #[arg(long)]
         plots: Option<PathBuf>,
-        /// The inverse solver: `horizon` (the whole-horizon least-squares inverse, default) or
-        /// `bisection` (the paper's causal algorithm).
-        #[arg(long, default_value = "horizon", value_parser = ["horizon", "bisection"])]
+        /// The inverse solver: `stable` (exact tip tracking with pre- and post-actuation,
+        /// default), `horizon` (fixed-start least squares) or `bisection` (the paper's).
+        #[arg(long, default_value = "stable", value_parser = ["stable", "horizon", "bisection"])]
         solver: String,
         /// With `solver.pre_actuation`: write the pre-actuation forces (t,f1,f2; row j held
         /// over (t_j − Δt, t_j], t ≤ 0) to this CSV.

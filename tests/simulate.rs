@@ -55,6 +55,8 @@ fn run(model: &Model, drive: &JointDrive, method: Method, t: f64, steps: usize) 
         duration: t,
         steps,
         substeps: 1,
+        before: 0,
+        after: 0,
     };
     let o = Simulation::new(model, drive).run(st.as_mut(), grid, [0.0; 2], [0.0; 2], &mut |_| {});
     assert!(o.failure.is_none(), "{:?}", o.failure);
@@ -186,6 +188,8 @@ fn free_vibration_at_the_modes_frequency() {
             duration: 20.0 * period,
             steps,
             substeps: 1,
+            before: 0,
+            after: 0,
         };
         let mut st = ga(1.0).stepper();
         let o = Simulation::new(&m, &drive).run_from(st.as_mut(), grid, s, &mut |_| {});
@@ -394,6 +398,8 @@ fn spin_up_with_geometric_stiffening() {
             duration: s.duration,
             steps: s.steps,
             substeps: 1,
+            before: 0,
+            after: 0,
         };
         let o =
             Simulation::new(&model, &drive).run(st.as_mut(), grid, [0.0; 2], [0.0; 2], &mut |_| {});

@@ -162,6 +162,8 @@ fn forward(drive: &str) -> flexlink::simulate::Outcome {
         duration: sv.duration,
         steps: sv.steps,
         substeps: 2,
+        before: 0,
+        after: 0,
     };
     let mut stepper = flexlink::integrate::Method::from_settings(&sv.integration).stepper();
     Simulation::new(&model, &drive).run(stepper.as_mut(), grid, [0.0; 2], [0.0; 2], &mut |_| {})

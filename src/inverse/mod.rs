@@ -7,6 +7,8 @@
 pub mod bisection;
 pub mod horizon;
 pub mod replay;
+pub mod stable;
+pub mod zeros;
 
 /// One row of `flexlink inverse` (SPEC §4).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,6 +61,9 @@ pub enum InverseError {
     /// The forward model failed.
     #[error(transparent)]
     Forward(#[from] crate::simulate::SimError),
+    /// The zeros of the tip output could not be computed.
+    #[error(transparent)]
+    Zeros(#[from] zeros::ZerosError),
     /// The elastic response grew without bound.
     #[error("the elastic response diverged at t = {t} s (max |w| = {w} m exceeds L2 = {l2} m)", t = crate::expr::Short(*t), w = crate::expr::Short(*w), l2 = crate::expr::Short(*l2))]
     Diverged {

@@ -75,6 +75,8 @@ pub fn refined_difference(
         },
         steps: written,
         substeps: REFINE * substeps.max(1),
+        before: 0,
+        after: 0,
     };
     let mut stepper = method.stepper();
     let run = sim.run_from(stepper.as_mut(), grid, s, &mut |_| {});

@@ -9,15 +9,16 @@ use std::fmt;
 /// in s, forces in N (P joint) or N·m (R joint) as `force_units` says.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct InverseSummary {
-    /// The solver's name (`horizon`, `bisection`).
+    /// The solver's name (`stable`, `horizon`, `bisection`).
     pub solver: &'static str,
     /// Grid steps written (rows after row 0).
     pub steps_written: usize,
     /// Grid steps of the run, m.
     pub steps_total: usize,
-    /// max_i |χ(t_i) − χ^C(t_i)| over the written rows \[m\].
+    /// max_i |χ(t_i) − χ^C(t_i)| over the written rows on \[0, T\] (the stable inverse's rows
+    /// in the windows are reported apart) \[m\].
     pub max_tip_error: f64,
-    /// RMS of the tip error over the written rows \[m\].
+    /// RMS of the tip error over the written rows on \[0, T\] \[m\].
     pub rms_tip_error: f64,
     /// Steps whose accepted state misses δ < ε (the paper's algorithm; 0 for the horizon
     /// solver, which has no ε).
@@ -38,6 +39,12 @@ pub struct InverseSummary {
     pub stopped: Option<String>,
     /// T_pre: the pre-actuation before t = 0 \[s\] (0 without).
     pub pre_actuation: f64,
+    /// T_post: the post-actuation after t = T \[s\] (0 without).
+    pub post_actuation: f64,
+    /// The stable inverse: the zeros of the linearized tip output at the path's start, as
+    /// \[re, im\] \[1/s\], sorted by real part.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zeros: Option<Vec<[f64; 2]>>,
     /// max δ (eq. 21) over the rows \[m\].
     pub max_delta: f64,
     /// "N" or "N·m" for joint 1 and joint 2.
@@ -53,6 +60,35 @@ pub struct InverseSummary {
     /// The whole-horizon solver's own figures (`--solver horizon`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub horizon: Option<HorizonSummary>,
+    /// The stable inverse's own figures (`--solver stable`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stable: Option<StableSummary>,
+}
+
+/// What the stable inverse adds to the summary.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StableSummary {
+    /// Why the iteration stopped (`converged`, `iteration cap`, …).
+    pub stop: &'static str,
+    /// Levenberg–Marquardt iterations (linearizations).
+    pub iterations: usize,
+    /// Forward runs of the whole grid (the last is the self-check).
+    pub runs: usize,
+    /// The cost at the rigid forces and at the end \[m²\].
+    pub cost: [f64; 2],
+    /// The solve's cost in replays: its wall time over that of one replay of its own forces
+    /// at its substeps, measured in the same run.
+    pub replays: f64,
+    /// How T_pre and T_post were sized (`decay`, `scene`, `no-zero`, `capped`, `truncated`).
+    pub windows: [crate::inverse::stable::Sizing; 2],
+    /// T_pre and T_post from the zeros before rounding to whole grid steps \[s\].
+    pub windows_from_zeros: [f64; 2],
+    /// The smallest and the largest unstable zero rate along the path \[1/s\]; `null` without.
+    pub unstable_rates: Option<[f64; 2]>,
+    /// max tip error against the path continued, in the windows (t < 0, t > T) \[m\].
+    pub max_tip_error_windows: f64,
+    /// max |w_tip| over all rows \[m\].
+    pub max_w_tip: f64,
 }
 
 /// What the whole-horizon solver adds to the summary.
@@ -120,6 +156,22 @@ impl fmt::Display for InverseSummary {
         if self.pre_actuation > 0.0 {
             writeln!(f, "pre-actuation: {} s", sig4(self.pre_actuation))?;
         }
+        if self.post_actuation > 0.0 {
+            writeln!(f, "post-actuation: {} s", sig4(self.post_actuation))?;
+        }
+        if let Some(z) = &self.zeros {
+            let unstable = z.iter().filter(|z| z[0] > 0.0).count();
+            let slowest = z
+                .iter()
+                .filter(|z| z[0] > 0.0)
+                .map(|z| z[0])
+                .fold(f64::INFINITY, f64::min);
+            write!(f, "zeros at t = 0: {} ({unstable} unstable", z.len())?;
+            if unstable > 0 {
+                write!(f, ", slowest Re {} 1/s", sig4(slowest))?;
+            }
+            writeln!(f, ")")?;
+        }
         for k in 0..2 {
             writeln!(
                 f,
@@ -185,6 +237,38 @@ impl fmt::Display for InverseSummary {
                     u[1]
                 )?;
             }
+        }
+        if let Some(st) = &self.stable {
+            writeln!(f, "stable stop: {}", st.stop)?;
+            writeln!(
+                f,
+                "stable iterations: {}, {} runs, cost {} -> {} m^2",
+                st.iterations,
+                st.runs,
+                sig4(st.cost[0]),
+                sig4(st.cost[1])
+            )?;
+            writeln!(f, "solve cost: {} replays of its forces", sig4(st.replays))?;
+            let name = |k: usize| {
+                serde_json::to_value(st.windows[k])
+                    .ok()
+                    .and_then(|v| v.as_str().map(String::from))
+                    .unwrap_or_default()
+            };
+            writeln!(
+                f,
+                "windows: T_pre {} ({}), T_post {} ({}) s from the zeros",
+                sig4(st.windows_from_zeros[0]),
+                name(0),
+                sig4(st.windows_from_zeros[1]),
+                name(1)
+            )?;
+            writeln!(
+                f,
+                "max tip error in the windows: {} m",
+                sig4(st.max_tip_error_windows)
+            )?;
+            writeln!(f, "max |w_tip|: {} m", sig4(st.max_w_tip))?;
         }
         write!(f, "wall time: {} s", sig4(self.wall_s))
     }

@@ -13,10 +13,10 @@
 use super::{InverseSolver, RunError, setup};
 use crate::expr::Short;
 use crate::integrate::Method;
-use crate::inverse::{InverseOutcome, bisection, horizon, replay};
+use crate::inverse::{InverseOutcome, bisection, horizon, replay, stable};
 use crate::model::Model;
 use crate::output::rows::{ForceRecord, InverseRecord, RigidRecord, SimulateRecord};
-use crate::output::summary::{HorizonSummary, InverseSummary};
+use crate::output::summary::{HorizonSummary, InverseSummary, StableSummary};
 use crate::rigid::rigid_trajectory;
 use crate::scene::Scene;
 use crate::simulate::{Grid, JointDrive, Outcome, Simulation, forces::ForceInput};
@@ -124,27 +124,44 @@ pub fn simulate(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimulateRun, RunError> {
     let sv = setup::solver(scene, "`flexlink simulate`")?;
+    let mut windows = [0, 0];
     let drive = match forces {
         Some((table, source)) => {
-            check_coverage(&table, source, sv.duration)?;
+            windows = check_coverage(&table, source, sv.duration, sv.steps)?;
             JointDrive::Forces(table)
         }
         None => setup::forward_drive(scene, model)?,
     };
-    let (q0, qd0) = setup::forward_start(scene, model)?;
+    let (q0, qd0) = if windows[0] > 0 {
+        // SPEC §4: a table from a negative first t starts there as the stable inverse does,
+        // on the rigid motion along the path continued back, undeformed.
+        let traj = setup::trajectory(scene, "a replay from a negative first t")?;
+        let t0 = -(windows[0] as f64) * sv.dt();
+        let st = crate::rigid::path_state(&model.geometry, scene.joints.branch, traj, t0).map_err(
+            |e| RunError::Ik {
+                file: scene.source.clone(),
+                source: e,
+            },
+        )?;
+        (st.q, st.qd)
+    } else {
+        setup::forward_start(scene, model)?
+    };
     let grid = Grid {
         duration: sv.duration,
         steps: sv.steps,
         substeps: substeps.unwrap_or_else(|| setup::substeps(scene, model, sv, sv.steps)),
+        before: windows[0],
+        after: windows[1],
     };
     let mut stepper = Method::from_settings(&sv.integration).stepper();
-    let total = grid.steps;
+    let total = grid.total();
     let outcome = Simulation::new(model, &drive).run(stepper.as_mut(), grid, q0, qd0, &mut |i| {
         progress(Progress::Step { done: i, total })
     });
     Ok(SimulateRun {
         outcome,
-        steps: grid.steps,
+        steps: total,
         substeps: grid.substeps,
     })
 }
@@ -156,23 +173,35 @@ impl SimulateRun {
     }
 }
 
-/// A table's times must reach from 0 to T \[s\] (to a relative 1e-9 of T, the slack with
-/// which [`ForceInput::at`] reads grid times written as text), and start no earlier than 0:
-/// SPEC §4's replay from a negative first t is not implemented, and a run from 0 would
-/// silently drop the rows before it.
-fn check_coverage(table: &ForceInput, file: &str, duration: f64) -> Result<(), RunError> {
+/// The grid steps (before 0, after T) of a replay of `table`: a table's times must reach
+/// from its first t to at least T \[s\] (to a relative 1e-9 of T, the slack with which
+/// [`ForceInput::at`] reads grid times written as text). A first t < 0 must lie on the grid
+/// Δt = T/m extended back (the stable inverse's rows, SPEC §4), and the run then starts there;
+/// a table that goes on past T on that grid extends the run to its last whole step.
+fn check_coverage(
+    table: &ForceInput,
+    file: &str,
+    duration: f64,
+    steps: usize,
+) -> Result<[usize; 2], RunError> {
     let ForceInput::Table { t, .. } = table else {
-        return Ok(());
+        return Ok([0, 0]);
     };
     let slack = 1e-9 * duration.max(1.0);
+    let dt = duration / steps as f64;
     let (first, last) = (t[0], t[t.len() - 1]);
+    let mut windows = [0, 0];
     if first < -slack {
-        return Err(RunError::Request(format!(
-            "{file}: the forces start at t = {} s, before the run's t = 0: a replay that starts before 0 is not supported; drop the rows with t < 0 to replay from t = 0",
-            Short(first)
-        )));
-    }
-    if first > slack || last < duration - slack {
+        let k = (-first / dt).round();
+        if (k * dt + first).abs() > slack || k > 1e7 {
+            return Err(RunError::Request(format!(
+                "{file}: the forces start at t = {} s, which is not on the scene's grid of Δt = {} s extended before 0",
+                Short(first),
+                Short(dt)
+            )));
+        }
+        windows[0] = k as usize;
+    } else if first > slack {
         return Err(RunError::Request(format!(
             "{file}: the forces cover t = {} … {} s, the run needs t = 0 … {} s",
             Short(first),
@@ -180,7 +209,19 @@ fn check_coverage(table: &ForceInput, file: &str, duration: f64) -> Result<(), R
             Short(duration)
         )));
     }
-    Ok(())
+    if last < duration - slack {
+        return Err(RunError::Request(format!(
+            "{file}: the forces cover t = {} … {} s, the run needs t = {} … {} s",
+            Short(first),
+            Short(last),
+            Short(first.min(0.0)),
+            Short(duration)
+        )));
+    }
+    if last > duration + dt - slack {
+        windows[1] = (((last - duration) / dt) * (1.0 + 1e-9)).floor().min(1e7) as usize;
+    }
+    Ok(windows)
 }
 
 /// An inverse run and what `inverse` reports of it.
@@ -218,6 +259,10 @@ pub fn inverse(
     let reach = model.geometry.l1 + model.geometry.l2;
     let mut warnings = vec![];
     let start = Instant::now();
+    let mut stable_part = None;
+    let mut zeros = None;
+    let mut post_actuation = 0.0;
+    let mut steps_total = sv.steps;
     let (outcome, substeps, self_check, horizon_part, pre, pre_actuation) = match solver {
         InverseSolver::Bisection => {
             let settings = setup::bisection_settings(scene, model, sv.steps, sv.bisection.epsilon)?;
@@ -288,6 +333,58 @@ pub fn inverse(
             let t_pre = h.pre.len() as f64 * sv.dt();
             (h.inverse, settings.substeps, check, Some(part), pre, t_pre)
         }
+        InverseSolver::Stable => {
+            let settings = setup::stable_settings(scene, model, sv.steps)?;
+            let total = settings.max_iterations;
+            let o = stable::solve(model, traj, settings, &mut |k, cost| {
+                progress(Progress::Iteration {
+                    done: k,
+                    total,
+                    cost,
+                })
+            })
+            .map_err(|e| RunError::Request(format!("{}: {e}", scene.source)))?;
+            let h = &o.horizon;
+            let check = self_check(
+                h.refined_difference.ok_or_else(String::new),
+                reach,
+                "the solver's run",
+                "the forces rely on integration error; raise solver.stable_substeps",
+                &mut warnings,
+            );
+            let in_windows = |t: f64| t < 0.0 || t > sv.duration * (1.0 + 1e-12);
+            let rows = &h.inverse.rows;
+            stable_part = Some(StableSummary {
+                stop: h.stop.name(),
+                iterations: h.iterations,
+                runs: h.rollouts,
+                cost: [
+                    h.costs.first().copied().unwrap_or(f64::NAN),
+                    h.costs.last().copied().unwrap_or(f64::NAN),
+                ],
+                replays: o.replays,
+                windows: o.windows.sizing,
+                windows_from_zeros: [o.windows.pre, o.windows.post],
+                unstable_rates: o.windows.unstable_rates.map(|(a, b)| [a, b]),
+                max_tip_error_windows: rows
+                    .iter()
+                    .filter(|r| in_windows(r.t))
+                    .map(|r| r.tip_error)
+                    .fold(0.0, f64::max),
+                max_w_tip: rows.iter().map(|r| r.w_tip.abs()).fold(0.0, f64::max),
+            });
+            zeros = Some(o.windows.zeros.iter().map(|z| [z.re, z.im]).collect());
+            post_actuation = o.actuation[1];
+            steps_total = sv.steps + ((o.actuation[0] + o.actuation[1]) / sv.dt()).round() as usize;
+            (
+                o.horizon.inverse,
+                settings.substeps,
+                check,
+                None,
+                vec![],
+                o.actuation[0],
+            )
+        }
     };
     let wall_s = start.elapsed().as_secs_f64();
     if let Some(last) = outcome.rows.last() {
@@ -302,13 +399,23 @@ pub fn inverse(
         None => insane_answer(&outcome, reach),
     };
     let fm = outcome.force_maxima();
+    // The rows on [0, T]: what the tip errors of the summary are over.
+    let tracked = InverseOutcome {
+        rows: outcome
+            .rows
+            .iter()
+            .filter(|r| r.t >= 0.0 && r.t <= sv.duration * (1.0 + 1e-12))
+            .copied()
+            .collect(),
+        ..outcome.clone()
+    };
     let unit = |k: usize| if model.is_revolute(k) { "N·m" } else { "N" };
     let summary = InverseSummary {
         solver: solver.name(),
         steps_written: outcome.rows.len().saturating_sub(1),
-        steps_total: sv.steps,
-        max_tip_error: outcome.max_tip_error(),
-        rms_tip_error: outcome.rms_tip_error(),
+        steps_total,
+        max_tip_error: tracked.max_tip_error(),
+        rms_tip_error: tracked.rms_tip_error(),
         failed_steps: outcome.failed_steps,
         forward_integrations: outcome.forward_integrations,
         wall_s,
@@ -316,6 +423,8 @@ pub fn inverse(
         self_check,
         stopped,
         pre_actuation,
+        post_actuation,
+        zeros,
         max_delta: outcome.max_delta(),
         force_units: [unit(0), unit(1)],
         max_force: fm.held,
@@ -323,6 +432,7 @@ pub fn inverse(
         max_force_difference: fm.difference,
         max_link2_rate: [outcome.max_link2_rate.0, outcome.max_link2_rate.1],
         horizon: horizon_part,
+        stable: stable_part,
     };
     Ok(InverseRun {
         outcome,

@@ -61,22 +61,30 @@ pub enum RunError {
 pub enum InverseSolver {
     /// The paper's step-by-step bisection algorithm ([`crate::inverse::bisection`]).
     Bisection,
-    /// The whole-horizon least-squares inverse ([`crate::inverse::horizon`]); `epsilon` does
-    /// not apply. The default of `flexlink inverse`: of the two, the one whose answer stays
-    /// bounded on the paper's scenes (the paper's algorithm diverges on both).
-    #[default]
+    /// The whole-horizon least-squares inverse from the fixed start
+    /// ([`crate::inverse::horizon`]); `epsilon` does not apply.
     Horizon,
+    /// The stable inverse with pre- and post-actuation ([`crate::inverse::stable`]): the
+    /// default of `flexlink inverse` (SPEC §2), the one that tracks the tip exactly on the
+    /// paper's scenes; `epsilon` does not apply.
+    #[default]
+    Stable,
 }
 
 impl InverseSolver {
     /// Every inverse solver, in report order.
-    pub const ALL: &'static [InverseSolver] = &[InverseSolver::Bisection, InverseSolver::Horizon];
+    pub const ALL: &'static [InverseSolver] = &[
+        InverseSolver::Bisection,
+        InverseSolver::Horizon,
+        InverseSolver::Stable,
+    ];
 
     /// Its name on the command line and in CSV files.
     pub fn name(self) -> &'static str {
         match self {
             InverseSolver::Bisection => "bisection",
             InverseSolver::Horizon => "horizon",
+            InverseSolver::Stable => "stable",
         }
     }
 

@@ -4,7 +4,7 @@
 
 use super::{InverseSolver, RunError};
 use crate::integrate::{Method, auto_substeps};
-use crate::inverse::{InverseOutcome, bisection, horizon};
+use crate::inverse::{InverseOutcome, bisection, horizon, stable};
 use crate::model::Model;
 use crate::rigid::{path_state, rigid_trajectory};
 use crate::scene::{Integrator, Scene, Solver};
@@ -123,6 +123,41 @@ pub fn horizon_settings(
         pre_start: h.pre_start,
         max_iterations: h.max_iterations,
         continuation: h.continuation,
+        post_actuation: 0.0,
+        window_weights: [0.0; 2],
+    })
+}
+
+/// The stable inverse's settings of the scene for `steps` m: the `[solver]` keys, else the
+/// defaults. Errors: no `[solver]`, an integrator other than generalized-α.
+pub fn stable_settings(
+    scene: &Scene,
+    model: &Model,
+    steps: usize,
+) -> Result<stable::Settings, RunError> {
+    let sv = solver(scene, "an inverse run")?;
+    if sv.integration.method != Integrator::GeneralizedAlpha {
+        return Err(RunError::HorizonIntegrator {
+            file: scene.source.clone(),
+            name: sv.integration.method.name(),
+        });
+    }
+    let st = &sv.stable;
+    let steps = steps.max(1);
+    let automatic = substeps(scene, model, sv, steps);
+    Ok(stable::Settings {
+        duration: sv.duration,
+        steps,
+        branch: scene.joints.branch,
+        substeps: st
+            .substeps
+            .unwrap_or_else(|| stable::default_substeps(automatic, sv.duration / steps as f64)),
+        rho_inf: sv.integration.rho_inf,
+        lambda: st.lambda,
+        max_iterations: st.max_iterations,
+        pre_actuation: st.pre_actuation,
+        post_actuation: st.post_actuation,
+        tolerance: stable::TOLERANCE,
     })
 }
 
@@ -155,6 +190,21 @@ pub fn inverse(
             let start = Instant::now();
             let h = horizon::solve(model, traj, settings, &mut |_, _| {});
             Ok((h.inverse, start.elapsed().as_secs_f64()))
+        }
+        InverseSolver::Stable => {
+            let settings = stable_settings(scene, model, steps)?;
+            let start = Instant::now();
+            let o = match stable::solve(model, traj, settings, &mut |_, _| {}) {
+                Ok(o) => o.horizon.inverse,
+                Err(e) => InverseOutcome {
+                    rows: vec![],
+                    failed_steps: 0,
+                    forward_integrations: 0,
+                    failure: Some(e),
+                    max_link2_rate: (0.0, 0.0),
+                },
+            };
+            Ok((o, start.elapsed().as_secs_f64()))
         }
     }
 }
@@ -231,6 +281,8 @@ pub fn forward(
         duration: sv.duration,
         steps,
         substeps,
+        before: 0,
+        after: 0,
     };
     let mut stepper = method.stepper();
     let start = Instant::now();
@@ -240,7 +292,7 @@ pub fn forward(
 
 /// The short name of why a run stopped, for tables and CSV cells (no commas): `diverged`,
 /// `lost-path`, `ik`, `newton`, `singular-mass`, `explicit`, `non-finite`, `out-of-link`,
-/// `singular-initial`. A new error variant must get its own name here (no catch-all).
+/// `singular-initial`, `zeros`. A new error variant must get its own name here (no catch-all).
 pub fn inverse_stop_kind(e: &crate::inverse::InverseError) -> &'static str {
     use crate::inverse::InverseError as E;
     match e {
@@ -248,6 +300,7 @@ pub fn inverse_stop_kind(e: &crate::inverse::InverseError) -> &'static str {
         E::Forward(f) => forward_stop_kind(f),
         E::Diverged { .. } => "diverged",
         E::LostPath { .. } => "lost-path",
+        E::Zeros(_) => "zeros",
     }
 }
 

@@ -29,12 +29,17 @@
 //! | `solver.horizon_substeps` | the larger of the automatic substeps and ⌈Δt / 0.25 ms⌉ (`--solver horizon`: the generalized-α substeps per grid step its forces are computed and self-checked with; replay them with `flexlink simulate --substeps K`) |
 //! | `solver.horizon_max_iterations` | 30 (Levenberg–Marquardt iterations of `--solver horizon`) |
 //! | `solver.horizon_continuation` | 1 (W, 1 ≤ W ≤ 1000: `--solver horizon` first solves the prefixes \[0, j·T/W\], j < W; 1 = none) |
-//! | `solver.pre_actuation` | 0 s (T_pre: forces act from −T_pre, rounded up to whole steps; `--solver horizon` only) |
+//! | `solver.pre_actuation` | `--solver stable`: from the zeros (`crate::inverse::stable::windows`); `--solver horizon`: 0 s (T_pre: forces act from −T_pre, rounded up to whole steps) |
+//! | `solver.post_actuation` | from the zeros (T_post: `--solver stable`'s forces go on to T + T_post, rounded up to whole steps) |
+//! | `solver.stable_substeps` | the larger of the automatic substeps and ⌈Δt / 0.5 ms⌉ (`--solver stable`'s generalized-α substeps per grid step) |
+//! | `solver.stable_lambda` | λ = 1e-7 (`--solver stable`: weight of the force-increment penalty) |
+//! | `solver.stable_max_iterations` | 30 (`--solver stable`'s iteration cap) |
 //! | `solver.pre_actuation_start` | `"path"` (on the rigid motion along the trajectory continued back to −T_pre; `"rest"`: at rest at the start pose) |
 //! | `initial.qd` | [0, 0] |
 //!
 //! `solver.duration` and `solver.steps` are required whenever `[solver]` is present. The
-//! settings are grouped as they are used — [`Integration`], [`Bisection`], [`Horizon`] —
+//! settings are grouped as they are used — [`Integration`], [`Bisection`], [`Horizon`],
+//! [`Stable`] —
 //! and every name is resolved to its enum when the scene is read.
 
 mod error;
@@ -243,6 +248,8 @@ pub struct Solver {
     pub bisection: Bisection,
     /// The whole-horizon inverse (`inverse --solver horizon`).
     pub horizon: Horizon,
+    /// The stable inverse (`inverse --solver stable`).
+    pub stable: Stable,
 }
 
 /// The forward integrators a scene may name in `solver.integrator`.
@@ -324,6 +331,23 @@ pub struct Horizon {
     pub pre_start: crate::inverse::horizon::PreStart,
 }
 
+/// `solver.pre_actuation`, `post_actuation`, `stable_*`: the stable inverse
+/// (`crate::inverse::stable`). Each absent key takes the solver's default.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Stable {
+    /// T_pre \[s\], ≥ 0; absent: from the zeros
+    pub pre_actuation: Option<f64>,
+    /// T_post \[s\], ≥ 0; absent: from the zeros
+    pub post_actuation: Option<f64>,
+    /// Generalized-α substeps per grid step, 1 ≤ substeps ≤ 10⁵; absent:
+    /// `stable::default_substeps` of the forward run's choice
+    pub substeps: Option<usize>,
+    /// λ of the force-increment penalty \[1\], ≥ 0; default `stable::DEFAULT_LAMBDA`
+    pub lambda: f64,
+    /// Iteration cap, 1 ≤ cap ≤ 10⁵; default `stable::DEFAULT_MAX_ITERATIONS`
+    pub max_iterations: usize,
+}
+
 impl Solver {
     /// Default ε \[m\].
     pub const DEFAULT_EPSILON: f64 = 1e-6;
@@ -361,6 +385,13 @@ impl Solver {
                 substeps: None,
                 pre_actuation: 0.0,
                 pre_start: horizon::PreStart::DEFAULT,
+            },
+            stable: Stable {
+                pre_actuation: None,
+                post_actuation: None,
+                substeps: None,
+                lambda: crate::inverse::stable::DEFAULT_LAMBDA,
+                max_iterations: crate::inverse::stable::DEFAULT_MAX_ITERATIONS,
             },
         }
     }

@@ -197,7 +197,7 @@ impl<'a> Section<'a> {
         }
     }
 
-    fn non_physical(&self, key: String, requirement: String, value: f64) -> SceneError {
+    pub(super) fn non_physical(&self, key: String, requirement: String, value: f64) -> SceneError {
         SceneError::NonPhysical {
             file: self.file(),
             key,

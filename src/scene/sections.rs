@@ -257,6 +257,10 @@ fn solver(s: &Section) -> Result<Solver> {
         "horizon_substeps",
         "pre_actuation",
         "pre_actuation_start",
+        "post_actuation",
+        "stable_substeps",
+        "stable_lambda",
+        "stable_max_iterations",
         "rtol",
         "atol",
     ])?;
@@ -310,9 +314,36 @@ fn solver(s: &Section) -> Result<Solver> {
         h.regularization = v;
     }
     h.substeps = s.count("horizon_substeps", 1, MAX_ITERATIONS)?;
-    if let Some(v) = s.real("pre_actuation", Bound::NonNegative)? {
-        h.pre_actuation = v;
+    let window = |key: &str| -> Result<Option<f64>> {
+        let v = s.real(key, Bound::NonNegative)?;
+        if let Some(v) = v {
+            // A window of more grid steps than a scene may have would not fit in memory.
+            if v / solver.dt() > MAX_STEPS as f64 {
+                return Err(s.non_physical(
+                    s.key(key),
+                    format!("must be at most {MAX_STEPS} grid steps"),
+                    v,
+                ));
+            }
+        }
+        Ok(v)
+    };
+    let pre = window("pre_actuation")?;
+    let post = window("post_actuation")?;
+    if let Some(v) = pre {
+        solver.horizon.pre_actuation = v;
     }
+    let st = &mut solver.stable;
+    st.pre_actuation = pre;
+    st.post_actuation = post;
+    st.substeps = s.count("stable_substeps", 1, MAX_ITERATIONS)?;
+    if let Some(v) = s.real("stable_lambda", Bound::NonNegative)? {
+        st.lambda = v;
+    }
+    if let Some(v) = s.count("stable_max_iterations", 1, MAX_ITERATIONS)? {
+        st.max_iterations = v;
+    }
+    let h = &mut solver.horizon;
     if let Some(v) = named(
         s,
         "pre_actuation_start",

@@ -189,15 +189,43 @@ pub struct Grid {
     pub steps: usize,
     /// Integrator steps per grid step.
     pub substeps: usize,
+    /// Grid steps of Δt = T/m before t = 0 (the stable inverse's pre-actuation window; the
+    /// run starts at −before·Δt).
+    pub before: usize,
+    /// Grid steps of Δt after t = T (its post-actuation window).
+    pub after: usize,
 }
 
 impl Grid {
-    /// t_i = i·T/m (the last exactly T).
+    /// The grid \[0, T\] of `steps` steps with `substeps` integrator steps each.
+    pub fn new(duration: f64, steps: usize, substeps: usize) -> Grid {
+        Grid {
+            duration,
+            steps,
+            substeps,
+            before: 0,
+            after: 0,
+        }
+    }
+    /// All its grid steps, the windows' included.
+    pub fn total(&self) -> usize {
+        self.before + self.steps + self.after
+    }
+    /// t_i, i = 0…total: −(before − i)·Δt before 0, i′·T/m on \[0, T\] (i′ = i − before,
+    /// the last exactly T), T + (i′ − m)·Δt after it — the times of the stable inverse's
+    /// rows, to the bit.
     pub fn time(&self, i: usize) -> f64 {
-        if i == self.steps {
+        let dt = self.duration / self.steps as f64;
+        if i < self.before {
+            return -((self.before - i) as f64) * dt;
+        }
+        let j = i - self.before;
+        if j > self.steps {
+            self.duration + (j - self.steps) as f64 * dt
+        } else if j == self.steps {
             self.duration
         } else {
-            self.duration * i as f64 / self.steps as f64
+            self.duration * j as f64 / self.steps as f64
         }
     }
 }
@@ -394,7 +422,8 @@ impl<'a> Simulation<'a> {
     }
 
     /// Runs from a full initial state `s` (its Q, Q̇; accelerations are made consistent).
-    /// For a prescribed motion the joint entries are taken from the drive at t = 0.
+    /// For a prescribed motion the joint entries are taken from the drive at the grid's first
+    /// time t_0 (0, or −before·Δt).
     pub fn run_from(
         &mut self,
         stepper: &mut dyn Stepper,
@@ -403,9 +432,10 @@ impl<'a> Simulation<'a> {
         progress: &mut dyn FnMut(usize),
     ) -> Outcome {
         let model = self.model;
+        s.t = grid.time(0);
         if let JointDrive::Motion(e) = self.drive {
             for (k, ek) in e.iter().enumerate() {
-                match ek.checked_derivatives(MOTION_KEYS[k], 0.0) {
+                match ek.checked_derivatives(MOTION_KEYS[k], s.t) {
                     Ok((q, v, _)) => {
                         s.q[k] = q;
                         s.v[k] = v;
@@ -430,20 +460,21 @@ impl<'a> Simulation<'a> {
         let force_at = &checked_force;
         if self.hub {
             if s.q[1] > model.geometry.l2 * (1.0 + crate::boundary::HUB_TOLERANCE) {
-                out.failure = Some(SimError::OutOfLink { t: 0.0, d2: s.q[1] });
+                out.failure = Some(SimError::OutOfLink { t: s.t, d2: s.q[1] });
                 return out;
             }
             self.clamped = self.clamp_count(s.q[1]);
         }
-        if let Err(e) = self.restart(&mut s, force_at(0.0)) {
+        let t0 = s.t;
+        if let Err(e) = self.restart(&mut s, force_at(t0)) {
             out.failure = Some(e);
             return out;
         }
-        let f0 = self.joint_forces(&s, force_at(0.0));
+        let f0 = self.joint_forces(&s, force_at(t0));
         out.rows.push(self.row(&s, f0));
         let mut least_d2 = f64::INFINITY;
         let mut max_rate: (f64, f64) = (0.0, 0.0);
-        for i in 1..=grid.steps {
+        for i in 1..=grid.total() {
             let (ta, tb) = (grid.time(i - 1), grid.time(i));
             let h = (tb - ta) / grid.substeps as f64;
             // A zero-order hold is constant over the whole grid step; other inputs vary.

@@ -213,6 +213,9 @@ pub fn default_plan(scene: &Scene) -> Result<Vec<Setting>, SweepError> {
     };
     for method in SweepMethod::all() {
         match method {
+            // The stable inverse is not swept: its windows and grid are its own (rows from
+            // −T_pre), and its error against cost is docs/stable.md's study.
+            SweepMethod::Inverse(InverseSolver::Stable) => continue,
             SweepMethod::Inverse(InverseSolver::Horizon) => {
                 if scene.trajectory.is_none() {
                     continue;
@@ -473,6 +476,8 @@ fn replay(
         duration: last.t,
         steps: rows.len() - 1,
         substeps,
+        before: 0,
+        after: 0,
     };
     let rho = run::solver(scene, "a replay")?.integration.rho_inf;
     let mut stepper = Method::GeneralizedAlpha { rho_inf: rho }.stepper();
@@ -496,6 +501,7 @@ fn run_setting(scene: &Scene, s: &Setting, replay_path: bool) -> Result<RunResul
                     run::bisection_settings(&scene, &model, s.steps, eps)?.substeps
                 }
                 InverseSolver::Horizon => run::horizon_settings(&scene, &model, s.steps)?.substeps,
+                InverseSolver::Stable => run::stable_settings(&scene, &model, s.steps)?.substeps,
             };
             let (o, wall) = run::inverse(&scene, &model, solver, s.steps, eps)?;
             let tips: TipHistory = o.rows.iter().map(|r| (r.t, r.tip)).collect();

@@ -198,8 +198,9 @@ fn a_forces_table_must_cover_the_run() {
         "the forces cover t = 0 … 0.05 s, the run needs t = 0 … 0.1 s",
     );
     assert!(err.contains("part.csv"), "{err}");
-    // a table from before t = 0 (a pre-actuation) is refused rather than silently cut
-    let early = temp_text("early.csv", "t,f1,f2\n-0.01,0,0\n0,0,0\n0.1,0,0\n");
+    // a table from before t = 0 must start on the grid extended back (SPEC §4: the replay
+    // then starts there); one off it is refused rather than silently shifted
+    let early = temp_text("early.csv", "t,f1,f2\n-0.005,0,0\n0,0,0\n0.1,0,0\n");
     refused(
         &[
             "simulate".as_ref(),
@@ -207,36 +208,65 @@ fn a_forces_table_must_cover_the_run() {
             "--forces".as_ref(),
             early.as_os_str(),
         ],
-        "the forces start at t = -0.01 s",
+        "the forces start at t = -0.005 s, which is not on the scene's grid",
     );
+    let on_grid = temp_text("on_grid.csv", "t,f1,f2\n-0.02,0,0\n0,0,0\n0.1,0,0\n");
+    let out = temp_dir().join("early_run.csv");
+    let o = bin()
+        .args(["simulate".as_ref(), scene.as_os_str(), "--forces".as_ref()])
+        .arg(&on_grid)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let first: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(first[0].parse::<f64>().unwrap(), -0.02, "{text}");
+    // 2 steps before 0 and the 10 of the scene, row 0 and the header
+    assert_eq!(text.lines().count(), 14);
 }
 
 #[test]
 fn an_inverse_answer_far_from_the_path_is_refused() {
     // C_PR at ω = 50 rad/s over 0.1 s: no bounded force makes the flexible tip follow a circle
     // of 0.3 m at 15 m/s; the horizon solver's best stays metres away (its tip error exceeds
-    // the reach), so the answer is refused, with its rows written and its summary's reason.
+    // the reach), and so does the stable inverse's in its windows, so the answer is refused,
+    // with its rows written and its summary's reason.
     let text = std::fs::read_to_string(golden("cpr.toml"))
         .unwrap()
         .replace("omega = 1.0", "omega = 50.0")
         .replace("duration = 4.0", "duration = 0.1")
         .replace("steps = 400", "steps = 10")
-        .replace("[solver]", "[solver]\nhorizon_max_iterations = 2");
+        .replace(
+            "[solver]",
+            "[solver]\nhorizon_max_iterations = 2\nstable_max_iterations = 2",
+        );
     let scene = temp_text("fast.toml", &text);
-    let out = temp_dir().join("fast.csv");
-    let o = bin()
-        .args(["inverse", "--json"])
-        .arg(&scene)
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let summary = summary_json(&String::from_utf8(o.stdout).unwrap());
-    let stopped = summary["stopped"].as_str().unwrap();
-    assert!(stopped.contains("beyond 10 % of the reach"), "{stopped}");
-    assert!(summary["max_tip_error"].as_f64().unwrap() > 0.1);
-    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 12);
+    for (solver, rows) in [("horizon", 12), ("stable", 0)] {
+        let out = temp_dir().join(format!("fast_{solver}.csv"));
+        let o = bin()
+            .args(["inverse", "--json", "--solver", solver])
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(!o.status.success());
+        let summary = summary_json(&String::from_utf8(o.stdout).unwrap());
+        let stopped = summary["stopped"].as_str().unwrap();
+        assert!(stopped.contains("beyond 10 % of the reach"), "{stopped}");
+        let lines = std::fs::read_to_string(&out).unwrap().lines().count();
+        if rows > 0 {
+            assert!(summary["max_tip_error"].as_f64().unwrap() > 0.1);
+            assert_eq!(lines, rows);
+        } else {
+            // the rows on the grid extended to the windows, all written
+            let total = summary["steps_total"].as_u64().unwrap() as usize;
+            assert!(total > 10, "{summary}");
+            assert_eq!(lines, total + 2);
+        }
+    }
 }
 
 #[test]
@@ -254,6 +284,8 @@ fn the_summary_prints_one_item_a_line_with_four_digits() {
         self_check: None,
         stopped: Some("why".into()),
         pre_actuation: 0.0,
+        post_actuation: 0.0,
+        zeros: None,
         max_delta: 1.0,
         force_units: ["N", "N·m"],
         max_force: [1.0, 2.0],
@@ -261,6 +293,7 @@ fn the_summary_prints_one_item_a_line_with_four_digits() {
         max_force_difference: [0.0, 0.0],
         max_link2_rate: [3.0, 0.5],
         horizon: None,
+        stable: None,
     };
     let text = s.to_string();
     assert!(text.lines().all(|l| l.contains(": ")), "{text}");

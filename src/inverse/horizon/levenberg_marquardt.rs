@@ -92,6 +92,17 @@ impl Problem<'_> {
                 match accepted {
                     Some((tr, rt, ct)) => {
                         let rel = (cost - ct) / cost;
+                        let step = self.step_scale.map_or(f64::INFINITY, |sc| {
+                            tr.forces
+                                .iter()
+                                .zip(&run.forces)
+                                .map(|(a, b)| {
+                                    ((a[0] - b[0]) / sc[0])
+                                        .abs()
+                                        .max(((a[1] - b[1]) / sc[1]).abs())
+                                })
+                                .fold(0.0, f64::max)
+                        });
                         let gain = if predicted > 0.0 {
                             (cost - ct) / predicted
                         } else {
@@ -106,7 +117,7 @@ impl Problem<'_> {
                             (mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
                         nu = 2.0;
                         progress(out.iterations, cost);
-                        if rel < tolerance {
+                        if rel < tolerance || step < self.step_tolerance {
                             out.stop = Stop::Converged;
                             break 'outer;
                         }

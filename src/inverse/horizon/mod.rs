@@ -259,6 +259,11 @@ pub struct Settings {
     pub pre_actuation: f64,
     /// Where a pre-actuated solve starts.
     pub pre_start: PreStart,
+    /// T_post \[s\], ≥ 0 (rounded up to whole grid steps): held forces after t = T.
+    pub post_actuation: f64,
+    /// The weights of the tip residuals in the windows before 0 and after T against the path
+    /// continued (0: the tip is not measured there, as in the horizon solver).
+    pub window_weights: [f64; 2],
     /// Iteration cap (per phase and per continuation window).
     pub max_iterations: usize,
     /// W, the continuation windows (`solver.horizon_continuation`, default
@@ -353,12 +358,41 @@ pub fn iteration_bound(settings: &Settings) -> usize {
     settings.max_iterations * (prefixes + phase_substeps(settings.substeps).len())
 }
 
+/// How [`solve_mode`] runs the problem.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mode {
+    /// The whole-horizon least squares: continuation, the coarse and the final phase, rows
+    /// t_0 … t_m, the pre-actuation forces apart.
+    Horizon,
+    /// The stable inverse's solve ([`crate::inverse::stable`]): one phase at the solver's
+    /// substeps ending at a relative cost decrease below `tolerance`, rows (and the
+    /// self-check) on the whole grid, the windows included.
+    Stable {
+        /// The stopping tolerance on the relative cost decrease.
+        tolerance: f64,
+        /// The stopping tolerance on an accepted step's largest force change, in force
+        /// scales s_k.
+        step_tolerance: f64,
+    },
+}
+
 /// Solves the whole-horizon problem on `model` along `trajectory`. `progress(k, cost)` after
 /// each iteration k.
 pub fn solve(
     model: &Model,
     trajectory: &Trajectory,
     settings: Settings,
+    progress: &mut dyn FnMut(usize, f64),
+) -> HorizonOutcome {
+    solve_mode(model, trajectory, settings, Mode::Horizon, progress)
+}
+
+/// [`solve`] in a [`Mode`].
+pub fn solve_mode(
+    model: &Model,
+    trajectory: &Trajectory,
+    settings: Settings,
+    mode: Mode,
     progress: &mut dyn FnMut(usize, f64),
 ) -> HorizonOutcome {
     let mut out = HorizonOutcome {
@@ -378,20 +412,37 @@ pub fn solve(
         rollouts: 0,
         coarse_transfer: None,
     };
-    let (mut problem, rows, n_pre) = match Problem::set_up(model, trajectory, &settings) {
-        Ok(s) => (s.problem, s.rigid, s.n_pre),
-        Err(e) => {
-            out.inverse.failure = Some(e);
-            return out;
-        }
-    };
+    let (mut problem, rows, first, n_pre, scale) =
+        match Problem::set_up(model, trajectory, &settings) {
+            Ok(s) => match mode {
+                Mode::Horizon => (s.problem, s.rigid, s.n_pre, s.n_pre, s.scale),
+                Mode::Stable { .. } => {
+                    let mut all = s.back;
+                    let first = s.n_pre - all.len();
+                    all.extend(s.rigid);
+                    all.extend(s.ahead);
+                    (s.problem, all, first, s.n_pre, s.scale)
+                }
+            },
+            Err(e) => {
+                out.inverse.failure = Some(e);
+                return out;
+            }
+        };
     let m = settings.steps;
     let p = problem.unknowns();
     let mut stepper = GeneralizedAlpha::new(settings.rho_inf);
     let coefficients = stepper.coefficients();
     let mut forces = problem.reference.clone();
     let fine_k = problem.substeps;
-    let phases = phase_substeps(fine_k);
+    if let Mode::Stable { step_tolerance, .. } = mode {
+        problem.step_scale = Some(scale);
+        problem.step_tolerance = step_tolerance;
+    }
+    let (phases, windows) = match mode {
+        Mode::Horizon => (phase_substeps(fine_k), settings.continuation),
+        Mode::Stable { .. } => (vec![fine_k], 1),
+    };
     let mut run = Run {
         states: vec![],
         forces: vec![],
@@ -401,7 +452,7 @@ pub fn solve(
     // Continuation: the growing prefixes of the horizon at the coarse substeps, each started
     // from the previous one's forces (see the module docs).
     let coarse_k = phases[0];
-    for w in continuation_windows(m, settings.continuation) {
+    for w in continuation_windows(m, windows) {
         let sub = problem.prefix(n_pre + w, coarse_k);
         let mut head = forces[..sub.unknowns()].to_vec();
         let lm = sub.levenberg_marquardt(
@@ -433,10 +484,10 @@ pub fn solve(
     for (phase, &k) in phases.iter().enumerate() {
         let last = phase + 1 == phases.len();
         problem.substeps = k;
-        let tolerance = if last {
-            COST_TOLERANCE
-        } else {
-            COARSE_TOLERANCE
+        let tolerance = match (mode, last) {
+            (Mode::Stable { tolerance, .. }, _) => tolerance,
+            (Mode::Horizon, true) => COST_TOLERANCE,
+            (Mode::Horizon, false) => COARSE_TOLERANCE,
         };
         let lm = problem.levenberg_marquardt(
             &mut stepper,
@@ -459,7 +510,7 @@ pub fn solve(
         if let Some(e) = lm.failure {
             out.stop = Stop::Failed;
             out.inverse.failure = Some(e.into());
-            finish(&mut out, p, model, trajectory, &rows, &run, &forces, n_pre);
+            finish(&mut out, p, model, trajectory, &rows, &run, &forces, first);
             return out;
         }
     }
@@ -469,7 +520,7 @@ pub fn solve(
     out.rollouts += 1;
     if fail.is_none() {
         out.refined_difference = Some(
-            (n_pre..=n_pre + m)
+            (first..first + rows.len())
                 .map(|k| {
                     let a = model.tip(&run.states[k].q);
                     let b = model.tip(&refined.states[k].q);
@@ -478,15 +529,40 @@ pub fn solve(
                 .fold(0.0, f64::max),
         );
     }
-    out.pre = (0..n_pre)
-        .map(|j| (problem.times[j + 1], forces[j]))
-        .collect();
-    finish(&mut out, p, model, trajectory, &rows, &run, &forces, n_pre);
+    if mode == Mode::Horizon {
+        out.pre = (0..n_pre)
+            .map(|j| (problem.times[j + 1], forces[j]))
+            .collect();
+    }
+    finish(&mut out, p, model, trajectory, &rows, &run, &forces, first);
     out
 }
 
-/// Fills the outcome's rows t_0 … (SPEC §4) and forward-integration count from the run it
-/// ends with.
+/// The wall time \[s\] of one open-loop run of `forces` (all the held forces of the problem of
+/// `settings`, windows included) at the settings' substeps, the set-up not counted: the cost
+/// unit of a solve. `None` if the problem cannot be set up or the run fails.
+pub fn replay_wall(
+    model: &Model,
+    trajectory: &Trajectory,
+    settings: Settings,
+    forces: &[[f64; 2]],
+) -> Option<f64> {
+    let setup = Problem::set_up(model, trajectory, &settings).ok()?;
+    if forces.len() != setup.problem.unknowns() {
+        return None;
+    }
+    let mut stepper = GeneralizedAlpha::new(settings.rho_inf);
+    let clock = std::time::Instant::now();
+    let (_, fail) = setup
+        .problem
+        .open_loop(&mut stepper, forces, setup.problem.substeps, false);
+    let wall = clock.elapsed().as_secs_f64();
+    fail.is_none().then_some(wall)
+}
+
+/// Fills the outcome's rows (SPEC §4) and forward-integration count from the run it ends
+/// with: `rigid[i]` is the rigid motion at the run's grid index `first + i`, row 0 carries its
+/// rigid force, row i > 0 the force held before it.
 #[allow(clippy::too_many_arguments)]
 fn finish(
     out: &mut HorizonOutcome,
@@ -496,7 +572,7 @@ fn finish(
     rigid: &[RigidRow],
     run: &Run,
     forces: &[[f64; 2]],
-    n_pre: usize,
+    first: usize,
 ) {
     out.inverse.forward_integrations = out.rollouts * p;
     for s in run
@@ -511,11 +587,11 @@ fn finish(
         .iter()
         .enumerate()
         .map_while(|(i, r)| {
-            let s = run.states.get(n_pre + i)?;
+            let s = run.states.get(first + i)?;
             Some(if i == 0 {
                 row(model, s, r, r.f, trajectory, 0, 0)
             } else {
-                let f = forces[n_pre + i - 1];
+                let f = forces[first + i - 1];
                 row(model, s, r, f, trajectory, iterations, integrations)
             })
         })

@@ -49,12 +49,19 @@ pub(super) struct Problem<'a> {
     pub(super) start_force: [f64; 2],
     /// Grid times, index 0 the start, 1…P the ends of the held steps.
     pub(super) times: Vec<f64>,
-    /// (χ, χ̇) at each measured state index.
-    pub(super) measured: Vec<(usize, [f64; 2], [f64; 2])>,
+    /// (index, χ, weight) of each measured state: the desired tip there and its residual's
+    /// weight (1 on the path's \[0, T\]).
+    pub(super) measured: Vec<(usize, [f64; 2], f64)>,
     pub(super) reference: Vec<[f64; 2]>,
     pub(super) weights: [f64; 2],
     pub(super) regularization: Regularization,
     pub(super) substeps: usize,
+    /// The force scales s_k of the stable inverse's stopping rule on the step (`None`: the
+    /// horizon solver's, on the cost alone).
+    pub(super) step_scale: Option<[f64; 2]>,
+    /// An accepted step whose largest force change is below this many s_k ends the iteration
+    /// as converged (with `step_scale`).
+    pub(super) step_tolerance: f64,
 }
 
 impl Problem<'_> {
@@ -118,11 +125,11 @@ impl Problem<'_> {
                     run.states.push(s.clone());
                     if let Some(limit) = limit {
                         partial += norm2(&self.penalty_residual(j, f, prev));
-                        while let Some(&&(i, chi, _)) = measured.peek() {
+                        while let Some(&&(i, chi, w)) = measured.peek() {
                             if i > j + 1 {
                                 break;
                             }
-                            partial += norm2(&self.tip_residual(chi, &run.states[i]));
+                            partial += norm2(&self.tip_residual(chi, w, &run.states[i]));
                             measured.next();
                         }
                         if partial > limit || partial.is_nan() {
@@ -157,8 +164,8 @@ impl Problem<'_> {
     pub(super) fn residual(&self, run: &Run) -> Vec<f64> {
         let forces = &run.forces;
         let mut r = Vec::with_capacity(2 * self.measured.len() + 2 * forces.len());
-        for &(k, chi, _) in &self.measured {
-            r.extend(self.tip_residual(chi, &run.states[k]));
+        for &(k, chi, w) in &self.measured {
+            r.extend(self.tip_residual(chi, w, &run.states[k]));
         }
         for (j, f) in forces.iter().enumerate() {
             r.extend(self.penalty_residual(j, *f, self.held_before(forces, j)));
@@ -176,10 +183,10 @@ impl Problem<'_> {
         }
     }
 
-    /// χ − χ^C of a measured state (χ the path's point there).
-    pub(super) fn tip_residual(&self, chi: [f64; 2], s: &State) -> [f64; 2] {
+    /// w·(χ − χ^C) of a measured state (χ the desired tip there, w its weight).
+    pub(super) fn tip_residual(&self, chi: [f64; 2], w: f64, s: &State) -> [f64; 2] {
         let tip = self.model.tip(&s.q);
-        [chi[0] - tip[0], chi[1] - tip[1]]
+        [w * (chi[0] - tip[0]), w * (chi[1] - tip[1])]
     }
 
     /// W·(F_j − R_j) of the force `f` held over grid step j + 1 (0-based j), `prev` the force
@@ -239,10 +246,10 @@ impl Problem<'_> {
             )?);
         }
         let mut tips = vec![None; p + 1];
-        for (k, &(i, _, _)) in self.measured.iter().enumerate() {
+        for (k, &(i, _, w)) in self.measured.iter().enumerate() {
             let t = tip_jacobian(model, &run.states[i].q, &space);
             let mut c = DMatrix::zeros(2, d);
-            c.columns_mut(0, u).copy_from(&t);
+            c.columns_mut(0, u).copy_from(&(t * w));
             tips[i] = Some((c, [r[2 * k], r[2 * k + 1]]));
         }
         let ntip = 2 * self.measured.len();
@@ -301,6 +308,8 @@ impl Problem<'_> {
             weights: self.weights,
             regularization: self.regularization,
             substeps,
+            step_scale: self.step_scale,
+            step_tolerance: self.step_tolerance,
         }
     }
 }
@@ -313,13 +322,20 @@ pub(super) struct Setup<'a> {
     pub(super) problem: Problem<'a>,
     /// The rigid motion and forces at t_0 … t_m.
     pub(super) rigid: Vec<RigidRow>,
+    /// The same along the path continued back, at −n_pre·Δt … −Δt (pre-actuation from the
+    /// path; empty otherwise).
+    pub(super) back: Vec<RigidRow>,
+    /// The same along the path continued forward, at T + Δt … T + n_post·Δt.
+    pub(super) ahead: Vec<RigidRow>,
     /// n_pre, the held forces before t = 0.
     pub(super) n_pre: usize,
+    /// s_k, the force scales (the RMS rigid forces on \[0, T\], floored) \[N or N·m\].
+    pub(super) scale: [f64; 2],
 }
 
 impl<'a> Problem<'a> {
     /// Sets up the problem (see [`Setup`]); the error of the rigid inverse kinematics if the
-    /// path or its backward continuation leaves the workspace.
+    /// path or its continuation into the windows leaves the workspace.
     pub(super) fn set_up(
         model: &'a Model,
         trajectory: &Trajectory,
@@ -335,46 +351,45 @@ impl<'a> Problem<'a> {
             settings.steps,
         )?;
         let dt = settings.duration / m as f64;
-        let n_pre = if settings.pre_actuation > 0.0 {
-            ((settings.pre_actuation / dt) * (1.0 - 1e-12))
-                .ceil()
-                .max(1.0) as usize
-        } else {
-            0
+        let whole = |w: f64| {
+            if w > 0.0 {
+                ((w / dt) * (1.0 - 1e-12)).ceil().max(1.0) as usize
+            } else {
+                0
+            }
         };
+        let (n_pre, n_post) = (
+            whole(settings.pre_actuation),
+            whole(settings.post_actuation),
+        );
         let n = model.dofs();
         let r0 = &rows[0];
         let mut start = State::zeros(n);
         start.q[..2].copy_from_slice(&r0.state.q);
-        // The rigid motion along the continued path at t_j = −(n_pre − j)·Δt, j = 0…n_pre − 1.
-        let mut back: Vec<(JointState, [f64; 2])> = vec![];
-        if n_pre > 0 && settings.pre_start == PreStart::Path {
-            let mut prev = r0.state.q;
-            for j in (0..n_pre).rev() {
-                let t = -((n_pre - j) as f64) * dt;
-                let mut st = crate::rigid::joint_state(
-                    &rigid.geometry,
-                    settings.branch,
-                    t,
-                    trajectory.derivatives(t).into(),
-                )?;
-                for k in 0..2 {
-                    if rigid.is_revolute(k) {
-                        let tau = std::f64::consts::TAU;
-                        st.q[k] += ((prev[k] - st.q[k]) / tau).round() * tau;
-                    }
-                }
-                prev = st.q;
-                let f = rigid_force(&rigid, &st);
-                back.push((st, f));
-            }
-            back.reverse();
-        }
-        let start_force = if let Some((st, f)) = back.first() {
+        // The rigid motion along the path continued back, t_j = −(n_pre − j)·Δt, j = 0…n_pre − 1,
+        // and forward, T + j·Δt, j = 1…n_post.
+        let back = if n_pre > 0 && settings.pre_start == PreStart::Path {
+            let times: Vec<f64> = (0..n_pre)
+                .rev()
+                .map(|j| -((n_pre - j) as f64) * dt)
+                .collect();
+            let mut b = continued(&rigid, trajectory, settings.branch, &times, r0.state.q)?;
+            b.reverse();
+            b
+        } else {
+            vec![]
+        };
+        let ahead = {
+            let times: Vec<f64> = (1..=n_post)
+                .map(|j| settings.duration + j as f64 * dt)
+                .collect();
+            continued(&rigid, trajectory, settings.branch, &times, rows[m].state.q)?
+        };
+        let start_force = if let Some(b) = back.first() {
             start.t = -(n_pre as f64) * dt;
-            start.q[..2].copy_from_slice(&st.q);
-            start.v[..2].copy_from_slice(&st.qd);
-            *f
+            start.q[..2].copy_from_slice(&b.state.q);
+            start.v[..2].copy_from_slice(&b.state.qd);
+            b.f
         } else if n_pre > 0 {
             start.t = -(n_pre as f64) * dt;
             rigid_force(
@@ -398,20 +413,34 @@ impl<'a> Problem<'a> {
         };
         let mut times: Vec<f64> = (0..n_pre).map(|j| -((n_pre - j) as f64) * dt).collect();
         times.extend((0..=m).map(grid));
+        times.extend(ahead.iter().map(|r| r.t));
+        // The measured rows: the path on [0, T] (t_0 included when pre-actuated, since the
+        // start tip then depends on the forces), the path continued in a window at its weight
+        // when that is positive.
         let first = if n_pre > 0 { 0 } else { 1 };
-        let measured = (first..=m)
-            .map(|i| {
-                let (chi, chid, _) = trajectory.derivatives(rows[i].t);
-                (n_pre + i, chi, chid)
-            })
-            .collect();
+        let [w_pre, w_post] = settings.window_weights;
+        let mut measured: Vec<(usize, [f64; 2], f64)> = vec![];
+        if w_pre > 0.0 {
+            measured.extend((1..n_pre).map(|j| (j, trajectory.derivatives(times[j]).0, w_pre)));
+        }
+        measured.extend((first..=m).map(|i| (n_pre + i, trajectory.derivatives(rows[i].t).0, 1.0)));
+        if w_post > 0.0 {
+            measured.extend((1..=n_post).map(|j| {
+                (
+                    n_pre + m + j,
+                    trajectory.derivatives(ahead[j - 1].t).0,
+                    w_post,
+                )
+            }));
+        }
         let mut reference = if back.is_empty() {
             vec![start_force; n_pre]
         } else {
             // F_j held over (t_{j−1}, t_j]: the rigid force at its end, t_{n_pre} = 0.
-            back[1..].iter().map(|b| b.1).chain([r0.f]).collect()
+            back[1..].iter().map(|b| b.f).chain([r0.f]).collect()
         };
         reference.extend(rows[1..].iter().map(|r| r.f));
+        reference.extend(ahead.iter().map(|r| r.f));
         let rms = |k: usize| {
             (rows.iter().map(|r| r.f[k] * r.f[k]).sum::<f64>() / rows.len() as f64).sqrt()
         };
@@ -432,13 +461,50 @@ impl<'a> Problem<'a> {
             weights: [lw / scale[0], lw / scale[1]],
             regularization: settings.regularization,
             substeps: settings.substeps.max(1),
+            step_scale: None,
+            step_tolerance: 0.0,
         };
         Ok(Setup {
             problem,
             rigid: rows,
+            back,
+            ahead,
             n_pre,
+            scale,
         })
     }
+}
+
+/// The rigid motion and forces along the path continued to `times` (each beyond the path's
+/// \[0, T\], in order away from it), revolute angles kept on the branch of `anchor` (the
+/// joint coordinates where the continuation starts) by unwrapping whole turns.
+fn continued(
+    rigid: &Model,
+    trajectory: &Trajectory,
+    branch: crate::scene::Branch,
+    times: &[f64],
+    anchor: [f64; 2],
+) -> Result<Vec<RigidRow>, InverseError> {
+    let mut prev = anchor;
+    let mut out = Vec::with_capacity(times.len());
+    for &t in times {
+        let mut st = crate::rigid::joint_state(
+            &rigid.geometry,
+            branch,
+            t,
+            trajectory.derivatives(t).into(),
+        )?;
+        for k in 0..2 {
+            if rigid.is_revolute(k) {
+                let tau = std::f64::consts::TAU;
+                st.q[k] += ((prev[k] - st.q[k]) / tau).round() * tau;
+            }
+        }
+        prev = st.q;
+        let f = rigid_force(rigid, &st);
+        out.push(RigidRow { t, state: st, f });
+    }
+    Ok(out)
 }
 
 /// |r|², the cost of a residual vector r \[m²\].
