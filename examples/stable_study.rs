@@ -1,6 +1,6 @@
 //! The stable inverse on a scene (docs/stable.md):
 //! `cargo run --release --example stable_study -- SCENE [K [LAMBDA [PRE POST]]]` (`TOL=…` the
-//! stopping tolerance, default `stable::TOLERANCE`) prints each
+//! stall tolerance, default `stable::TOLERANCE`; `WPRE=…` the tip's weight before 0) prints each
 //! accepted cost with its wall time, the windows and zeros, then the tip error on [0, T] and in
 //! the windows, the self-check and the cost in replays.
 use flexlink::inverse::stable::{DEFAULT_LAMBDA, DEFAULT_MAX_ITERATIONS, Settings, solve};
@@ -28,6 +28,12 @@ fn main() {
         max_iterations: DEFAULT_MAX_ITERATIONS,
         pre_actuation: a.get(4).map(|p| p.parse().expect("PRE")),
         post_actuation: a.get(5).map(|p| p.parse().expect("POST")),
+        window_weights: [
+            std::env::var("WPRE").map_or(flexlink::inverse::stable::WINDOW_WEIGHTS[0], |v| {
+                v.parse().expect("WPRE")
+            }),
+            flexlink::inverse::stable::WINDOW_WEIGHTS[1],
+        ],
         tolerance: std::env::var("TOL").map_or(flexlink::inverse::stable::TOLERANCE, |v| {
             v.parse().expect("TOL")
         }),

@@ -1,6 +1,6 @@
 //! The zeros of the linearized tip output along a scene's path (docs/stable.md):
-//! `cargo run --release --example zeros_study -- SCENE [SAMPLES]` prints, at SAMPLES + 1 times
-//! of [0, T] (default 8), the zeros with |Re| or |Im| below 1e4 1/s and the slowest unstable
+//! `cargo run --release --example zeros_study -- SCENE [SAMPLES [FROM TO]]` prints, at SAMPLES + 1
+//! times of [FROM, TO] (default 8 of [0, T]), the zeros with |Re| or |Im| below 1e4 1/s and the slowest unstable
 //! and stable rates.
 use flexlink::inverse::zeros::{path_zeros, slowest_rates};
 use flexlink::model::Model;
@@ -13,8 +13,10 @@ fn main() {
     let sv = s.solver.as_ref().expect("[solver]");
     let traj = s.trajectory.as_ref().expect("[trajectory]");
     let k: usize = a.get(2).map_or(8, |x| x.parse().expect("SAMPLES"));
+    let from: f64 = a.get(3).map_or(0.0, |x| x.parse().expect("FROM"));
+    let to: f64 = a.get(4).map_or(sv.duration, |x| x.parse().expect("TO"));
     for i in 0..=k {
-        let t = sv.duration * i as f64 / k as f64;
+        let t = from + (to - from) * i as f64 / k as f64;
         match path_zeros(&m, traj, s.joints.branch, t) {
             Ok(z) => {
                 let (u, st) = slowest_rates(&z);

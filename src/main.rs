@@ -181,7 +181,8 @@ fn run(cli: Cli) -> Result<()> {
                 None => eprintln!("{text}"),
             }
             if let Some(dir) = &plots {
-                flexlink::output::plots::inverse_figures(&r.outcome.rows, &m, dir)?;
+                let duration = s.solver.as_ref().map_or(f64::INFINITY, |sv| sv.duration);
+                flexlink::output::plots::inverse_figures(&r.outcome.rows, &m, duration, dir)?;
             }
             if let Some(why) = &r.summary.stopped {
                 let (done, total) = (r.summary.steps_written, r.summary.steps_total);

@@ -172,6 +172,19 @@ fn check_part(s: &Scene, m: &Model) -> Value {
     if let Some(le) = r["element_length"].as_f64() {
         r["element_length"] = round(le, SMOOTH_DIGITS);
     }
+    // The zeros: eigenvalues of a non-normal matrix, with clusters (the stiff scene's near
+    // −144 1/s) that a rounding-level perturbation moves in the third digit; the snapshot
+    // keeps their count (2u − 4), tests/inverse/zeros.rs checks their values against the
+    // transfer matrix, and their summary line is left out.
+    if let Some(n) = r.get("zeros").and_then(|z| z.as_array()).map(|z| z.len()) {
+        r["zeros"] = json!(n);
+    }
+    if let Some(t) = r.get_mut("tasks").and_then(|t| t.as_array_mut()) {
+        t.retain(|l| {
+            !l.as_str()
+                .is_some_and(|l| l.starts_with("tip-output zeros"))
+        });
+    }
     r
 }
 

@@ -39,7 +39,7 @@
 //! `solver.post_actuation`).
 
 use super::horizon::{self, HorizonOutcome, Mode, PreStart, Regularization};
-use super::zeros::{self, WINDOW_DECAY, path_zeros, slowest_rates};
+use super::zeros::{self, path_zeros, slowest_rates};
 use crate::model::Model;
 use crate::scene::Branch;
 use crate::trajectory::Trajectory;
@@ -50,15 +50,18 @@ use nalgebra::Complex;
 /// at the start), 1e-7 0.008 mm, 1e-9 0.002 mm but at a cost floor the iteration approaches
 /// slowly (docs/stable.md).
 pub const DEFAULT_LAMBDA: f64 = 1e-7;
-/// The stopping tolerance on the relative cost decrease of an accepted step: 1e-2. The last
-/// iterations only redistribute the pre-actuation forces along directions that the small
-/// penalty alone fixes (linear convergence, about 1 % a step on C_PR); where the decrease
-/// falls below 1 % the tip errors on \[0, T\] are micrometres (C_PR: 5.7 µm after 19
-/// iterations; 4.9 µm after 30; docs/stable.md).
-pub const TOLERANCE: f64 = 1e-2;
-/// An accepted step whose largest force change is below this fraction of the force scale
-/// s_k (the RMS rigid force) ends the iteration as converged: 1e-4.
-pub const STEP_TOLERANCE: f64 = 1e-4;
+/// Converged: the tip within this fraction of the reach L1 + L2 of the path at every row of
+/// \[0, T\] (1e-5: 10 µm on the 1 m arms of Table 2, five times below the self-check's
+/// target, so that what is left is integration error, not the solver's).
+pub const TRACKING_TOLERANCE: f64 = 1e-5;
+/// Stalled (reported, the answer kept): an accepted step lowering the cost by less than this
+/// fraction before the tracking tolerance is met: 1e-3.
+pub const TOLERANCE: f64 = 1e-3;
+/// The self-check's target, a fraction of max(reach, 1 m): 2e-5 (0.02 mm on Table 2). Above
+/// it the solve continues from its forces at twice the substeps, …
+pub const SELF_CHECK_TARGET: f64 = 2e-5;
+/// … up to this many times the initial substeps: 8.
+pub const MAX_SUBSTEP_FACTOR: usize = 8;
 /// The weights of the tip residuals in the windows against the path continued (SPEC §2: the
 /// desired tip there), before 0 and after T: 0 and 1. After T the tip is tracked as on
 /// \[0, T\] (the end is free, so the unstable zero dynamics do not conflict with it). Before 0
@@ -72,10 +75,13 @@ pub const WINDOW_WEIGHTS: [f64; 2] = [0.0, 1.0];
 /// the 10 ms grids of Table 2. On C_PR the self-check (twice the substeps) is 0.087 mm at
 /// 1 ms and 0.019 mm at 0.5 ms (docs/stable.md), against the 0.05 mm asked.
 pub const MAX_SUBSTEP: f64 = 5e-4;
-/// Default iteration cap (`solver.stable_max_iterations`): 30.
-pub const DEFAULT_MAX_ITERATIONS: usize = 30;
-/// The zeros are sampled every this many grid steps while a window is sized: 5.
+/// Default iteration cap per substep level (`solver.stable_max_iterations`): 60.
+pub const DEFAULT_MAX_ITERATIONS: usize = 60;
+/// The zeros are sampled every this many grid steps of the path while the windows are sized: 5.
 pub const ZERO_SAMPLING: usize = 5;
+/// The quantile of the sampled slowest rates that sets a window's rate: 0.25, the lower
+/// quartile ([`windows`]).
+pub const WINDOW_QUANTILE: f64 = 0.25;
 
 /// The default substeps per grid step Δt \[s\]: the larger of `automatic` (the forward
 /// simulator's choice, or the scene's `solver.substeps`) and ⌈Δt / [`MAX_SUBSTEP`]⌉.
@@ -110,8 +116,10 @@ pub struct Settings {
     pub pre_actuation: Option<f64>,
     /// T_post \[s\]; `None`: from the zeros.
     pub post_actuation: Option<f64>,
-    /// The stopping tolerance on the relative cost decrease ([`TOLERANCE`]).
+    /// The relative cost decrease below which the iteration has stalled ([`TOLERANCE`]).
     pub tolerance: f64,
+    /// The tip residuals' weights in the windows ([`WINDOW_WEIGHTS`]).
+    pub window_weights: [f64; 2],
 }
 
 /// How a window was sized.
@@ -123,12 +131,10 @@ pub enum Sizing {
     /// No zero on that side (unstable for T_pre, decaying stable for T_post) along the path:
     /// no window.
     NoZero,
-    /// The slowest zero's mode decays to [`WINDOW_DECAY`] across it.
+    /// The slowest zero's mode decays to [`zeros::WINDOW_DECAY`] across it.
     Decay,
-    /// Bounded by [`zeros::MAX_WINDOW_FACTOR`]·T before the decay was reached.
+    /// Bounded by [`zeros::MAX_WINDOW_FACTOR`]·T.
     Capped,
-    /// Ended where the continued path leaves the workspace (or the hub leaves link 2).
-    Truncated,
 }
 
 /// The windows and the zeros they come from.
@@ -148,29 +154,17 @@ pub struct Windows {
     pub unstable_rates: Option<(f64, f64)>,
 }
 
-/// The slowest unstable (`side` 0) or stable (`side` 1) rate at time `t` of the path
-/// continued; `Err(())` where the path or the model has no answer there.
-fn rate_at(
-    model: &Model,
-    trajectory: &Trajectory,
-    branch: Branch,
-    t: f64,
-    side: usize,
-) -> Result<Option<f64>, ()> {
-    let z = path_zeros(model, trajectory, branch, t).map_err(|_| ())?;
-    let (u, s) = slowest_rates(&z);
-    Ok(if side == 0 { u } else { s })
-}
-
 /// Sizes the windows from the zeros along the path (module docs of [`super::zeros`]).
 ///
-/// T_pre: if some sample of \[0, T\] (every [`ZERO_SAMPLING`] grid steps) has an unstable
-/// zero, the smallest T_pre with ∫_{−T_pre}^0 σ_u(t) dt ≥ ln(1/[`WINDOW_DECAY`]) along the path
-/// continued back (trapezoid rule on the samples; σ_u(t) the slowest unstable rate at t, 0
-/// where there is none): the decay of the slowest unstable mode of the frozen-time zero
-/// dynamics across the window. T_post the same forward from T with the slowest stable rate.
-/// Each is bounded by [`zeros::MAX_WINDOW_FACTOR`]·T and ends where the continued path leaves
-/// the workspace. The error of the zeros at t = 0 is returned (the summary reports them).
+/// At the samples t = 0, 5Δt, 10Δt, … T of the path ([`ZERO_SAMPLING`]), the slowest
+/// non-marginal unstable rate σ_u(t) and stable rate σ_s(t) of the frozen-time zeros; the
+/// window's rate σ* is their lower quartile ([`WINDOW_QUANTILE`]) over the samples that have
+/// one, and the window ln(1/[`zeros::WINDOW_DECAY`])/σ*, bounded by [`zeros::MAX_WINDOW_FACTOR`]·T:
+/// the time over which the slow zero mode of a quarter of the path decays to 1e-3. Not the
+/// minimum: frozen-time zeros of the time-varying arm are indicative only, and at single poses
+/// a zero pair nears the imaginary axis (C_PR at t = 0: 0.024 ± 2.33i 1/s; undamped it is
+/// marginal there and drops out), which would set an unbounded window or, left out, a far too
+/// short one (docs/stable.md). No such zero at any sample: no window.
 pub fn windows(
     model: &Model,
     trajectory: &Trajectory,
@@ -179,19 +173,17 @@ pub fn windows(
     steps: usize,
 ) -> Result<Windows, super::InverseError> {
     let start = path_zeros(model, trajectory, branch, 0.0)?;
-    let dt = duration / steps.max(1) as f64;
-    let delta = dt * ZERO_SAMPLING as f64;
-    let samples = steps.div_ceil(ZERO_SAMPLING);
-    let mut any = [false, false];
+    let samples = steps.div_ceil(ZERO_SAMPLING).max(1);
+    let mut rates: [Vec<f64>; 2] = [vec![], vec![]];
     let mut range: Option<(f64, f64)> = None;
     for i in 0..=samples {
-        let t = (i as f64 * delta).min(duration);
+        let t = (duration * (i * ZERO_SAMPLING) as f64 / steps.max(1) as f64).min(duration);
         let Ok(z) = path_zeros(model, trajectory, branch, t) else {
             continue;
         };
         let (u, s) = slowest_rates(&z);
-        any[0] |= u.is_some();
-        any[1] |= s.is_some();
+        rates[0].extend(u);
+        rates[1].extend(s);
         let fastest = z
             .iter()
             .filter(|z| z.re > 0.0 && !zeros::is_marginal(**z))
@@ -201,50 +193,22 @@ pub fn windows(
             range = Some(range.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
         }
     }
-    let cap = zeros::MAX_WINDOW_FACTOR * duration;
-    let target = (1.0 / WINDOW_DECAY).ln();
-    let size = |side: usize| -> (f64, Sizing) {
-        if !any[side] {
+    let size = |mut r: Vec<f64>| -> (f64, Sizing) {
+        if r.is_empty() {
             return (0.0, Sizing::NoZero);
         }
-        let (origin, dir) = if side == 0 {
-            (0.0, -1.0)
+        r.sort_by(f64::total_cmp);
+        let q = r[((r.len() - 1) as f64 * WINDOW_QUANTILE).round() as usize];
+        let w = zeros::window(Some(q), duration);
+        if w >= zeros::MAX_WINDOW_FACTOR * duration {
+            (w, Sizing::Capped)
         } else {
-            (duration, 1.0)
-        };
-        let mut integral = 0.0;
-        let mut prev = match rate_at(model, trajectory, branch, origin, side) {
-            Ok(r) => r.unwrap_or(0.0),
-            Err(()) => return (0.0, Sizing::Truncated),
-        };
-        let mut k = 0usize;
-        loop {
-            k += 1;
-            let span = k as f64 * delta;
-            if span > cap {
-                return (cap, Sizing::Capped);
-            }
-            let t = origin + dir * span;
-            let r = match rate_at(model, trajectory, branch, t, side) {
-                Ok(r) => r.unwrap_or(0.0),
-                Err(()) => return ((k - 1) as f64 * delta, Sizing::Truncated),
-            };
-            let step = 0.5 * (prev + r) * delta;
-            if integral + step >= target {
-                // Linear in the last sample interval.
-                let frac = if step > 0.0 {
-                    (target - integral) / step
-                } else {
-                    1.0
-                };
-                return (((k - 1) as f64 + frac) * delta, Sizing::Decay);
-            }
-            integral += step;
-            prev = r;
+            (w, Sizing::Decay)
         }
     };
-    let (pre, s0) = size(0);
-    let (post, s1) = size(1);
+    let [ru, rs] = rates;
+    let (pre, s0) = size(ru);
+    let (post, s1) = size(rs);
     Ok(Windows {
         zeros: start,
         pre,
@@ -278,6 +242,7 @@ pub fn solve(
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<StableOutcome, super::InverseError> {
     let clock = std::time::Instant::now();
+    let reach = model.geometry.l1 + model.geometry.l2;
     let mut w = windows(
         model,
         trajectory,
@@ -306,15 +271,17 @@ pub fn solve(
         max_iterations: settings.max_iterations,
         continuation: 1,
         post_actuation: w.post,
-        window_weights: WINDOW_WEIGHTS,
+        window_weights: settings.window_weights,
     };
     let out = horizon::solve_mode(
         model,
         trajectory,
         hs,
         Mode::Stable {
-            tolerance: settings.tolerance,
-            step_tolerance: STEP_TOLERANCE,
+            tracking: TRACKING_TOLERANCE * reach,
+            stall: settings.tolerance,
+            self_check: SELF_CHECK_TARGET * reach.max(1.0),
+            max_substeps: MAX_SUBSTEP_FACTOR * settings.substeps,
         },
         progress,
     );

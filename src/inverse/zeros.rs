@@ -26,12 +26,11 @@
 //! future: pre-actuation (Devasia, Chen & Paden 1996).
 //!
 //! # Windows
-//! The slowest unstable zero (smallest positive real part σ_u) sets T_pre = ln(1/ε)/σ_u, the
-//! time its mode needs to decay to ε = [`WINDOW_DECAY`] going back from t = 0; the slowest
-//! decaying stable zero (smallest |Re| among Re < 0) sets T_post the same way after t = T.
-//! A zero with |Re| below [`MARGINAL`]·|z| (undamped oscillatory zero dynamics) does not decay at
-//! all and is left out of the windows (reported, not used); each window is bounded by
-//! [`MAX_WINDOW_FACTOR`]·T and at least one grid step.
+//! A zero's mode decays by e^{−|Re z|·t}; a window of ln(1/ε)/|Re z| lets it fall to
+//! ε = [`WINDOW_DECAY`] ([`window`], bounded by [`MAX_WINDOW_FACTOR`]·T). A zero with |Re|
+//! below [`MARGINAL`]·|z| (undamped oscillatory zero dynamics) neither grows nor decays, needs
+//! no window and is left out of the rates ([`slowest_rates`]). Which rate along the path sets
+//! each window is the stable inverse's choice ([`super::stable::windows`]).
 
 use crate::dynamics::tangent::Tangent;
 use crate::integrate::State;

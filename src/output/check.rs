@@ -38,6 +38,11 @@ pub struct Report {
     pub left_out: Vec<LeftOut>,
     /// What the scene asks of the solvers (grid, trajectory, drive), if anything.
     pub tasks: Vec<String>,
+    /// With a trajectory and `[solver]`: the zeros of the linearized tip output at the path's
+    /// start, \[re, im\] \[1/s\] (`crate::inverse::zeros`), which size the stable inverse's
+    /// windows (SPEC §2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zeros: Option<Vec<[f64; 2]>>,
 }
 
 /// Builds the report for `scene` and its `model`.
@@ -152,6 +157,37 @@ pub fn report(scene: &Scene, model: &Model) -> Report {
             s.bisection.max_iterations
         ));
     }
+    let mut zeros = None;
+    if let (Some(t), Some(sv)) = (&scene.trajectory, &scene.solver) {
+        let b = scene.joints.branch;
+        match crate::inverse::stable::windows(model, t, b, sv.duration, sv.steps) {
+            Ok(w) => {
+                let unstable = w.zeros.iter().filter(|z| z.re > 0.0).count();
+                let slowest = w
+                    .zeros
+                    .iter()
+                    .filter(|z| z.re > 0.0)
+                    .map(|z| z.re)
+                    .fold(f64::INFINITY, f64::min);
+                let mut line = format!(
+                    "tip-output zeros at t = 0: {} ({unstable} unstable",
+                    w.zeros.len()
+                );
+                if unstable > 0 {
+                    let _ = write!(line, ", slowest Re {} 1/s", crate::expr::Short(slowest));
+                }
+                let _ = write!(
+                    line,
+                    "); the stable inverse's windows from the zeros along the path: T_pre = {} s, T_post = {} s",
+                    crate::expr::Short(w.pre),
+                    crate::expr::Short(w.post)
+                );
+                tasks.push(line);
+                zeros = Some(w.zeros.iter().map(|z| [z.re, z.im]).collect());
+            }
+            Err(e) => tasks.push(format!("tip-output zeros at t = 0: not computable: {e}")),
+        }
+    }
     Report {
         scene: scene.source.clone(),
         configuration: c.name().to_string(),
@@ -163,6 +199,7 @@ pub fn report(scene: &Scene, model: &Model) -> Report {
         included,
         left_out,
         tasks,
+        zeros,
     }
 }
 

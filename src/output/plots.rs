@@ -23,6 +23,7 @@ fn panel(
     title: &str,
     ylabel: &str,
     series: &[Series],
+    tracked: Option<[f64; 2]>,
 ) -> Result<(), String> {
     let xs = series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
     let ys = series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
@@ -53,6 +54,19 @@ fn panel(
         .y_desc(ylabel)
         .draw()
         .map_err(|e| e.to_string())?;
+    // The pre- and post-actuation windows, shaded: the rows before the path's t = 0 and
+    // after its T.
+    if let Some([a, b]) = tracked {
+        let shade = RGBColor(200, 200, 200).mix(0.4).filled();
+        let (lo, hi) = (y0 - pad, y1 + pad);
+        for (from, to) in [(x0, a.min(x1)), (b.max(x0), x1)] {
+            if to > from {
+                chart
+                    .draw_series([Rectangle::new([(from, lo), (to, hi)], shade)])
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+    }
     for (name, pts, color) in series {
         let c = *color;
         chart
@@ -86,12 +100,18 @@ pub fn figure_paths(dir: &Path) -> Vec<PathBuf> {
 
 /// Writes [`FIGURES`] into `dir` (created if missing) for the run's `rows` on `model`: the
 /// paper's figures 4–6 (C_PR) or 7–9 (C_RP) — joint displacements, joint forces, tip
-/// deflection and slope; each file whole ([`crate::output::file::write_atomic`]).
+/// deflection and slope; each file whole ([`crate::output::file::write_atomic`]). Rows
+/// outside `duration`'s \[0, T\] (the stable inverse's windows) are drawn on a shaded ground.
 pub fn inverse_figures(
     rows: &[InverseRow],
     model: &crate::model::Model,
+    duration: f64,
     dir: &Path,
 ) -> Result<Vec<PathBuf>, PlotError> {
+    let outside = rows
+        .iter()
+        .any(|r| r.t < 0.0 || r.t > duration * (1.0 + 1e-12));
+    let tracked = outside.then_some([0.0, duration]);
     let joint = |k: usize| {
         if model.is_revolute(k) {
             format!("θ{} (rad)", k + 1)
@@ -192,7 +212,7 @@ pub fn inverse_figures(
             root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
             let areas = root.split_evenly((2, 1));
             for (area, (title, ylabel, series)) in areas.iter().zip(panels) {
-                panel(area, title, ylabel, series).map_err(err)?;
+                panel(area, title, ylabel, series, tracked).map_err(err)?;
             }
             root.present().map_err(|e| err(e.to_string()))?;
         }

@@ -79,7 +79,7 @@ pub struct StableSummary {
     /// The solve's cost in replays: its wall time over that of one replay of its own forces
     /// at its substeps, measured in the same run.
     pub replays: f64,
-    /// How T_pre and T_post were sized (`decay`, `scene`, `no-zero`, `capped`, `truncated`).
+    /// How T_pre and T_post were sized (`decay`, `scene`, `no-zero`, `capped`).
     pub windows: [crate::inverse::stable::Sizing; 2],
     /// T_pre and T_post from the zeros before rounding to whole grid steps \[s\].
     pub windows_from_zeros: [f64; 2],

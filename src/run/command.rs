@@ -378,7 +378,7 @@ pub fn inverse(
             steps_total = sv.steps + ((o.actuation[0] + o.actuation[1]) / sv.dt()).round() as usize;
             (
                 o.horizon.inverse,
-                settings.substeps,
+                o.horizon.substeps,
                 check,
                 None,
                 vec![],

@@ -158,6 +158,7 @@ pub fn stable_settings(
         pre_actuation: st.pre_actuation,
         post_actuation: st.post_actuation,
         tolerance: stable::TOLERANCE,
+        window_weights: stable::WINDOW_WEIGHTS,
     })
 }
 

@@ -92,17 +92,6 @@ impl Problem<'_> {
                 match accepted {
                     Some((tr, rt, ct)) => {
                         let rel = (cost - ct) / cost;
-                        let step = self.step_scale.map_or(f64::INFINITY, |sc| {
-                            tr.forces
-                                .iter()
-                                .zip(&run.forces)
-                                .map(|(a, b)| {
-                                    ((a[0] - b[0]) / sc[0])
-                                        .abs()
-                                        .max(((a[1] - b[1]) / sc[1]).abs())
-                                })
-                                .fold(0.0, f64::max)
-                        });
                         let gain = if predicted > 0.0 {
                             (cost - ct) / predicted
                         } else {
@@ -117,9 +106,25 @@ impl Problem<'_> {
                             (mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
                         nu = 2.0;
                         progress(out.iterations, cost);
-                        if rel < tolerance || step < self.step_tolerance {
-                            out.stop = Stop::Converged;
-                            break 'outer;
+                        match self.tracking {
+                            // The stable inverse: converged when the path is tracked to
+                            // the tolerance, stalled when the cost stops falling before.
+                            Some((tol, a, b)) => {
+                                if self.tracking_error(&run, a, b) <= tol {
+                                    out.stop = Stop::Converged;
+                                    break 'outer;
+                                }
+                                if rel < tolerance {
+                                    out.stop = Stop::Stalled;
+                                    break 'outer;
+                                }
+                            }
+                            None => {
+                                if rel < tolerance {
+                                    out.stop = Stop::Converged;
+                                    break 'outer;
+                                }
+                            }
                         }
                         break;
                     }

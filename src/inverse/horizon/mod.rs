@@ -325,6 +325,9 @@ pub struct HorizonOutcome {
     /// targets had a factor of 7–250 between them, but so had held-out runs that met them
     /// easily (RR, n = 8: 52 at a cost of 7e-6 m²), so it is reported, not judged (docs/horizon.md).
     pub coarse_transfer: Option<(f64, f64)>,
+    /// The substeps per grid step of the forces' final run (the settings' unless the stable
+    /// mode raised them for its self-check): the value `flexlink simulate --substeps` needs.
+    pub substeps: usize,
 }
 
 /// The prefixes of the continuation, in grid steps of the m-step horizon: j·m/W for
@@ -365,14 +368,19 @@ pub enum Mode {
     /// t_0 … t_m, the pre-actuation forces apart.
     Horizon,
     /// The stable inverse's solve ([`crate::inverse::stable`]): one phase at the solver's
-    /// substeps ending at a relative cost decrease below `tolerance`, rows (and the
+    /// substeps, converged when the path is tracked to `tracking`, then again at twice the
+    /// substeps from its forces while the self-check exceeds `self_check`; rows (and the
     /// self-check) on the whole grid, the windows included.
     Stable {
-        /// The stopping tolerance on the relative cost decrease.
-        tolerance: f64,
-        /// The stopping tolerance on an accepted step's largest force change, in force
-        /// scales s_k.
-        step_tolerance: f64,
+        /// Converged: the tip within this of the path on \[0, T\] \[m\].
+        tracking: f64,
+        /// Stalled: an accepted step lowering the cost by less than this, relative.
+        stall: f64,
+        /// The self-check (tip difference at [`REFINE`]× the substeps) above this \[m\]
+        /// doubles the substeps and continues from the forces found, …
+        self_check: f64,
+        /// … up to this many substeps.
+        max_substeps: usize,
     },
 }
 
@@ -411,33 +419,32 @@ pub fn solve_mode(
         refined_difference: None,
         rollouts: 0,
         coarse_transfer: None,
+        substeps: settings.substeps,
     };
-    let (mut problem, rows, first, n_pre, scale) =
-        match Problem::set_up(model, trajectory, &settings) {
-            Ok(s) => match mode {
-                Mode::Horizon => (s.problem, s.rigid, s.n_pre, s.n_pre, s.scale),
-                Mode::Stable { .. } => {
-                    let mut all = s.back;
-                    let first = s.n_pre - all.len();
-                    all.extend(s.rigid);
-                    all.extend(s.ahead);
-                    (s.problem, all, first, s.n_pre, s.scale)
-                }
-            },
-            Err(e) => {
-                out.inverse.failure = Some(e);
-                return out;
+    let (mut problem, rows, first, n_pre) = match Problem::set_up(model, trajectory, &settings) {
+        Ok(s) => match mode {
+            Mode::Horizon => (s.problem, s.rigid, s.n_pre, s.n_pre),
+            Mode::Stable { .. } => {
+                let mut all = s.back;
+                let first = s.n_pre - all.len();
+                all.extend(s.rigid);
+                all.extend(s.ahead);
+                (s.problem, all, first, s.n_pre)
             }
-        };
+        },
+        Err(e) => {
+            out.inverse.failure = Some(e);
+            return out;
+        }
+    };
     let m = settings.steps;
     let p = problem.unknowns();
     let mut stepper = GeneralizedAlpha::new(settings.rho_inf);
     let coefficients = stepper.coefficients();
     let mut forces = problem.reference.clone();
     let fine_k = problem.substeps;
-    if let Mode::Stable { step_tolerance, .. } = mode {
-        problem.step_scale = Some(scale);
-        problem.step_tolerance = step_tolerance;
+    if let Mode::Stable { tracking, .. } = mode {
+        problem.tracking = Some((tracking, n_pre, n_pre + m));
     }
     let (phases, windows) = match mode {
         Mode::Horizon => (phase_substeps(fine_k), settings.continuation),
@@ -485,7 +492,7 @@ pub fn solve_mode(
         let last = phase + 1 == phases.len();
         problem.substeps = k;
         let tolerance = match (mode, last) {
-            (Mode::Stable { tolerance, .. }, _) => tolerance,
+            (Mode::Stable { stall, .. }, _) => stall,
             (Mode::Horizon, true) => COST_TOLERANCE,
             (Mode::Horizon, false) => COARSE_TOLERANCE,
         };
@@ -514,21 +521,54 @@ pub fn solve_mode(
             return out;
         }
     }
-    // Self-check: the same forces with the substeps refined.
-    let mut fine = GeneralizedAlpha::new(settings.rho_inf);
-    let (refined, fail) = problem.open_loop(&mut fine, &forces, fine_k * REFINE, false);
-    out.rollouts += 1;
-    if fail.is_none() {
-        out.refined_difference = Some(
+    // Self-check: the same forces with the substeps refined; in the stable mode, while it
+    // exceeds its bound, the solve again at twice the substeps from the forces found.
+    let mut k = problem.substeps;
+    loop {
+        let mut fine = GeneralizedAlpha::new(settings.rho_inf);
+        let (refined, fail) = problem.open_loop(&mut fine, &forces, k * REFINE, false);
+        out.rollouts += 1;
+        out.refined_difference = fail.is_none().then(|| {
             (first..first + rows.len())
-                .map(|k| {
-                    let a = model.tip(&run.states[k].q);
-                    let b = model.tip(&refined.states[k].q);
+                .map(|i| {
+                    let a = model.tip(&run.states[i].q);
+                    let b = model.tip(&refined.states[i].q);
                     (a[0] - b[0]).hypot(a[1] - b[1])
                 })
-                .fold(0.0, f64::max),
+                .fold(0.0, f64::max)
+        });
+        let Mode::Stable {
+            self_check,
+            max_substeps,
+            stall,
+            ..
+        } = mode
+        else {
+            break;
+        };
+        let within = out.refined_difference.is_some_and(|d| d <= self_check);
+        if within || 2 * k > max_substeps {
+            break;
+        }
+        k *= 2;
+        problem.substeps = k;
+        let lm = problem.levenberg_marquardt(
+            &mut stepper,
+            &mut forces,
+            stall,
+            settings.max_iterations,
+            coefficients,
+            &mut out,
+            progress,
         );
+        run = lm.run;
+        if let Some(e) = lm.failure {
+            out.stop = Stop::Failed;
+            out.inverse.failure = Some(e.into());
+            break;
+        }
     }
+    out.substeps = problem.substeps;
     if mode == Mode::Horizon {
         out.pre = (0..n_pre)
             .map(|j| (problem.times[j + 1], forces[j]))

@@ -56,12 +56,11 @@ pub(super) struct Problem<'a> {
     pub(super) weights: [f64; 2],
     pub(super) regularization: Regularization,
     pub(super) substeps: usize,
-    /// The force scales s_k of the stable inverse's stopping rule on the step (`None`: the
-    /// horizon solver's, on the cost alone).
-    pub(super) step_scale: Option<[f64; 2]>,
-    /// An accepted step whose largest force change is below this many s_k ends the iteration
-    /// as converged (with `step_scale`).
-    pub(super) step_tolerance: f64,
+    /// The stable inverse's stopping rule (tolerance \[m\], first and last state index): an
+    /// accepted step whose run keeps the tip within the tolerance of the path at the measured
+    /// indices in that range ends the iteration as converged (`None`: the horizon solver's
+    /// rule, on the relative cost decrease alone).
+    pub(super) tracking: Option<(f64, usize, usize)>,
 }
 
 impl Problem<'_> {
@@ -171,6 +170,18 @@ impl Problem<'_> {
             r.extend(self.penalty_residual(j, *f, self.held_before(forces, j)));
         }
         r
+    }
+
+    /// max |χ − χ^C| \[m\] of `run` over the measured indices a…b.
+    pub(super) fn tracking_error(&self, run: &Run, a: usize, b: usize) -> f64 {
+        self.measured
+            .iter()
+            .filter(|m| (a..=b).contains(&m.0))
+            .filter_map(|&(i, chi, _)| {
+                let tip = self.model.tip(&run.states.get(i)?.q);
+                Some((chi[0] - tip[0]).hypot(chi[1] - tip[1]))
+            })
+            .fold(0.0, f64::max)
     }
 
     /// The force held before grid step j + 1 (0-based j) under `forces`: F_j, or the start
@@ -308,8 +319,7 @@ impl Problem<'_> {
             weights: self.weights,
             regularization: self.regularization,
             substeps,
-            step_scale: self.step_scale,
-            step_tolerance: self.step_tolerance,
+            tracking: self.tracking,
         }
     }
 }
@@ -329,8 +339,6 @@ pub(super) struct Setup<'a> {
     pub(super) ahead: Vec<RigidRow>,
     /// n_pre, the held forces before t = 0.
     pub(super) n_pre: usize,
-    /// s_k, the force scales (the RMS rigid forces on \[0, T\], floored) \[N or N·m\].
-    pub(super) scale: [f64; 2],
 }
 
 impl<'a> Problem<'a> {
@@ -461,8 +469,7 @@ impl<'a> Problem<'a> {
             weights: [lw / scale[0], lw / scale[1]],
             regularization: settings.regularization,
             substeps: settings.substeps.max(1),
-            step_scale: None,
-            step_tolerance: 0.0,
+            tracking: None,
         };
         Ok(Setup {
             problem,
@@ -470,7 +477,6 @@ impl<'a> Problem<'a> {
             back,
             ahead,
             n_pre,
-            scale,
         })
     }
 }

@@ -1,0 +1,217 @@
+//! `inverse::stable`: the stable inverse, `flexlink inverse`'s default (SPEC §2) — rows on the
+//! grid extended to both windows, replayed by `flexlink simulate` from its first (negative)
+//! row; the tip on the path to 0.1 mm over [0, T] in a replay at twice the solver's substeps
+//! (the refined replay is the truth the solver did not see); the windows from the zeros;
+//! deterministic under a 1e-9 change of the damping.
+
+use crate::common::{bin, col, golden, read_csv, summary_json, temp_dir};
+use flexlink::inverse::stable;
+use flexlink::inverse::zeros::{WINDOW_DECAY, path_zeros, slowest_rates};
+use flexlink::model::Model;
+use flexlink::scene::Scene;
+
+/// Runs `flexlink inverse SCENE` (default solver) and replays its forces with
+/// `flexlink simulate --forces` at `refine` times its substeps; returns the summary, the
+/// inverse rows and the replay's rows (both with their headers).
+#[allow(clippy::type_complexity)]
+fn solve_and_replay(
+    scene: &std::path::Path,
+    tag: &str,
+    refine: usize,
+) -> (
+    serde_json::Value,
+    (Vec<String>, Vec<Vec<f64>>),
+    (Vec<String>, Vec<Vec<f64>>),
+) {
+    let d = temp_dir();
+    let out = d.join(format!("{tag}_inverse.csv"));
+    let o = bin()
+        .args(["inverse", "--json"])
+        .arg(scene)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = summary_json(&String::from_utf8(o.stdout).unwrap());
+    let k = summary["substeps"].as_u64().unwrap() as usize;
+    let rep = d.join(format!("{tag}_replay.csv"));
+    let o = bin()
+        .args(["simulate"])
+        .arg(scene)
+        .arg("--forces")
+        .arg(&out)
+        .args(["--substeps", &(refine * k).to_string(), "-o"])
+        .arg(&rep)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (summary, read_csv(&out), read_csv(&rep))
+}
+
+/// The largest distance of the replay's tip from the scene's path over [0, T] \[m\].
+fn replay_tip_error(scene: &Scene, replay: &(Vec<String>, Vec<Vec<f64>>)) -> f64 {
+    let traj = scene.trajectory.as_ref().unwrap();
+    let duration = scene.solver.as_ref().unwrap().duration;
+    let (h, rows) = replay;
+    let (t, x, y) = (col(h, "t"), col(h, "tip_x"), col(h, "tip_y"));
+    rows.iter()
+        .filter(|r| r[t] >= 0.0 && r[t] <= duration + 1e-9)
+        .map(|r| {
+            let chi = traj.derivatives(r[t]).0;
+            (chi[0] - r[x]).hypot(chi[1] - r[y])
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn rr_rows_start_before_the_path_and_replay_on_it_from_the_first_row() {
+    let path = golden("rr.toml");
+    let scene = Scene::from_file(&path).unwrap();
+    let (summary, (ih, inv), exact) = solve_and_replay(&path, "rr", 1);
+    assert_eq!(summary["solver"], "stable");
+    let pre = summary["pre_actuation"].as_f64().unwrap();
+    let post = summary["post_actuation"].as_f64().unwrap();
+    assert!(pre > 0.0 && post > 0.0, "{summary}");
+    assert!(!summary["zeros"].as_array().unwrap().is_empty());
+    assert_eq!(summary["stable"]["stop"], "converged", "{summary}");
+    // the rows: −T_pre … T + T_post on the scene's grid
+    let t = col(&ih, "t");
+    assert!((inv[0][t] + pre).abs() < 1e-12, "{}", inv[0][t]);
+    assert!((inv[inv.len() - 1][t] - 4.0 - post).abs() < 1e-9);
+    assert_eq!(
+        inv.len() - 1,
+        summary["steps_total"].as_u64().unwrap() as usize
+    );
+    // the replay at the solver's substeps reproduces the rows from the first one
+    let (rh, rep) = &exact;
+    assert_eq!(rep.len(), inv.len());
+    let (rx, ix) = (col(rh, "tip_x"), col(&ih, "tip_x"));
+    for (a, b) in rep.iter().zip(&inv) {
+        assert!((a[rx] - b[ix]).abs() < 1e-9, "t = {}", b[t]);
+    }
+    // the summary's figures: 0.1 mm on [0, T], self-check below 0.05 mm (issue targets)
+    assert!(
+        summary["max_tip_error"].as_f64().unwrap() < 1e-4,
+        "{summary}"
+    );
+    assert!(summary["self_check"].as_f64().unwrap() < 5e-5, "{summary}");
+    // the truth the solver did not see: the forces at twice its substeps
+    let (_, _, refined) = solve_and_replay(&path, "rr2", 2);
+    let e = replay_tip_error(&scene, &refined);
+    assert!(e < 1e-4, "refined replay {e:e} m off the path");
+}
+
+/// The library solve on `scene` with its damping α scaled by `1 + eps`.
+fn forces_with_alpha(text: &str, eps: f64) -> (Vec<[f64; 2]>, [f64; 2]) {
+    let scene = Scene::from_str(text, "rr.toml").unwrap();
+    let mut model = Model::from_scene(&scene).unwrap();
+    if let Some(d) = model.damping.as_mut() {
+        d.alpha *= 1.0 + eps;
+    }
+    let settings = flexlink::run::stable_settings(&scene, &model, 400).unwrap();
+    let o = stable::solve(
+        &model,
+        scene.trajectory.as_ref().unwrap(),
+        settings,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let rows = &o.horizon.inverse.rows;
+    let rms = |k: usize| {
+        (rows.iter().map(|r| r.f_rigid[k].powi(2)).sum::<f64>() / rows.len() as f64).sqrt()
+    };
+    (rows.iter().map(|r| r.f).collect(), [rms(0), rms(1)])
+}
+
+#[test]
+fn a_1e9_change_of_the_damping_moves_no_force_by_more_than_1e3_of_its_scale() {
+    let text = std::fs::read_to_string(golden("rr.toml")).unwrap();
+    let (a, scale) = forces_with_alpha(&text, 0.0);
+    let (b, _) = forces_with_alpha(&text, 1e-9);
+    assert_eq!(a.len(), b.len());
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| {
+            ((x[0] - y[0]) / scale[0])
+                .abs()
+                .max(((x[1] - y[1]) / scale[1]).abs())
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-3, "a force moved by {worst:e} of its scale");
+}
+
+#[test]
+fn the_windows_let_the_slowest_unstable_zero_decay_to_1e_minus_3() {
+    // RR's slowest unstable rate hardly varies along its path (47–49 1/s), so the window from
+    // the rates' lower quartile is ln(1000)/σ_u(0) to within a few per cent.
+    let scene = Scene::from_file(&golden("rr.toml")).unwrap();
+    let model = Model::from_scene(&scene).unwrap();
+    let traj = scene.trajectory.as_ref().unwrap();
+    let sv = scene.solver.as_ref().unwrap();
+    let w = stable::windows(&model, traj, scene.joints.branch, sv.duration, sv.steps).unwrap();
+    let z0 = path_zeros(&model, traj, scene.joints.branch, 0.0).unwrap();
+    let (u, s) = slowest_rates(&z0);
+    let target = (1.0 / WINDOW_DECAY).ln();
+    let pre = w.pre * u.unwrap();
+    let post = w.post * s.unwrap();
+    assert!((pre / target - 1.0).abs() < 0.05, "σ_u·T_pre = {pre}");
+    assert!((post / target - 1.0).abs() < 0.05, "σ_s·T_post = {post}");
+    assert_eq!(w.sizing, [stable::Sizing::Decay; 2]);
+    assert_eq!(w.zeros, z0);
+}
+
+#[test]
+fn the_scene_may_set_the_windows() {
+    let text = std::fs::read_to_string(golden("rr.toml"))
+        .unwrap()
+        .replace("duration = 4.0", "duration = 0.5")
+        .replace("steps = 400", "steps = 50")
+        .replace(
+            "[solver]",
+            "[solver]\npre_actuation = 0.2\npost_actuation = 0.05",
+        );
+    let scene = crate::common::temp_text("rr_windows.toml", &text);
+    let (summary, (ih, inv), _) = solve_and_replay(&scene, "rr_windows", 1);
+    assert_eq!(summary["pre_actuation"].as_f64().unwrap(), 0.2);
+    assert_eq!(summary["post_actuation"].as_f64().unwrap(), 0.05);
+    assert_eq!(summary["stable"]["windows"][0], "scene");
+    assert_eq!(inv.len(), 20 + 50 + 5 + 1);
+    assert!((inv[0][col(&ih, "t")] + 0.2).abs() < 1e-12);
+}
+
+/// Table 2's C_PR, the paper's scene whose causal inverse diverges in 0.04 s: tracked to
+/// 0.1 mm, converged, and a refined replay within 0.1 mm of the path.
+#[test]
+#[ignore = "about 25 s; tools/test.sh stage 2"]
+fn cpr_is_tracked_to_a_tenth_of_a_millimetre() {
+    let path = golden("cpr.toml");
+    let scene = Scene::from_file(&path).unwrap();
+    let (summary, _, refined) = solve_and_replay(&path, "cpr", 2);
+    assert_eq!(summary["stable"]["stop"], "converged", "{summary}");
+    assert!(
+        summary["max_tip_error"].as_f64().unwrap() < 1e-4,
+        "{summary}"
+    );
+    assert!(summary["self_check"].as_f64().unwrap() < 5e-5, "{summary}");
+    let e = replay_tip_error(&scene, &refined);
+    assert!(e < 1e-4, "refined replay {e:e} m off the path");
+}
+
+/// Table 2's C_RP: its tip errors sit at the node captures of the paper's clamp (an impulse on
+/// the nodes' w, w′), which no force can undo; held to the 0.5 mm of a held-out scene
+/// (docs/stable.md: 0.34 mm, above the 0.1 mm asked).
+#[test]
+#[ignore = "about 10 s; tools/test.sh stage 2"]
+fn crp_is_tracked_to_half_a_millimetre() {
+    let path = golden("crp.toml");
+    let scene = Scene::from_file(&path).unwrap();
+    let (summary, _, refined) = solve_and_replay(&path, "crp", 2);
+    assert!(
+        summary["max_tip_error"].as_f64().unwrap() < 5e-4,
+        "{summary}"
+    );
+    let e = replay_tip_error(&scene, &refined);
+    assert!(e < 5e-4, "refined replay {e:e} m off the path");
+}
