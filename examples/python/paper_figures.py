@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The paper's figures 4–6 for C_PR (My & Bien 2020, Table 2) from the flexlink package: the
-inverse dynamics by the whole-horizon solver, then with matplotlib
+inverse dynamics by the stable inverse (flexlink's default: pre- and post-actuation windows
+shaded), then with matplotlib
   fig. 4: joint displacements d1 [m], θ2 [rad] of the flexible and the rigid model;
   fig. 5: joint forces F1 [N], τ2 [N·m] of both, and their difference;
   fig. 6: the tip's flexural displacement w_tip [m] and slope [rad].
@@ -79,10 +80,16 @@ def main():
             ("slope (rad)", "(b) tip slope", [("u_{2n+2}", inv["slope_tip"])]),
         ],
     }
+    duration = t[-1] - s["post_actuation"]
     for name, panels in figures.items():
         fig, axes = plt.subplots(2, 1, figsize=(9, 7), constrained_layout=True)
         for ax, (ylabel, title, series) in zip(axes, panels):
             panel(ax, t, series, ylabel, title)
+            # the pre- and post-actuation windows (t < 0, t > T)
+            if t[0] < 0:
+                ax.axvspan(t[0], 0.0, color="0.85", zorder=0)
+            if s["post_actuation"] > 0:
+                ax.axvspan(duration, t[-1], color="0.85", zorder=0)
         fig.savefig(out / name, dpi=110)
         plt.close(fig)
         print(out / name)

@@ -8,7 +8,7 @@ import numpy.typing as npt
 
 Array = npt.NDArray[np.float64]
 Progress = Callable[[int, int], object]
-"""progress(done, total): grid steps, or iterations of the horizon solver."""
+"""progress(done, total): grid steps, or iterations of the stable or horizon solver."""
 
 __version__: str
 
@@ -56,9 +56,10 @@ def simulate(
 def inverse(
     scene: Scene, solver: Optional[str] = None, progress: Optional[Progress] = None
 ) -> dict[str, Any]:
-    """`flexlink inverse --solver SOLVER` ("horizon", default, or "bisection"): columns t, q1,
-    q2, q1_rigid, q2_rigid, f1, f2, f1_rigid, f2_rigid, tip_x, tip_y, w_tip, slope_tip, delta
-    [m], tip_error [m], iterations; "summary" (the --json dict), "warnings", "pre" (the
+    """`flexlink inverse --solver SOLVER` ("stable", default, "horizon" or "bisection"): columns
+    t, q1, q2, q1_rigid, q2_rigid, f1, f2, f1_rigid, f2_rigid, tip_x, tip_y, w_tip, slope_tip,
+    delta [m], tip_error [m], iterations (the stable inverse's rows from t = -T_pre to
+    T + T_post); "summary" (the --json dict), "warnings", "pre" (the horizon solver's
     pre-actuation forces t, f1, f2)."""
 
 def modes(scene: Scene, q1: Optional[float] = None, q2: Optional[float] = None) -> dict[str, Array]:

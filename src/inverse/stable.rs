@@ -94,6 +94,13 @@ pub fn default_substeps(automatic: usize, dt: f64) -> usize {
     automatic.max(fine)
 }
 
+/// The most iterations [`solve`] can make (its progress counts up to this): the cap at the
+/// initial substeps and at each doubling up to [`MAX_SUBSTEP_FACTOR`].
+pub fn iteration_bound(settings: &Settings) -> usize {
+    let doublings = MAX_SUBSTEP_FACTOR.max(1).ilog2() as usize;
+    settings.max_iterations * (1 + doublings)
+}
+
 /// Settings of the stable inverse.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {

@@ -1,6 +1,7 @@
 //! The runs of the package, each the CLI command of the same name on the same settings:
 //! `rigid`, `simulate`, `inverse`, `modes`, `paper_check`. Long runs release the GIL and call
-//! an optional `progress(done, total)` (grid steps, or iterations of the horizon solver).
+//! an optional `progress(done, total)` (grid steps, or iterations of the stable or horizon
+//! solver).
 
 use super::convert::{columns, json, value_error, vector};
 use super::scene::PyScene;
@@ -153,8 +154,8 @@ pub fn simulate<'py>(
     Ok(d)
 }
 
-/// `flexlink inverse --solver SOLVER` (`"horizon"`, the default, or `"bisection"`): the
-/// CSV's columns `t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,tip_y,w_tip,
+/// `flexlink inverse --solver SOLVER` (`"stable"`, the default, `"horizon"` or `"bisection"`):
+/// the CSV's columns `t,q1,q2,q1_rigid,q2_rigid,f1,f2,f1_rigid,f2_rigid,tip_x,tip_y,w_tip,
 /// slope_tip,delta,tip_error,iterations` (float64 arrays), `summary` (the `--json` dict, with
 /// `stopped` where the run stopped or its answer is refused), `warnings` and `pre` (the
 /// horizon solver's pre-actuation forces `t, f1, f2`, empty without).

@@ -335,7 +335,7 @@ pub fn inverse(
         }
         InverseSolver::Stable => {
             let settings = setup::stable_settings(scene, model, sv.steps)?;
-            let total = settings.max_iterations;
+            let total = stable::iteration_bound(&settings);
             let o = stable::solve(model, traj, settings, &mut |k, cost| {
                 progress(Progress::Iteration {
                     done: k,

@@ -123,15 +123,25 @@ def test_inverse_bisection_stops_like_the_cli(tmp_path):
     assert got["stopped"] and got["stopped"] in r.stderr
 
 
-def test_inverse_horizon_and_its_replay_equal_the_cli(tmp_path):
+@pytest.mark.parametrize("solver", [None, "horizon"])
+def test_inverse_stable_and_horizon_and_their_replays_equal_the_cli(tmp_path, solver):
     path = short_scene(tmp_path, "cpr.toml", "0.2", "20")
     out = tmp_path / "inv.csv"
-    want = json.loads(cli("inverse", path, "--json", "-o", out).stdout.strip().splitlines()[-1])
+    args = [] if solver is None else ["--solver", solver]
+    want = json.loads(
+        cli("inverse", path, *args, "--json", "-o", out).stdout.strip().splitlines()[-1]
+    )
     scene = flexlink.Scene.from_file(path)
-    inv = flexlink.inverse(scene)
+    inv = flexlink.inverse(scene, solver=solver)
     assert_same_columns(inv, read_csv(out))
     got = inv["summary"]
-    assert got["solver"] == "horizon" and "stopped" not in got
+    assert got["solver"] == (solver or "stable") and "stopped" not in got
+    if solver is None:
+        # the stable inverse's rows start before the path: the replay starts there too
+        assert inv["t"][0] < 0 and got["pre_actuation"] > 0 and got["zeros"]
+        # its cost in replays is a ratio of wall times
+        got["stable"].pop("replays")
+        want["stable"].pop("replays")
     for key in set(want) - {"wall_s"}:
         assert got[key] == want[key], key
     # the forces replay through simulate, from the dict as from the CSV
@@ -228,7 +238,9 @@ def test_progress_is_reported(tmp_path):
     steps = []
     flexlink.simulate(scene, progress=lambda done, total: steps.append((done, total)))
     assert steps[-1] == (20, 20)
-    assert inv["summary"]["steps_written"] == 20
+    # the stable inverse's rows: the 20 steps of the path and its windows
+    s = inv["summary"]
+    assert s["steps_written"] == s["steps_total"] > 20
 
 
 def test_the_gil_is_released_during_a_run(tmp_path):
