@@ -61,11 +61,10 @@ fn inverse(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("inverse_solve");
     g.sample_size(10);
-    // (the horizon solver has its own group below, with its settings spelled out)
-    for &solver in flexlink::run::InverseSolver::ALL
-        .iter()
-        .filter(|&&s| s != flexlink::run::InverseSolver::Horizon)
-    {
+    // (the horizon and stable solvers have their own groups below)
+    for &solver in flexlink::run::InverseSolver::ALL.iter().filter(|&&s| {
+        s != flexlink::run::InverseSolver::Horizon && s != flexlink::run::InverseSolver::Stable
+    }) {
         g.bench_function(format!("cpr_{}", solver.name()), |b| {
             b.iter(|| {
                 flexlink::run::inverse(&s, &m, solver, sv.steps, sv.bisection.epsilon).unwrap()

@@ -2,7 +2,10 @@
 //!
 //! [`bisection`] is the paper's causal, step-by-step algorithm (My & Bien 2020, §"Inverse
 //! dynamics analysis", steps 1–6; SPEC §2). [`horizon`] is the whole-horizon least-squares
-//! inverse: all the held forces at once, by Levenberg–Marquardt.
+//! inverse from the fixed start: all the held forces at once, by Levenberg–Marquardt.
+//! [`stable`] is the stable (non-causal) inverse, `flexlink inverse`'s default: exact tracking
+//! on \[0, T\] with pre- and post-actuation windows sized from the tip output's [`zeros`], on
+//! the horizon solver's machinery.
 
 pub mod bisection;
 pub mod horizon;

@@ -86,12 +86,7 @@ pub const WINDOW_QUANTILE: f64 = 0.25;
 /// The default substeps per grid step Δt \[s\]: the larger of `automatic` (the forward
 /// simulator's choice, or the scene's `solver.substeps`) and ⌈Δt / [`MAX_SUBSTEP`]⌉.
 pub fn default_substeps(automatic: usize, dt: f64) -> usize {
-    let fine = if dt.is_finite() && dt > 0.0 {
-        ((dt / MAX_SUBSTEP) * (1.0 - 1e-12)).ceil().clamp(1.0, 1e5) as usize
-    } else {
-        1
-    };
-    automatic.max(fine)
+    horizon::substeps_within(automatic, dt, MAX_SUBSTEP)
 }
 
 /// The most iterations [`solve`] can make (its progress counts up to this): the cap at the

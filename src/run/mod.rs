@@ -37,9 +37,9 @@ pub enum RunError {
         /// The IK error (names the time and the point).
         source: IkError,
     },
-    /// `--solver horizon` with an integrator other than generalized-α.
+    /// `--solver stable` or `horizon` with an integrator other than generalized-α.
     #[error(
-        "{file}: key `solver.integrator`: `--solver horizon` linearizes the generalized-alpha step; `{name}` is not supported"
+        "{file}: key `solver.integrator`: `--solver stable` and `--solver horizon` linearize the generalized-alpha step; `{name}` is not supported"
     )]
     HorizonIntegrator {
         /// The scene file.

@@ -99,13 +99,7 @@ pub fn horizon_settings(
     model: &Model,
     steps: usize,
 ) -> Result<horizon::Settings, RunError> {
-    let sv = solver(scene, "an inverse run")?;
-    if sv.integration.method != Integrator::GeneralizedAlpha {
-        return Err(RunError::HorizonIntegrator {
-            file: scene.source.clone(),
-            name: sv.integration.method.name(),
-        });
-    }
+    let sv = linearized_solver(scene)?;
     let h = &sv.horizon;
     let steps = steps.max(1);
     let automatic = substeps(scene, model, sv, steps);
@@ -128,13 +122,9 @@ pub fn horizon_settings(
     })
 }
 
-/// The stable inverse's settings of the scene for `steps` m: the `[solver]` keys, else the
-/// defaults. Errors: no `[solver]`, an integrator other than generalized-α.
-pub fn stable_settings(
-    scene: &Scene,
-    model: &Model,
-    steps: usize,
-) -> Result<stable::Settings, RunError> {
+/// The scene's `[solver]` for a solver that linearizes the generalized-α step (the horizon
+/// and the stable inverse); an error for another integrator.
+fn linearized_solver(scene: &Scene) -> Result<&Solver, RunError> {
     let sv = solver(scene, "an inverse run")?;
     if sv.integration.method != Integrator::GeneralizedAlpha {
         return Err(RunError::HorizonIntegrator {
@@ -142,6 +132,17 @@ pub fn stable_settings(
             name: sv.integration.method.name(),
         });
     }
+    Ok(sv)
+}
+
+/// The stable inverse's settings of the scene for `steps` m: the `[solver]` keys, else the
+/// defaults. Errors: no `[solver]`, an integrator other than generalized-α.
+pub fn stable_settings(
+    scene: &Scene,
+    model: &Model,
+    steps: usize,
+) -> Result<stable::Settings, RunError> {
+    let sv = linearized_solver(scene)?;
     let st = &sv.stable;
     let steps = steps.max(1);
     let automatic = substeps(scene, model, sv, steps);

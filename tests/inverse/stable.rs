@@ -104,12 +104,13 @@ fn rr_rows_start_before_the_path_and_replay_on_it_from_the_first_row() {
 
 /// The library solve on `scene` with its damping α scaled by `1 + eps`.
 fn forces_with_alpha(text: &str, eps: f64) -> (Vec<[f64; 2]>, [f64; 2]) {
-    let scene = Scene::from_str(text, "rr.toml").unwrap();
+    let scene = Scene::from_str(text, "scene.toml").unwrap();
     let mut model = Model::from_scene(&scene).unwrap();
     if let Some(d) = model.damping.as_mut() {
         d.alpha *= 1.0 + eps;
     }
-    let settings = flexlink::run::stable_settings(&scene, &model, 400).unwrap();
+    let steps = scene.solver.as_ref().unwrap().steps;
+    let settings = flexlink::run::stable_settings(&scene, &model, steps).unwrap();
     let o = stable::solve(
         &model,
         scene.trajectory.as_ref().unwrap(),
@@ -124,21 +125,32 @@ fn forces_with_alpha(text: &str, eps: f64) -> (Vec<[f64; 2]>, [f64; 2]) {
     (rows.iter().map(|r| r.f).collect(), [rms(0), rms(1)])
 }
 
-#[test]
-fn a_1e9_change_of_the_damping_moves_no_force_by_more_than_1e3_of_its_scale() {
-    let text = std::fs::read_to_string(golden("rr.toml")).unwrap();
+/// The largest force change between the solves at α and α·(1 + 1e-9), in RMS rigid forces.
+fn damping_sensitivity(name: &str) -> f64 {
+    let text = std::fs::read_to_string(golden(name)).unwrap();
     let (a, scale) = forces_with_alpha(&text, 0.0);
     let (b, _) = forces_with_alpha(&text, 1e-9);
     assert_eq!(a.len(), b.len());
-    let worst = a
-        .iter()
+    a.iter()
         .zip(&b)
         .map(|(x, y)| {
             ((x[0] - y[0]) / scale[0])
                 .abs()
                 .max(((x[1] - y[1]) / scale[1]).abs())
         })
-        .fold(0.0, f64::max);
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_1e9_change_of_the_damping_moves_no_force_by_more_than_1e3_of_its_scale() {
+    let worst = damping_sensitivity("rr.toml");
+    assert!(worst < 1e-3, "a force moved by {worst:e} of its scale");
+}
+
+#[test]
+#[ignore = "about 20 s; tools/test.sh stage 2"]
+fn cpr_is_deterministic_under_a_1e9_change_of_the_damping() {
+    let worst = damping_sensitivity("cpr.toml");
     assert!(worst < 1e-3, "a force moved by {worst:e} of its scale");
 }
 

@@ -1,4 +1,5 @@
-//! The whole-horizon least-squares inverse (`flexlink inverse --solver horizon`, the default inverse solver).
+//! The whole-horizon least-squares inverse (`flexlink inverse --solver horizon`), and the
+//! machinery the stable inverse ([`crate::inverse::stable`]) runs on ([`Mode::Stable`]).
 //!
 //! The paper's causal step-by-step inversion ([`super::bisection`]) tracks the tip exactly at
 //! each step and so inverts the non-minimum-phase tip dynamics; its elastic response grows
@@ -125,8 +126,14 @@ pub const MAX_SUBSTEP: f64 = 2.5e-4;
 /// from the highest vibration frequency, or the scene's `solver.substeps`) and
 /// ⌈Δt / [`MAX_SUBSTEP`]⌉.
 pub fn default_substeps(automatic: usize, dt: f64) -> usize {
+    substeps_within(automatic, dt, MAX_SUBSTEP)
+}
+
+/// The larger of `automatic` and ⌈Δt / `max_substep`⌉ substeps per grid step of `dt` \[s\]
+/// (1 for a non-positive or non-finite Δt, at most 10⁵).
+pub fn substeps_within(automatic: usize, dt: f64, max_substep: f64) -> usize {
     let fine = if dt.is_finite() && dt > 0.0 {
-        ((dt / MAX_SUBSTEP) * (1.0 - 1e-12)).ceil().clamp(1.0, 1e5) as usize
+        ((dt / max_substep) * (1.0 - 1e-12)).ceil().clamp(1.0, 1e5) as usize
     } else {
         1
     };
