@@ -137,6 +137,8 @@ pub enum Sizing {
     Decay,
     /// Bounded by [`zeros::MAX_WINDOW_FACTOR`]·T.
     Capped,
+    /// Cut where the path continued leaves the workspace (or link 2 leaves its hub).
+    Truncated,
 }
 
 /// The windows and the zeros they come from.
@@ -220,6 +222,36 @@ pub fn windows(
     })
 }
 
+/// How many of the `n` grid steps of a window (`side` 0: before 0, 1: after T) the path
+/// continued can be followed: the rigid IK of χ, χ̇, χ̈ succeeds at each step's end, and a P
+/// joint 2 keeps 0 ≤ d2 ≤ L2.
+fn reachable_steps(
+    model: &Model,
+    trajectory: &Trajectory,
+    settings: Settings,
+    side: usize,
+    n: usize,
+) -> usize {
+    let dt = settings.duration / settings.steps.max(1) as f64;
+    let l2 = model.geometry.l2;
+    (1..=n)
+        .take_while(|&k| {
+            let t = if side == 0 {
+                -(k as f64) * dt
+            } else {
+                settings.duration + k as f64 * dt
+            };
+            crate::rigid::joint_state(
+                &model.geometry,
+                settings.branch,
+                t,
+                trajectory.derivatives(t).into(),
+            )
+            .is_ok_and(|st| model.is_revolute(1) || (0.0..=l2).contains(&st.q[1]))
+        })
+        .count()
+}
+
 /// The result of a stable solve.
 #[derive(Clone, Debug)]
 pub struct StableOutcome {
@@ -259,6 +291,26 @@ pub fn solve(
     if let Some(p) = settings.post_actuation {
         w.post = p;
         w.sizing[1] = Sizing::Scene;
+    }
+    // A window from the zeros ends where the path continued can no longer be followed (a
+    // scene's own window is kept, and its rigid IK error reported).
+    let dt = settings.duration / settings.steps.max(1) as f64;
+    for side in 0..2 {
+        if w.sizing[side] == Sizing::Scene {
+            continue;
+        }
+        let want = if side == 0 { w.pre } else { w.post };
+        let n = ((want / dt) * (1.0 - 1e-12)).ceil().max(0.0) as usize;
+        let ok = reachable_steps(model, trajectory, settings, side, n);
+        if ok < n {
+            let cut = ok as f64 * dt;
+            if side == 0 {
+                w.pre = cut;
+            } else {
+                w.post = cut;
+            }
+            w.sizing[side] = Sizing::Truncated;
+        }
     }
     let hs = horizon::Settings {
         duration: settings.duration,

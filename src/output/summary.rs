@@ -81,7 +81,8 @@ pub struct StableSummary {
     pub replays: f64,
     /// How T_pre and T_post were sized (`decay`, `scene`, `no-zero`, `capped`).
     pub windows: [crate::inverse::stable::Sizing; 2],
-    /// T_pre and T_post from the zeros before rounding to whole grid steps \[s\].
+    /// T_pre and T_post as sized (from the zeros, or the scene, or cut where the path
+    /// continued leaves the workspace), before rounding to whole grid steps \[s\].
     pub windows_from_zeros: [f64; 2],
     /// The smallest and the largest unstable zero rate along the path \[1/s\]; `null` without.
     pub unstable_rates: Option<[f64; 2]>,

@@ -345,13 +345,25 @@ pub fn inverse(
             })
             .map_err(|e| RunError::Request(format!("{}: {e}", scene.source)))?;
             let h = &o.horizon;
-            let check = self_check(
-                h.refined_difference.ok_or_else(String::new),
-                reach,
-                "the solver's run",
-                "the forces rely on integration error; raise solver.stable_substeps",
-                &mut warnings,
-            );
+            let check = if h.inverse.rows.is_empty() {
+                None
+            } else {
+                self_check(
+                    h.refined_difference.ok_or_else(String::new),
+                    reach,
+                    "the solver's run",
+                    "the forces rely on integration error; raise solver.stable_substeps",
+                    &mut warnings,
+                )
+            };
+            for (k, name) in ["before 0", "after T"].iter().enumerate() {
+                if o.windows.sizing[k] == stable::Sizing::Truncated {
+                    warnings.push(format!(
+                        "the window {name} is cut to {} s, where the path continued leaves the workspace (the zeros ask for more)",
+                        Short(o.actuation[k])
+                    ));
+                }
+            }
             let in_windows = |t: f64| t < 0.0 || t > sv.duration * (1.0 + 1e-12);
             let rows = &h.inverse.rows;
             stable_part = Some(StableSummary {

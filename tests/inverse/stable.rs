@@ -227,3 +227,37 @@ fn crp_is_tracked_to_half_a_millimetre() {
     let e = replay_tip_error(&scene, &refined);
     assert!(e < 5e-4, "refined replay {e:e} m off the path");
 }
+
+#[test]
+fn a_window_from_the_zeros_ends_where_the_path_continued_leaves_the_workspace() {
+    // RR along a line towards its inner workspace boundary |χ| = |L1 − L2| = 0.1 m: valid on
+    // [0, 0.2] s, continued back it leaves the workspace between t = −0.05 and −0.06 s,
+    // before the 0.14 s the zeros ask for.
+    let text = std::fs::read_to_string(golden("rr.toml")).unwrap();
+    let a = text.find("[trajectory]").unwrap();
+    let b = a + text[a..].find("\n[").unwrap();
+    let text = format!(
+        "{}[trajectory]\nkind = \"expr\"\nx = \"0.2 + 2*t\"\ny = \"0.05\"{}",
+        &text[..a],
+        &text[b..]
+    )
+    .replace("duration = 4.0", "duration = 0.2")
+    .replace("steps = 400", "steps = 20");
+    let scene = crate::common::temp_text("rr_cut.toml", &text);
+    let out = temp_dir().join("rr_cut.csv");
+    let o = bin()
+        .args(["inverse", "--json"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("the window before 0 is cut to 0.05 s"),
+        "{err}"
+    );
+    let summary = summary_json(&String::from_utf8(o.stdout).unwrap());
+    assert_eq!(summary["stable"]["windows"][0], "truncated", "{summary}");
+    assert_eq!(summary["pre_actuation"].as_f64().unwrap(), 0.05);
+}
