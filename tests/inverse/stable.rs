@@ -131,14 +131,17 @@ fn damping_sensitivity(name: &str) -> f64 {
     let (a, scale) = forces_with_alpha(&text, 0.0);
     let (b, _) = forces_with_alpha(&text, 1e-9);
     assert_eq!(a.len(), b.len());
-    a.iter()
+    let worst = a
+        .iter()
         .zip(&b)
         .map(|(x, y)| {
             ((x[0] - y[0]) / scale[0])
                 .abs()
                 .max(((x[1] - y[1]) / scale[1]).abs())
         })
-        .fold(0.0, f64::max)
+        .fold(0.0, f64::max);
+    eprintln!("{name}: the largest force change is {worst:e} of its scale");
+    worst
 }
 
 #[test]
