@@ -384,7 +384,8 @@ pub enum Mode {
         /// Stalled: an accepted step lowering the cost by less than this, relative.
         stall: f64,
         /// The self-check (tip difference at [`REFINE`]× the substeps) above this \[m\]
-        /// doubles the substeps and continues from the forces found, …
+        /// doubles the substeps and continues from the forces found (while the tip stays
+        /// within 100 `tracking` tolerances of the path), …
         self_check: f64,
         /// … up to this many substeps.
         max_substeps: usize,
@@ -554,7 +555,11 @@ pub fn solve_mode(
             break;
         };
         let within = out.refined_difference.is_some_and(|d| d <= self_check);
-        if within || 2 * k > max_substeps {
+        // A run far from the path (beyond 100 tracking tolerances) is not refined: finer
+        // substeps cannot make it an answer, and each doubling costs as much as all before.
+        let (tol, a, b) = problem.tracking.unwrap_or((f64::INFINITY, 0, 0));
+        let useful = problem.tracking_error(&run, a, b) <= 100.0 * tol;
+        if within || !useful || 2 * k > max_substeps {
             break;
         }
         k *= 2;
