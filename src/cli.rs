@@ -90,8 +90,9 @@ pub enum Command {
         /// default), `horizon` (fixed-start least squares) or `bisection` (the paper's).
         #[arg(long, default_value = "stable", value_parser = ["stable", "horizon", "bisection"])]
         solver: String,
-        /// With `solver.pre_actuation`: write the pre-actuation forces (t,f1,f2; row j held
-        /// over (t_j − Δt, t_j], t ≤ 0) to this CSV.
+        /// `--solver horizon` with `solver.pre_actuation`: write the pre-actuation forces
+        /// (t,f1,f2; row j held over (t_j − Δt, t_j], t ≤ 0) to this CSV (the stable inverse
+        /// writes its windows in the rows themselves).
         #[arg(long)]
         pre: Option<PathBuf>,
         /// Print the summary as one JSON object (SPEC §4 keys) instead of text.
