@@ -127,21 +127,24 @@ fn expression() -> impl Strategy<Value = String> {
     ]
 }
 
+/// The keys of the base scene that the mutations change.
+const KEYS: [&str; 11] = [
+    "length = 0.2",
+    "mass = 0.157",
+    "length = 0.8",
+    "mass_per_length = 0.0785",
+    "youngs_modulus = 2e10",
+    "second_moment = 2e-13",
+    "elements = 5",
+    "radius = 0.3",
+    "omega = 1.0",
+    "duration = 0.1",
+    "steps = 10",
+];
+
 /// A mutation of the base scene.
 fn scene() -> impl Strategy<Value = String> {
-    let keys = prop::sample::select(vec![
-        "length = 0.2",
-        "mass = 0.157",
-        "length = 0.8",
-        "mass_per_length = 0.0785",
-        "youngs_modulus = 2e10",
-        "second_moment = 2e-13",
-        "elements = 5",
-        "radius = 0.3",
-        "omega = 1.0",
-        "duration = 0.1",
-        "steps = 10",
-    ]);
+    let keys = prop::sample::select(KEYS.to_vec());
     prop_oneof![
         (keys, value()).prop_map(|(k, v)| {
             let name = k.split(" = ").next().unwrap();
@@ -238,5 +241,38 @@ proptest! {
             csv.as_os_str(),
         ]);
         assert_contract(&format!("simulate --forces\n{table}"), ok, &err, &csv, 1.0);
+    }
+}
+
+/// The stable inverse (`flexlink inverse`'s default, whose runs cost seconds, so not in the
+/// property test above): every key of the base scene set to each hostile value in turn ends
+/// in one error line or a finite, sane answer, in bounded time.
+#[test]
+#[ignore = "about 20 s; tools/test.sh stage 2"]
+fn the_stable_inverse_on_every_hostile_key_ends_in_an_error_or_a_sane_answer() {
+    let d = temp_dir();
+    for k in KEYS {
+        for v in ["0", "-1", "1e300", "nan", "inf", "\"x\"", "1e-9", "3"] {
+            let name = k.split(" = ").next().unwrap();
+            let text = base_scene().replacen(k, &format!("{name} = {v}"), 1);
+            let scene = d.join("stable-hostile.toml");
+            std::fs::write(&scene, &text).unwrap();
+            let csv = d.join("stable-hostile.csv");
+            let _ = std::fs::remove_file(&csv);
+            let (ok, err) = run(&[
+                "inverse".as_ref(),
+                scene.as_os_str(),
+                "-o".as_ref(),
+                csv.as_os_str(),
+            ]);
+            let r = if ok { reach(&text) } else { 0.0 };
+            assert_contract(
+                &format!("stable inverse with {name} = {v}"),
+                ok,
+                &err,
+                &csv,
+                r,
+            );
+        }
     }
 }
