@@ -23,16 +23,19 @@
 //! unstable zero dynamics start from (nearly) zero — the start's mismatch has decayed to
 //! [`super::zeros::WINDOW_DECAY`] across the window — and λ = [`DEFAULT_LAMBDA`] only keeps the
 //! forces from chattering at the grid frequency (the zero near −1 of a zero-order-hold-sampled
-//! output of relative degree 2). Gauss–Newton then converges in a few iterations where the
-//! fixed-start problem crawls.
+//! output of relative degree 2). The iteration then reaches the tracking tolerance where the
+//! fixed-start problem stops at its cap (C_PR: 24 iterations to 10 µm; docs/stable.md).
 //!
 //! # Method
 //! The iteration of [`super::horizon`] in its [`Mode::Stable`]: Levenberg–Marquardt steps from
 //! the rigid forces along the extended path, each the minimizer of the linearized cost by a
 //! Riccati recursion over the grid (exact generalized-α linearization of every substep, hub
 //! events included), tried as a closed-loop run (iLQR) on the real simulator, one phase at the
-//! solver's substeps ([`default_substeps`]), stopping at a relative cost decrease below
-//! [`TOLERANCE`] (converged), when stalled, or at the cap (reported).
+//! solver's substeps ([`default_substeps`]). Converged when the tip is within
+//! [`TRACKING_TOLERANCE`]·(L1 + L2) of the path on \[0, T\]; stalled (reported) when an
+//! accepted step lowers the cost by less than [`TOLERANCE`] first; or the cap. While the
+//! self-check exceeds [`SELF_CHECK_TARGET`], the solve goes on from its forces at twice the
+//! substeps (up to [`MAX_SUBSTEP_FACTOR`]×).
 //!
 //! # Windows
 //! T_pre and T_post come from [`windows`] unless the scene sets them (`solver.pre_actuation`,
@@ -45,10 +48,11 @@ use crate::scene::Branch;
 use crate::trajectory::Trajectory;
 use nalgebra::Complex;
 
-/// Default λ of the force-increment penalty (`solver.stable_lambda`): 1e-7. On C_PR with
-/// T_pre = 2 s and 10 substeps, λ = 1e-5 leaves 0.105 mm of tip error (the penalty's trade-off
-/// at the start), 1e-7 0.008 mm, 1e-9 0.002 mm but at a cost floor the iteration approaches
-/// slowly (docs/stable.md).
+/// Default λ of the force-increment penalty (`solver.stable_lambda`): 1e-7. On C_PR
+/// pre-actuated by 2 s at 10 substeps, λ = 1e-5 leaves 0.105 mm of tip error (the penalty's
+/// trade-off at the start), 1e-7 0.008 mm, 1e-9 0.002 mm after a slow tail; on C_RP 1e-9 and
+/// 1e-10 do better (0.082, 0.056 mm against 0.34), on PP far worse (5.0, 33 mm against 1.8)
+/// (docs/stable.md).
 pub const DEFAULT_LAMBDA: f64 = 1e-7;
 /// Converged: the tip within this fraction of the reach L1 + L2 of the path at every row of
 /// \[0, T\] (1e-5: 10 µm on the 1 m arms of Table 2, five times below the self-check's
