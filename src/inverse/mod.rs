@@ -42,6 +42,12 @@ pub struct InverseRow {
     pub integrations: usize,
 }
 
+/// Whether time `t` \[s\] lies on the path's \[0, T\] (`duration` T, to 1e-12 of it, the
+/// rounding of a grid time), rather than in the stable inverse's windows before 0 or after T.
+pub fn on_path(t: f64, duration: f64) -> bool {
+    t >= 0.0 && t <= duration * (1.0 + 1e-12)
+}
+
 /// Per-joint force maxima of an inverse run ([`InverseOutcome::force_maxima`]) \[N for a P joint,
 /// N·m for an R joint\].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -132,6 +138,22 @@ impl InverseOutcome {
             }
         }
         m
+    }
+    /// (max, RMS) of |Δχ| over the rows on the path's \[0, T\] (`duration` T): the stable
+    /// inverse's windows left out \[m\].
+    pub fn tip_errors_on_path(&self, duration: f64) -> (f64, f64) {
+        let on: Vec<f64> = self
+            .rows
+            .iter()
+            .filter(|r| on_path(r.t, duration))
+            .map(|r| r.tip_error)
+            .collect();
+        let n = on.len().max(1) as f64;
+        let max = on.iter().copied().fold(0.0, f64::max);
+        (
+            max,
+            (on.iter().map(|e| e * e).sum::<f64>() / n + 0.0).sqrt(),
+        )
     }
     /// max |Δχ| \[m\].
     pub fn max_tip_error(&self) -> f64 {

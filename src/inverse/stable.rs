@@ -180,13 +180,19 @@ pub fn windows(
     duration: f64,
     steps: usize,
 ) -> Result<Windows, super::InverseError> {
+    // The zeros at t = 0, the first sample (its error is the windows' error).
     let start = path_zeros(model, trajectory, branch, 0.0)?;
     let samples = steps.div_ceil(ZERO_SAMPLING).max(1);
     let mut rates: [Vec<f64>; 2] = [vec![], vec![]];
     let mut range: Option<(f64, f64)> = None;
     for i in 0..=samples {
         let t = (duration * (i * ZERO_SAMPLING) as f64 / steps.max(1) as f64).min(duration);
-        let Ok(z) = path_zeros(model, trajectory, branch, t) else {
+        let sampled = if i == 0 {
+            Ok(start.clone())
+        } else {
+            path_zeros(model, trajectory, branch, t)
+        };
+        let Ok(z) = sampled else {
             continue;
         };
         let (u, s) = slowest_rates(&z);

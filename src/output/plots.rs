@@ -108,9 +108,7 @@ pub fn inverse_figures(
     duration: f64,
     dir: &Path,
 ) -> Result<Vec<PathBuf>, PlotError> {
-    let outside = rows
-        .iter()
-        .any(|r| r.t < 0.0 || r.t > duration * (1.0 + 1e-12));
+    let outside = rows.iter().any(|r| !crate::inverse::on_path(r.t, duration));
     let tracked = outside.then_some([0.0, duration]);
     let joint = |k: usize| {
         if model.is_revolute(k) {

@@ -364,7 +364,6 @@ pub fn inverse(
                     ));
                 }
             }
-            let in_windows = |t: f64| t < 0.0 || t > sv.duration * (1.0 + 1e-12);
             let rows = &h.inverse.rows;
             stable_part = Some(StableSummary {
                 stop: h.stop.name(),
@@ -380,7 +379,7 @@ pub fn inverse(
                 unstable_rates: o.windows.unstable_rates.map(|(a, b)| [a, b]),
                 max_tip_error_windows: rows
                     .iter()
-                    .filter(|r| in_windows(r.t))
+                    .filter(|r| !crate::inverse::on_path(r.t, sv.duration))
                     .map(|r| r.tip_error)
                     .fold(0.0, f64::max),
                 max_w_tip: rows.iter().map(|r| r.w_tip.abs()).fold(0.0, f64::max),
@@ -411,23 +410,15 @@ pub fn inverse(
         None => insane_answer(&outcome, reach),
     };
     let fm = outcome.force_maxima();
-    // The rows on [0, T]: what the tip errors of the summary are over.
-    let tracked = InverseOutcome {
-        rows: outcome
-            .rows
-            .iter()
-            .filter(|r| r.t >= 0.0 && r.t <= sv.duration * (1.0 + 1e-12))
-            .copied()
-            .collect(),
-        ..outcome.clone()
-    };
+    // The summary's tip errors are over the rows on [0, T].
+    let (max_tip_error, rms_tip_error) = outcome.tip_errors_on_path(sv.duration);
     let unit = |k: usize| if model.is_revolute(k) { "N·m" } else { "N" };
     let summary = InverseSummary {
         solver: solver.name(),
         steps_written: outcome.rows.len().saturating_sub(1),
         steps_total,
-        max_tip_error: tracked.max_tip_error(),
-        rms_tip_error: tracked.rms_tip_error(),
+        max_tip_error,
+        rms_tip_error,
         failed_steps: outcome.failed_steps,
         forward_integrations: outcome.forward_integrations,
         wall_s,
