@@ -274,7 +274,7 @@ fn step(
         e.mass[(1, 0)],
         e.mass[(1, 1)],
     );
-    let dm = rigid.damping_matrix(&e.mass, 0.0);
+    let dm = rigid.damping_matrix(&e.mass, &[0.0; 2]);
     let d = Matrix2::new(dm[(0, 0)], dm[(0, 1)], dm[(1, 0)], dm[(1, 1)]);
     let df = m * (dtheta * (2.0 / (dt * dt))) + d * (dtheta * (2.0 / dt));
     let mut fu = [

@@ -294,8 +294,7 @@ impl Model {
     }
 
     /// Adds the elastic and β-damping forces of the hub-aligned link 2 to the residual `res`:
-    /// ∂P/∂Q + β·K(d2)·Q̇, that is K(l)·(u + β·u̇) on the elastic rows and
-    /// ½Σ_j u_jᵀ·∂K/∂d2·u_j on the d2 row (∂l/∂d2 = 1/n above d_min, 0 below).
+    /// ∂P/∂Q + ∂R/∂Q̇ element by element ([`Model::aligned_elastic_rows`]).
     pub(crate) fn add_aligned_elastic<T: Real>(
         &self,
         q: &[T],
@@ -303,34 +302,84 @@ impl Model {
         beta: f64,
         res: &mut DVector<T>,
     ) {
-        let a = self.aligned_data();
-        let n = self.elements;
-        let d = self.covered_length(q[1]);
-        let (k, dk) = a.element_stiffness(d / n as f64);
-        let dl = if q[1].re() > a.min_free {
-            1.0 / n as f64
-        } else {
-            0.0
-        };
-        let mut row1 = T::from(0.0);
-        let zero = T::from(0.0);
-        for j in 1..=n {
+        let stretch = self.aligned_stretch(q[1], v[1]);
+        for j in 1..=self.elements {
             let o = 2 * j;
-            let u: [T; 4] = std::array::from_fn(|c| if at_hub(j, c) { zero } else { q[o + c] });
-            let ud: [T; 4] = std::array::from_fn(|c| if at_hub(j, c) { zero } else { v[o + c] });
+            let u = self.aligned_u(q, j);
+            let ud = self.aligned_u(v, j);
+            let (rows, d2_row) = self.aligned_elastic_rows(j, &stretch, &u, &ud, beta);
             for r in 0..4 {
-                if at_hub(j, r) {
-                    continue;
+                if !at_hub(j, r) {
+                    res[o + r] += rows[r];
                 }
-                let mut f = zero;
-                for c in 0..4 {
-                    f += k[r][c] * (u[c] + ud[c] * beta);
-                    row1 += dk[r][c] * u[r] * u[c] * (0.5 * dl);
-                }
-                res[o + r] += f;
+            }
+            res[1] += d2_row;
+        }
+    }
+
+    /// The stretch of the covered domain at d2 = `q2` moving at ḋ2 = `v2`: (K(l), ∂K/∂l, dl/dd2,
+    /// g, ρ) with l = max(d2, d_min)/n, g = ∂ln(l)/∂d2 = 1/d2 above d_min \[1/m\] (0 below, where
+    /// the elements do not move) and ρ = g·ḋ2 \[1/s\] the domain's relative stretch rate.
+    pub(crate) fn aligned_stretch<T: Real>(&self, q2: T, v2: T) -> Stretch<T> {
+        let a = self.aligned_data();
+        let n = self.elements as f64;
+        let d = self.covered_length(q2);
+        let (k, dk) = a.element_stiffness(d / n);
+        let above = q2.re() > a.min_free;
+        let g = if above {
+            T::from(1.0) / d
+        } else {
+            T::from(0.0)
+        };
+        Stretch {
+            k,
+            dk,
+            dl: if above { 1.0 / n } else { 0.0 },
+            g,
+            rate: g * v2,
+        }
+    }
+
+    /// Element j's elastic and β-damping forces on the hub-aligned link 2 (SPEC §1, damping), with
+    /// its nodal values `u` and rates `ud` (node 0's read as zeros): the elastic rows K(l)·u and
+    /// the d2 row ½·uᵀ·∂K/∂l·u·dl/dd2 of the strain energy, plus the damping ∂R/∂Q̇ of Rayleigh's
+    /// function R = ½·β·u̇*ᵀ·K(l)·u̇*, where u̇* is the rate of the nodal values at fixed
+    /// ξ = (s − s_h)/d2 in the element's units: u̇*_c = u̇_c + [c a slope]·u_c·ρ (a slope
+    /// ∂w/∂s = (∂w/∂ξ)/d2 changes at ρ = ḋ2/d2 when d2 moves at fixed shape; a displacement
+    /// does not). Its elastic rows β·K·u̇*, its d2 row β·Σ_slopes u_c·g·(K·u̇*)_c: the force that
+    /// β·K(d2)·u̇* in the moving domain's own coordinates (w_k, ∂w/∂ξ_k) is in these. Returns
+    /// (the four local elastic rows, the d2 row).
+    pub(crate) fn aligned_elastic_rows<T: Real>(
+        &self,
+        j: usize,
+        st: &Stretch<T>,
+        u: &[T; 4],
+        ud: &[T; 4],
+        beta: f64,
+    ) -> ([T; 4], T) {
+        let zero = T::from(0.0);
+        let slope = |c: usize| SLOPE_POWER[c] == 1;
+        let u: [T; 4] = std::array::from_fn(|c| if at_hub(j, c) { zero } else { u[c] });
+        let star = moving_domain_rates(j, &u, ud, st.rate);
+        let mut rows = [zero; 4];
+        let mut d2_row = zero;
+        for r in 0..4 {
+            if at_hub(j, r) {
+                continue;
+            }
+            let (mut f, mut damp) = (zero, zero);
+            for c in 0..4 {
+                f += st.k[r][c] * u[c];
+                damp += st.k[r][c] * star[c];
+                d2_row += st.dk[r][c] * u[r] * u[c] * (0.5 * st.dl);
+            }
+            damp *= beta;
+            rows[r] = f + damp;
+            if slope(r) {
+                d2_row += u[r] * st.g * damp;
             }
         }
-        res[1] += row1;
+        (rows, d2_row)
     }
 
     /// ∂P/∂Q \[N, N·m\] of the strain energy at `q`: K·Q, and for the hub-aligned link 2
@@ -369,6 +418,26 @@ impl Model {
         out
     }
 
+    /// β·Bᵀ·K(d2)·B: the β part of D for the hub-aligned link 2 at `q` (u̇* = B·Q̇,
+    /// [`moving_domain_rates`]): K(d2) on the elastic block, and a d2 row and column K·b, bᵀ·K·b
+    /// with b the slopes' u_c·g (SPEC §1: in the moving domain's own coordinates D has no d2
+    /// column; in these, whose slopes are ∂w/∂s, it has one).
+    pub(crate) fn aligned_beta_damping(&self, q: &[f64], beta: f64) -> DMatrix<f64> {
+        let k = self.aligned_stiffness(q[1]);
+        let g = self.aligned_stretch(q[1], 0.0).g;
+        let n = self.dofs();
+        // b = ∂u̇*/∂ḋ2: the free slopes (Q indices 5, 7, …) times g; node 0's (index 3) is the hub's.
+        let b = DVector::from_fn(n, |i, _| if i >= 5 && i % 2 == 1 { q[i] * g } else { 0.0 });
+        let kb = &k * &b;
+        let mut out = k;
+        for i in 0..n {
+            out[(i, 1)] += kb[i];
+            out[(1, i)] += kb[i];
+        }
+        out[(1, 1)] += b.dot(&kb);
+        out * beta
+    }
+
     /// The gravity potential of the hub-aligned link 2 and its payload, −Σ μ·g·r \[J\].
     pub(crate) fn aligned_gravity_potential(&self, q: &[f64], gv: [f64; 2]) -> f64 {
         let geo = &self.geometry;
@@ -393,6 +462,35 @@ impl Model {
         let o = 2 * j;
         std::array::from_fn(|k| if at_hub(j, k) { T::from(0.0) } else { q[o + k] })
     }
+}
+
+/// u̇*: element j's nodal rates at fixed ξ = (s − s_h)/d2 from its values `u` and rates `ud`
+/// and the domain's relative stretch rate ρ \[1/s\] ([`Model::aligned_elastic_rows`]): the slopes'
+/// u̇_c + u_c·ρ, the displacements' u̇_c, node 0's (the hub's) zero.
+pub(crate) fn moving_domain_rates<T: Real>(j: usize, u: &[T; 4], ud: &[T; 4], rate: T) -> [T; 4] {
+    std::array::from_fn(|c| {
+        if at_hub(j, c) {
+            T::from(0.0)
+        } else if SLOPE_POWER[c] == 1 {
+            ud[c] + u[c] * rate
+        } else {
+            ud[c]
+        }
+    })
+}
+
+/// The covered domain's stretch at one (d2, ḋ2), from [`Model::aligned_stretch`].
+pub(crate) struct Stretch<T> {
+    /// K(l), the element stiffness at the current length.
+    pub k: [[T; 4]; 4],
+    /// ∂K/∂l.
+    pub dk: [[T; 4]; 4],
+    /// dl/dd2: 1/n above d_min, 0 below.
+    pub dl: f64,
+    /// g = ∂ln(l)/∂d2 \[1/m\].
+    pub g: T,
+    /// ρ = g·ḋ2 \[1/s\].
+    pub rate: T,
 }
 
 /// Whether local coordinate k (0…3) of element j is node 0's, at the hub.
@@ -540,25 +638,14 @@ impl Model {
         };
         self.element_mass_points(j, q[1], &mut point);
         if j > 0 {
-            let a = self.aligned_data();
-            let n = self.elements;
-            let (kl, dk) = a.element_stiffness(self.covered_length(q[1]) / n as f64);
-            let dl = if q[1].re() > a.min_free {
-                1.0 / n as f64
-            } else {
-                0.0
-            };
-            let u: [T; 4] = std::array::from_fn(|c| if at_hub(j, c) { zero } else { q[2 + c] });
-            let ud: [T; 4] = std::array::from_fn(|c| if at_hub(j, c) { zero } else { v[2 + c] });
+            let stretch = self.aligned_stretch(q[1], v[1]);
+            let u: [T; 4] = std::array::from_fn(|c| q[2 + c]);
+            let ud: [T; 4] = std::array::from_fn(|c| v[2 + c]);
+            let (rows, d2_row) = self.aligned_elastic_rows(j, &stretch, &u, &ud, beta);
             for r in 0..4 {
-                if at_hub(j, r) {
-                    continue;
-                }
-                for c in 0..4 {
-                    e[2 + r] += kl[r][c] * (u[c] + ud[c] * beta);
-                    e[1] += dk[r][c] * u[r] * u[c] * (0.5 * dl);
-                }
+                e[2 + r] += rows[r];
             }
+            e[1] += d2_row;
         }
         e
     }
@@ -671,7 +758,9 @@ impl Model {
 }
 
 impl Model {
-    /// (T, T_e, uᵀK(d2)u, u̇ᵀK(d2)u̇) of the hub-aligned model \[J, J, J, J/s²\] at (`q`, `v`): T the
+    /// (T, T_e, uᵀK(d2)u, u̇*ᵀK(d2)u̇*) of the hub-aligned model \[J, J, J, J/s²\] at (`q`, `v`),
+    /// u̇* the nodal rates at fixed ξ ([`moving_domain_rates`], whose β-form is the damping's
+    /// dissipation rate): T the
     /// kinetic energy ½Σμ|ṙ|² (link 1 included), ṙ the num-dual derivative of each point's
     /// position along Q̇ (T_e: along the elastic rates alone, the part α·M damps when
     /// `damping.joints = false`), and the elastic quadratic forms element by element. For the
@@ -720,13 +809,12 @@ impl Model {
             };
             add(r, mu);
         });
-        let (k, _) = self
-            .aligned_data()
-            .element_stiffness(self.covered_length(q[1]) / n as f64);
+        let st = self.aligned_stretch(q[1], v[1]);
+        let k = st.k;
         let (mut qkq, mut vkv) = (0.0, 0.0);
         for j in 1..=n {
             let u = self.aligned_u(q, j);
-            let ud = self.aligned_u(v, j);
+            let ud = moving_domain_rates(j, &u, &self.aligned_u(v, j), st.rate);
             for a in 0..4 {
                 for b in 0..4 {
                     qkq += u[a] * k[a][b] * u[b];

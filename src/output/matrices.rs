@@ -74,7 +74,7 @@ pub fn matrices(model: &Model, state: &State) -> Result<Matrices, ModelError> {
     model.check_state("qd", qd)?;
     let active = model.active(q[1])?;
     let e = model.evaluate(q, qd);
-    let d = model.damping_matrix(&e.mass, q[1]);
+    let d = model.damping_matrix(&e.mass, q);
     let mut out = Matrices {
         dofs: model.dof_names(),
         active,

@@ -30,7 +30,7 @@ pub fn rigid_force(rigid: &Model, state: &JointState) -> [f64; 2] {
         e.mass[(1, 0)],
         e.mass[(1, 1)],
     );
-    let d = rigid.damping_matrix(&e.mass, 0.0);
+    let d = rigid.damping_matrix(&e.mass, &[0.0; 2]);
     let d = Matrix2::new(d[(0, 0)], d[(0, 1)], d[(1, 0)], d[(1, 1)]);
     let qd = Vector2::from(state.qd);
     let f = m * Vector2::from(state.qdd)

@@ -4,7 +4,7 @@
 //! (the refined replay is the truth the solver did not see); the windows from the zeros;
 //! deterministic under a 1e-9 change of the damping.
 
-use crate::common::{bin, col, golden, read_csv, summary_json, temp_dir};
+use crate::common::{bin, col, golden, read_csv, summary_json, temp_dir, temp_file, temp_text};
 use flexlink::inverse::stable;
 use flexlink::inverse::zeros::{WINDOW_DECAY, path_zeros, slowest_rates};
 use flexlink::model::Model;
@@ -187,7 +187,7 @@ fn the_scene_may_set_the_windows() {
             "[solver]",
             "[solver]\npre_actuation = 0.2\npost_actuation = 0.05",
         );
-    let scene = crate::common::temp_text("rr_windows.toml", &text);
+    let scene = temp_text("rr_windows.toml", &text);
     let (summary, (ih, inv), _) = solve_and_replay(&scene, "rr_windows", 1);
     assert_eq!(summary["pre_actuation"].as_f64().unwrap(), 0.2);
     assert_eq!(summary["post_actuation"].as_f64().unwrap(), 0.05);
@@ -240,7 +240,9 @@ fn crp_aligned_is_tracked_to_a_tenth_of_a_millimetre() {
 }
 
 /// The stable inverse of the scene at `path` converges, and its output and its refined replay
-/// stay within 0.1 mm of the path.
+/// stay within 0.1 mm of the path. For the hub-aligned link 2 (which converges in n) the forces
+/// are also replayed through the same arm with 2n elements, at the refined substeps, and stay
+/// within 0.1 mm: the answer belongs to the arm, not to its mesh.
 fn assert_converged_to_a_tenth_of_a_millimetre(path: &std::path::Path, name: &str) {
     let scene = Scene::from_file(path).unwrap();
     let (summary, _, refined) = solve_and_replay(path, name, 2);
@@ -251,6 +253,36 @@ fn assert_converged_to_a_tenth_of_a_millimetre(path: &std::path::Path, name: &st
     );
     let e = replay_tip_error(&scene, &refined);
     assert!(e < 1e-4, "refined replay {e:e} m off the path");
+    if scene.link2.hub == flexlink::scene::Hub::Aligned {
+        let n = scene.link2.elements;
+        let text = std::fs::read_to_string(path)
+            .unwrap()
+            .replace(&format!("elements = {n}"), &format!("elements = {}", 2 * n));
+        let finer = temp_text(&format!("{name}_2n.toml"), &text);
+        assert_eq!(Scene::from_file(&finer).unwrap().link2.elements, 2 * n);
+        let k = summary["substeps"].as_u64().unwrap() as usize;
+        let rep = temp_file(&format!("{name}_2n_replay.csv"));
+        let o = bin()
+            .args(["simulate"])
+            .arg(&finer)
+            .arg("--forces")
+            .arg(temp_dir().join(format!("{name}_inverse.csv")))
+            .args(["--substeps", &(2 * k).to_string(), "-o"])
+            .arg(&rep)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let e2 = replay_tip_error(&scene, &read_csv(&rep));
+        eprintln!(
+            "{name}: replay at n = {n} {e:.3e} m, at n = {} {e2:.3e} m",
+            2 * n
+        );
+        assert!(
+            e2 < 1e-4,
+            "replay with {} elements {e2:e} m off the path",
+            2 * n
+        );
+    }
 }
 
 /// PP with the hub-aligned link 2: the rigid forces' open loop drifts out of the link (both
@@ -286,7 +318,7 @@ fn a_window_from_the_zeros_ends_where_the_path_continued_leaves_the_workspace() 
     )
     .replace("duration = 4.0", "duration = 0.2")
     .replace("steps = 400", "steps = 20");
-    let scene = crate::common::temp_text("rr_cut.toml", &text);
+    let scene = temp_text("rr_cut.toml", &text);
     let out = temp_dir().join("rr_cut.csv");
     let o = bin()
         .args(["inverse", "--json"])

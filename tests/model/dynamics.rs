@@ -80,7 +80,8 @@ proptest! {
     /// The residual, formed element by element without assembling M (with geometric stiffening
     /// too, where M is dense), equals the assembled eq. 2: M(Q)·Q̈ + C·Q̇ + D·Q̇ + K·Q − G − F
     /// from `Model::evaluate`, D = α·M + β·K (α·M on the elastic block only when
-    /// `damping.joints = false`), to rounding; with and without gravity.
+    /// `damping.joints = false`; `Model::damping_matrix`'s β part for the hub-aligned link 2), to
+    /// rounding; with and without gravity.
     #[test]
     fn residual_equals_assembled_equations(c in case_strategy(), acc in prop::collection::vec(-5.0f64..5.0, 16),
                                            gravity in prop::option::of((-10.0f64..10.0, -10.0f64..10.0))) {
@@ -94,10 +95,18 @@ proptest! {
         let mut r = DVector::zeros(n);
         m.residual_into(&c.q, &c.qd, &acc, f, &mut work, &mut r);
         let e = m.evaluate(&c.q, &c.qd);
-        let (alpha, beta, joints) = m.damping.map_or((0.0, 0.0, true), |d| (d.alpha, d.beta, d.joints));
+        let (alpha, joints) = m.damping.map_or((0.0, true), |d| (d.alpha, d.joints));
         let mut want = DVector::zeros(n);
         let mut scale = 0.0f64;
         let k_at = m.stiffness_at(c.q[1]);
+        // D·Q̇ − α·M·Q̇: β·K·Q̇, or for the hub-aligned link 2 β·BᵀK·B·Q̇ (β·K on the rates at
+        // fixed ξ, with its d2 row and column: `Model::damping_matrix`, assembled apart from the
+        // residual's element rows).
+        let d_all = m.damping_matrix(&e.mass, &c.q);
+        let d_beta = DMatrix::from_fn(n, n, |i, k| {
+            let a = if joints || (i >= 2 && k >= 2) { alpha } else { 0.0 };
+            d_all[(i, k)] - a * e.mass[(i, k)]
+        });
         // The hub-aligned link 2's elastic force has a d2 row, ∂P/∂d2 = ½uᵀ·∂K/∂d2·u (the strain
         // energy of the material flowing through the hub): checked against a central difference
         // of P in d2 (step 1e-4·d2: truncation ~1e-8·|P|/d2, rounding ~1e-12·|P|/d2).
@@ -115,7 +124,7 @@ proptest! {
             scale = scale.max(e.coriolis[i].abs()).max(e.gravity[i].abs());
             for k in 0..n {
                 let a = if joints || (i >= 2 && k >= 2) { alpha } else { 0.0 };
-                let term = e.mass[(i, k)] * (acc[k] + a * c.qd[k]) + k_at[(i, k)] * (c.q[k] + beta * c.qd[k]);
+                let term = e.mass[(i, k)] * (acc[k] + a * c.qd[k]) + k_at[(i, k)] * c.q[k] + d_beta[(i, k)] * c.qd[k];
                 x += term;
                 scale = scale.max(term.abs());
             }

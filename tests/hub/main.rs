@@ -3,7 +3,11 @@
 //! hub motion converge at second order in the step, tip and joint forces alike. References: the
 //! energy theorem of the semi-discrete Lagrangian model, and a step-halving study.
 
+#[path = "../common/mod.rs"]
 mod common;
+
+mod assumed_modes;
+mod damping;
 
 use flexlink::expr::Expr;
 use flexlink::integrate::Method;
