@@ -95,13 +95,18 @@ pub fn report(scene: &Scene, model: &Model) -> Report {
     }
     match model.damping {
         Some(d) => included.push(format!(
-            "Rayleigh damping D = α·M + β·K, α = {} 1/s, β = {} s, α·M {}",
+            "Rayleigh damping D = α·M + β·K, α = {} 1/s, β = {} s, α·M {}{}",
             d.alpha,
             d.beta,
             if d.joints {
                 "on all coordinates (the paper's eq. 4)"
             } else {
                 "on the elastic block only (damping.joints = false)"
+            },
+            if model.hub_aligned() {
+                ", β·K on the elastic rates at fixed ξ = (s − s_h)/d2 (hub-aligned link 2)"
+            } else {
+                ""
             }
         )),
         None => out("damping", "no [damping] (or α = β = 0)"),

@@ -276,7 +276,7 @@ fn link2_rate_sums_the_revolute_joints() {
 /// top-level golden scenes (the paper's algorithm diverges on each, as in the paper; measured
 /// worst: C_RP 0.73 %, in its last row before the stop, the others below 0.02 %). C_RP with the
 /// aligned hub is left out: its free part starts short, and the explicit reference crawls at
-/// the steps its top modes need (tests/hub.rs runs the algorithm on it).
+/// the steps its top modes need (tests/hub/main.rs runs the algorithm on it).
 #[test]
 fn rows_replay_true_through_an_independent_integrator() {
     use flexlink::integrate::Method;

@@ -49,6 +49,21 @@ fn solve_and_replay(
     (summary, read_csv(&out), read_csv(&rep))
 }
 
+/// The largest distance between the tips of two replays on the same rows \[m\].
+fn tip_distance(a: &(Vec<String>, Vec<Vec<f64>>), b: &(Vec<String>, Vec<Vec<f64>>)) -> f64 {
+    assert_eq!(a.1.len(), b.1.len());
+    let (ax, ay, bx, by) = (
+        col(&a.0, "tip_x"),
+        col(&a.0, "tip_y"),
+        col(&b.0, "tip_x"),
+        col(&b.0, "tip_y"),
+    );
+    a.1.iter()
+        .zip(&b.1)
+        .map(|(r, s)| (r[ax] - s[bx]).hypot(r[ay] - s[by]))
+        .fold(0.0, f64::max)
+}
+
 /// The largest distance of the replay's tip from the scene's path over [0, T] \[m\].
 fn replay_tip_error(scene: &Scene, replay: &(Vec<String>, Vec<Vec<f64>>)) -> f64 {
     let traj = scene.trajectory.as_ref().unwrap();
@@ -272,9 +287,11 @@ fn assert_converged_to_a_tenth_of_a_millimetre(path: &std::path::Path, name: &st
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let e2 = replay_tip_error(&scene, &read_csv(&rep));
+        let finer_rows = read_csv(&rep);
+        let e2 = replay_tip_error(&scene, &finer_rows);
+        let moved = tip_distance(&refined, &finer_rows);
         eprintln!(
-            "{name}: replay at n = {n} {e:.3e} m, at n = {} {e2:.3e} m",
+            "{name}: replay at n = {n} {e:.3e} m, at n = {} {e2:.3e} m off the path; the tips {moved:.3e} m apart",
             2 * n
         );
         assert!(
@@ -282,6 +299,8 @@ fn assert_converged_to_a_tenth_of_a_millimetre(path: &std::path::Path, name: &st
             "replay with {} elements {e2:e} m off the path",
             2 * n
         );
+        // the mesh's part of the answer: a tenth of the tolerance
+        assert!(moved < 1e-5, "the tips at n and 2n {moved:e} m apart");
     }
 }
 
