@@ -371,7 +371,7 @@ impl Model {
     /// D(Q) = α·M + β·K (eq. 4) for the given M(Q) at `q` (all 2n+4 coordinates, or the two
     /// joints' for n = 0); α·M only on the elastic block when `damping.joints = false`. For the
     /// hub-aligned link 2, β·K acts on the rates at fixed ξ = (s − s_h)/d2 (SPEC §1), which gives
-    /// it a d2 row and column here ([`Model::aligned_beta_damping`]). Zero when the scene has no
+    /// it a d2 row and column here (`Model::aligned_beta_damping`). Zero when the scene has no
     /// damping. Q̇ᵀ·D·Q̇ is the power the damping dissipates.
     pub fn damping_matrix(&self, mass: &DMatrix<f64>, q: &[f64]) -> DMatrix<f64> {
         let n = self.dofs();

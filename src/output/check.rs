@@ -94,21 +94,7 @@ pub fn report(scene: &Scene, model: &Model) -> Report {
         None => out("payload", "no [payload] (or mass 0)"),
     }
     match model.damping {
-        Some(d) => included.push(format!(
-            "Rayleigh damping D = α·M + β·K, α = {} 1/s, β = {} s, α·M {}{}",
-            d.alpha,
-            d.beta,
-            if d.joints {
-                "on all coordinates (the paper's eq. 4)"
-            } else {
-                "on the elastic block only (damping.joints = false)"
-            },
-            if model.hub_aligned() {
-                ", β·K on the elastic rates at fixed ξ = (s − s_h)/d2 (hub-aligned link 2)"
-            } else {
-                ""
-            }
-        )),
+        Some(d) => included.push(damping_line(model, d)),
         None => out("damping", "no [damping] (or α = β = 0)"),
     }
     match model.gravity {
@@ -257,4 +243,24 @@ impl Report {
         }
         s
     }
+}
+
+/// The `check` line of the Rayleigh damping `d` (paper eq. 4): α, β, where α·M acts, and for
+/// the hub-aligned link 2 that β·K acts on the rates at fixed ξ (SPEC §1).
+fn damping_line(model: &Model, d: crate::model::Rayleigh) -> String {
+    format!(
+        "Rayleigh damping D = α·M + β·K, α = {} 1/s, β = {} s, α·M {}{}",
+        d.alpha,
+        d.beta,
+        if d.joints {
+            "on all coordinates (the paper's eq. 4)"
+        } else {
+            "on the elastic block only (damping.joints = false)"
+        },
+        if model.hub_aligned() {
+            ", β·K on the elastic rates at fixed ξ = (s − s_h)/d2 (hub-aligned link 2)"
+        } else {
+            ""
+        }
+    )
 }

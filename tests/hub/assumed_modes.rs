@@ -12,7 +12,8 @@
 //! (Gauss in η on the free part, Gauss in s inside), so T(x, ẋ) = ½ẋᵀM(x)ẋ and Lagrange's
 //! equations read M·ẍ + Ṁ·ẋ − ½∇ₓ(ẋᵀMẋ) + ∇ₓP + D·ẋ = F, with
 //! P = ½·EI/d2³·Σ a_i²/(2i − 1) and D = α·M + β·(EI/d2³)·diag(0, 0, 1/(2i − 1)): β·K on the
-//! rates ȧ of the moving domain's coordinates, no d2 row or column (SPEC §1, damping).
+//! rates ȧ of the moving domain's coordinates, no d2 row or column (SPEC §1, damping); with
+//! `joints = false` α·M acts on the modes' block alone, on ȧ.
 
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
@@ -41,6 +42,8 @@ pub struct ModesModel {
     pub mt: f64,
     pub alpha: f64,
     pub beta: f64,
+    /// α·M over all coordinates (true) or on the modes' block alone (`damping.joints = false`).
+    pub joints: bool,
     /// Free part: (η, weight, φ_i(η), φ_i′(η)).
     free: Vec<(f64, f64, Vec<f64>, Vec<f64>)>,
     /// φ_i(1), the tip.
@@ -128,6 +131,7 @@ impl ModesModel {
             mt,
             alpha,
             beta,
+            joints: true,
             free,
             tip: shapes(modes, 1.0, &exact).0,
             inside: gauss(2),
@@ -256,13 +260,24 @@ impl ModesModel {
     /// ẋᵀDẋ \[W\].
     pub fn dissipation_rate(&self, x: &[f64], v: &[f64]) -> f64 {
         let m = self.mass(x);
-        let vv = DVector::from_column_slice(v);
+        let vv = self.damped_rates(v);
         let k = self.modal_stiffness(x[1]);
         self.alpha * vv.dot(&(&m * &vv))
             + self.beta
                 * (0..self.modes)
                     .map(|i| k[i] * v[2 + i] * v[2 + i])
                     .sum::<f64>()
+    }
+
+    /// The rates α·M acts on: ẋ, or with `joints = false` ẋ with its joint rates zeroed (α·M's
+    /// rows and columns of the joints removed).
+    fn damped_rates(&self, v: &[f64]) -> DVector<f64> {
+        let mut out = DVector::from_column_slice(v);
+        if !self.joints {
+            out[0] = 0.0;
+            out[1] = 0.0;
+        }
+        out
     }
 
     /// ẍ from M·ẍ = F − (Ṁ·ẋ − ½∇ₓ(ẋᵀMẋ)) − ∇ₓP − D·ẋ.
@@ -285,8 +300,12 @@ impl ModesModel {
         let ks = self.modal_stiffness(x[1]);
         let p = self.strain_energy(x);
         rhs[1] += 3.0 * p / x[1];
-        let vv = DVector::from_column_slice(v);
-        rhs -= (&m * &vv) * self.alpha;
+        let mut fa = (&m * &self.damped_rates(v)) * self.alpha;
+        if !self.joints {
+            fa[0] = 0.0;
+            fa[1] = 0.0;
+        }
+        rhs -= fa;
         for i in 0..self.modes {
             rhs[2 + i] -= ks[i] * (x[2 + i] + self.beta * v[2 + i]);
         }

@@ -27,6 +27,8 @@ const MODES: usize = 6;
 struct Case {
     configuration: Configuration,
     damped: bool,
+    /// `damping.joints`.
+    joints: bool,
 }
 
 const ALPHA: f64 = 0.005;
@@ -58,7 +60,7 @@ impl Case {
         let d = self.damped.then_some(Rayleigh {
             alpha: ALPHA,
             beta: BETA,
-            joints: true,
+            joints: self.joints,
         });
         Model::new(g, n, 0.226, 0.0785, 0.004, Some(0.02), d, None).with_hub_aligned()
     }
@@ -73,7 +75,10 @@ impl Case {
         } else {
             (0.0, 0.0)
         };
-        ModesModel::new(joint1, (0.2, 0.226), (0.8, 0.0785, 0.004), 0.02, (a, b), m)
+        let mut model =
+            ModesModel::new(joint1, (0.2, 0.226), (0.8, 0.0785, 0.004), 0.02, (a, b), m);
+        model.joints = self.joints;
+        model
     }
 
     /// flexlink's rows (q1, q2, w_tip) at t_i = i·10 ms, generalized-α ρ∞ = 0.9 at 1 ms.
@@ -127,9 +132,15 @@ fn cases() -> Vec<Case> {
             out.push(Case {
                 configuration,
                 damped,
+                joints: true,
             });
         }
     }
+    out.push(Case {
+        configuration: Configuration::RP,
+        damped: true,
+        joints: false,
+    });
     out
 }
 
@@ -211,6 +222,7 @@ fn assumed_modes_model_converges_in_its_modes() {
     let case = Case {
         configuration: Configuration::RP,
         damped: true,
+        joints: true,
     };
     let truth = case.reference(MODES);
     let d = max_diff(&case.reference(MODES + 2), &truth);
@@ -228,6 +240,7 @@ fn assumed_modes_model_balances_its_energy() {
     let case = Case {
         configuration: Configuration::RP,
         damped: true,
+        joints: true,
     };
     let s = assumed_modes::run(
         &case.modes(6),
@@ -258,6 +271,7 @@ fn energy_balance_with_damping_closes() {
         let case = Case {
             configuration,
             damped: true,
+            joints: true,
         };
         let model = case.flexlink(8);
         let mut errs = vec![];
