@@ -323,20 +323,23 @@ impl Model {
     pub(crate) fn aligned_stretch<T: Real>(&self, q2: T, v2: T) -> Stretch<T> {
         let a = self.aligned_data();
         let n = self.elements as f64;
-        let d = self.covered_length(q2);
-        let (k, dk) = a.element_stiffness(d / n);
-        let above = q2.re() > a.min_free;
-        let g = if above {
-            T::from(1.0) / d
-        } else {
-            T::from(0.0)
-        };
+        let (k, dk) = a.element_stiffness(self.covered_length(q2) / n);
+        let g = self.stretch_gradient(q2);
         Stretch {
             k,
             dk,
-            dl: if above { 1.0 / n } else { 0.0 },
+            dl: if q2.re() > a.min_free { 1.0 / n } else { 0.0 },
             g,
             rate: g * v2,
+        }
+    }
+
+    /// g = ∂ln(l)/∂d2 at d2 = `q2`: 1/d2 above d_min \[1/m\], 0 below (the elements do not move).
+    fn stretch_gradient<T: Real>(&self, q2: T) -> T {
+        if q2.re() > self.aligned_data().min_free {
+            T::from(1.0) / q2
+        } else {
+            T::from(0.0)
         }
     }
 
@@ -424,10 +427,16 @@ impl Model {
     /// column; in these, whose slopes are ∂w/∂s, it has one).
     pub(crate) fn aligned_beta_damping(&self, q: &[f64], beta: f64) -> DMatrix<f64> {
         let k = self.aligned_stiffness(q[1]);
-        let g = self.aligned_stretch(q[1], 0.0).g;
+        let g = self.stretch_gradient(q[1]);
         let n = self.dofs();
-        // b = ∂u̇*/∂ḋ2: the free slopes (Q indices 5, 7, …) times g; node 0's (index 3) is the hub's.
-        let b = DVector::from_fn(n, |i, _| if i >= 5 && i % 2 == 1 { q[i] * g } else { 0.0 });
+        // b = ∂u̇*/∂ḋ2: u̇* at Q̇ = (0, 1, 0, …), element by element (shared nodes agree).
+        let mut b = DVector::zeros(n);
+        for j in 1..=self.elements {
+            let bj = moving_domain_rates(j, &self.aligned_u(q, j), &[0.0; 4], g);
+            for (c, x) in bj.into_iter().enumerate() {
+                b[2 * j + c] = x;
+            }
+        }
         let kb = &k * &b;
         let mut out = k;
         for i in 0..n {

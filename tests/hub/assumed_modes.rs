@@ -283,7 +283,7 @@ impl ModesModel {
     /// ẍ from M·ẍ = F − (Ṁ·ẋ − ½∇ₓ(ẋᵀMẋ)) − ∇ₓP − D·ẋ.
     pub fn acceleration(&self, x: &[f64], v: &[f64], f: [f64; 2]) -> DVector<f64> {
         let n = self.dofs();
-        let m = self.mass(x);
+        let mut m = DMatrix::zeros(n, n);
         let mut rhs = DVector::zeros(n);
         rhs[0] = f[0];
         rhs[1] = f[1];
@@ -291,7 +291,11 @@ impl ModesModel {
             let xd: Vec<Dual64> = (0..n)
                 .map(|i| Dual64::new(x[i], if i == k { 1.0 } else { 0.0 }))
                 .collect();
-            let dm = self.mass_dual(&xd).map(|e| e.eps);
+            let md = self.mass_dual(&xd);
+            if k == 0 {
+                m = md.map(|e| e.re);
+            }
+            let dm = md.map(|e| e.eps);
             let dmv = &dm * DVector::from_column_slice(v);
             // Ṁ·ẋ = Σ_k ẋ_k·∂M/∂x_k·ẋ, and ½·ẋᵀ·∂M/∂x_k·ẋ
             rhs -= dmv.clone() * v[k];

@@ -42,11 +42,13 @@ impl Case {
         }
     }
 
+    /// The forces' expressions, parsed (the one definition both models are driven by).
+    fn exprs(&self) -> [Expr; 2] {
+        self.forces().map(|s| Expr::parse(s).unwrap())
+    }
+
     fn force(&self, t: f64) -> [f64; 2] {
-        match self.configuration {
-            Configuration::RP => [0.01 * t.sin(), 0.02 * (2.0 * t).sin()],
-            _ => [0.05 * (3.0 * t).sin(), 0.02 * (2.0 * t).sin()],
-        }
+        self.exprs().map(|e| e.eval_f64(t))
     }
 
     fn flexlink(&self, n: usize) -> Model {
@@ -84,8 +86,7 @@ impl Case {
     /// flexlink's rows (q1, q2, w_tip) at t_i = i·10 ms, generalized-α ρ∞ = 0.9 at 1 ms.
     fn run(&self, n: usize) -> Vec<[f64; 3]> {
         let model = self.flexlink(n);
-        let [f1, f2] = self.forces().map(|s| Expr::parse(s).unwrap());
-        let drive = JointDrive::Forces(ForceInput::Expr([f1, f2]));
+        let drive = JointDrive::Forces(ForceInput::Expr(self.exprs()));
         let mut st = Method::GeneralizedAlpha { rho_inf: 0.9 }.stepper();
         let grid = Grid {
             duration: DURATION,
