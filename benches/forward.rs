@@ -20,7 +20,7 @@ fn scene(name: &str) -> (Scene, Model) {
         .join("golden/scenes")
         .join(name);
     let s = Scene::from_file(&p).unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     (s, m)
 }
 
@@ -77,7 +77,7 @@ fn forward(c: &mut Criterion) {
     // 2 000 steps of 1 ms, a 6-element RR arm under joint torques.
     let text = "configuration = \"RR\"\n[link1]\nlength = 0.5\nmass = 0.5\n[link2]\nlength = 0.6\nmass_per_length = 0.3\nyoungs_modulus = 7e10\nsecond_moment = 1e-11\nelements = 6\n[payload]\nmass = 0.05\n[damping]\nalpha = 0.01\nbeta = 1e-4\n[solver]\nduration = 2.0\nsteps = 2000\n";
     let s_rr = Scene::from_str(text, "rr6").unwrap();
-    let m_rr = Model::from_scene(&s_rr).unwrap();
+    let m_rr = Model::from_robot(&s_rr.robot).unwrap();
     let drive = JointDrive::Forces(ForceInput::Expr([
         Expr::parse("0.2*sin(2*t)").unwrap(),
         Expr::parse("-0.05*sin(3*t)^2").unwrap(),

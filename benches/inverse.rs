@@ -15,12 +15,12 @@ use std::path::Path;
 fn inverse(c: &mut Criterion) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/cpr.toml");
     let s = Scene::from_file(&p).unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     let sv = s.solver.as_ref().unwrap();
     let rows = rigid_trajectory(
         &m.rigid(),
         s.trajectory.as_ref().unwrap(),
-        s.joints.branch,
+        s.robot.joints.branch,
         sv.duration,
         sv.steps,
     )
@@ -83,12 +83,12 @@ fn horizon(c: &mut Criterion) {
     };
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/scenes/cpr.toml");
     let s = Scene::from_file(&p).unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     let sv = s.solver.as_ref().unwrap();
     let traj = s.trajectory.as_ref().unwrap();
     let q0 = flexlink::rigid::inverse_kinematics(
         &m.geometry,
-        s.joints.branch,
+        s.robot.joints.branch,
         0.0,
         traj.derivatives(0.0).0,
     )
@@ -96,7 +96,7 @@ fn horizon(c: &mut Criterion) {
     let settings = Settings {
         duration: sv.duration,
         steps: sv.steps,
-        branch: s.joints.branch,
+        branch: s.robot.joints.branch,
         substeps: default_substeps(
             auto_substeps(&m, q0, sv.duration / sv.steps as f64),
             sv.duration / sv.steps as f64,
@@ -130,7 +130,7 @@ fn stable(c: &mut Criterion) {
     for name in ["cpr", "crp", "rr", "pp"] {
         let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("golden/scenes/{name}.toml"));
         let s = Scene::from_file(&p).unwrap();
-        let m = Model::from_scene(&s).unwrap();
+        let m = Model::from_robot(&s.robot).unwrap();
         let sv = s.solver.as_ref().unwrap();
         let traj = s.trajectory.as_ref().unwrap();
         let settings = stable_settings(&s, &m, sv.steps).unwrap();

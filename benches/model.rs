@@ -7,7 +7,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use flexlink::kinematics::Geometry;
 use flexlink::model::mass::Evaluation;
 use flexlink::model::{Model, Rayleigh};
-use flexlink::scene::Configuration;
+use flexlink::robot::Configuration;
 use std::hint::black_box;
 
 fn cpr(n: usize) -> Model {

@@ -16,13 +16,13 @@ fn main() {
         std::process::exit(2);
     }
     let s = Scene::from_file(std::path::Path::new(&a[1])).expect("scene");
-    let m = Model::from_scene(&s).expect("model");
+    let m = Model::from_robot(&s.robot).expect("model");
     let sv = s.solver.as_ref().expect("[solver]");
     let traj = s.trajectory.as_ref().expect("[trajectory]");
     let settings = Settings {
         duration: sv.duration,
         steps: sv.steps,
-        branch: s.joints.branch,
+        branch: s.robot.joints.branch,
         substeps: a[2].parse().expect("K"),
         rho_inf: sv.integration.rho_inf,
         lambda: a[3].parse().expect("LAMBDA"),

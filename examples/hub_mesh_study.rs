@@ -10,7 +10,7 @@ use flexlink::expr::Expr;
 use flexlink::integrate::Method;
 use flexlink::kinematics::Geometry;
 use flexlink::model::Model;
-use flexlink::scene::Configuration;
+use flexlink::robot::Configuration;
 use flexlink::simulate::{Grid, JointDrive, Outcome, Simulation};
 
 fn run(m: &Model) -> Outcome {

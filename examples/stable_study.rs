@@ -10,13 +10,13 @@ use flexlink::scene::Scene;
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let s = Scene::from_file(std::path::Path::new(&a[1])).expect("scene");
-    let m = Model::from_scene(&s).expect("model");
+    let m = Model::from_robot(&s.robot).expect("model");
     let sv = s.solver.as_ref().expect("[solver]");
     let traj = s.trajectory.as_ref().expect("[trajectory]");
     let settings = Settings {
         duration: sv.duration,
         steps: sv.steps,
-        branch: s.joints.branch,
+        branch: s.robot.joints.branch,
         substeps: a.get(2).map_or(
             flexlink::inverse::stable::default_substeps(1, sv.duration / sv.steps as f64),
             |k| k.parse().expect("K"),

@@ -55,7 +55,7 @@ fn main() {
     println!("|---|---|---|---|---|---|---|");
     for path in std::env::args().skip(1) {
         let s = Scene::from_file(std::path::Path::new(&path)).expect("scene");
-        let m = Model::from_scene(&s).expect("model");
+        let m = Model::from_robot(&s.robot).expect("model");
         let sv = s.solver.as_ref().expect("[solver]");
         let drive = run::forward_drive(&s, &m).expect("drive");
         let prescribed = matches!(drive, JointDrive::Motion(_));

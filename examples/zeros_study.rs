@@ -9,7 +9,7 @@ use flexlink::scene::Scene;
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let s = Scene::from_file(std::path::Path::new(&a[1])).expect("scene");
-    let m = Model::from_scene(&s).expect("model");
+    let m = Model::from_robot(&s.robot).expect("model");
     let sv = s.solver.as_ref().expect("[solver]");
     let traj = s.trajectory.as_ref().expect("[trajectory]");
     let k: usize = a.get(2).map_or(8, |x| x.parse().expect("SAMPLES"));
@@ -17,7 +17,7 @@ fn main() {
     let to: f64 = a.get(4).map_or(sv.duration, |x| x.parse().expect("TO"));
     for i in 0..=k {
         let t = from + (to - from) * i as f64 / k as f64;
-        match path_zeros(&m, traj, s.joints.branch, t) {
+        match path_zeros(&m, traj, s.robot.joints.branch, t) {
             Ok(z) => {
                 let (u, st) = slowest_rates(&z);
                 let shown: Vec<String> = z

@@ -13,7 +13,7 @@
 //! clamped whatever the last bit of d2.
 
 use crate::kinematics::Geometry;
-use crate::scene::JointKind;
+use crate::robot::JointKind;
 
 /// Relative tolerance (of L2) for a node to count as inside the hub: 64 ulps of a length of
 /// order L2, far below any physical resolution and far above rounding in s_h = L2 − d2.

@@ -15,7 +15,7 @@
 //! H01^RR = H01^RP, H12^RR = H12^PR, H01^PP = H01^PR, H12^PP = H12^RP (SPEC §1).
 
 use crate::ad::Real;
-use crate::scene::{Configuration, JointKind};
+use crate::robot::{Configuration, JointKind};
 
 /// Fixed geometry of the robot.
 #[derive(Clone, Debug, PartialEq)]

@@ -21,9 +21,11 @@ pub mod paper;
 #[cfg(feature = "python")]
 mod python;
 pub mod rigid;
+pub mod robot;
 pub mod run;
 pub mod scene;
 pub mod simulate;
 pub mod suite;
 pub mod sweep;
 pub mod trajectory;
+pub mod validate;

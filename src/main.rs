@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 fn load(path: &Path) -> Result<(Scene, Model)> {
     let scene = Scene::from_file(path)?;
-    let model = Model::from_scene(&scene)?;
+    let model = Model::from_robot(&scene.robot)?;
     Ok((scene, model))
 }
 

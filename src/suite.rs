@@ -94,7 +94,7 @@ pub fn run_case(path: &Path) -> Vec<CaseResult> {
         Ok(s) => s,
         Err(e) => return vec![stopped(&case, "load", "scene", e.to_string())],
     };
-    let model = match Model::from_scene(&scene) {
+    let model = match Model::from_robot(&scene.robot) {
         Ok(m) => m,
         Err(e) => {
             return vec![stopped(

@@ -101,12 +101,12 @@ fn round_all(v: &[f64], digits: usize, floor: f64) -> Value {
 /// The scene, with its link-2 constants scaled by `1 + eta`.
 fn load(rel: &str, eta: f64) -> (Scene, Model) {
     let mut s = Scene::from_file(&golden(rel)).unwrap();
-    s.link2.mass_per_length *= 1.0 + eta;
-    s.link2.youngs_modulus *= 1.0 + eta;
-    if let Some(p) = s.payload.as_mut() {
+    s.robot.link2.mass_per_length *= 1.0 + eta;
+    s.robot.link2.youngs_modulus *= 1.0 + eta;
+    if let Some(p) = s.robot.payload.as_mut() {
         p.mass *= 1.0 + eta;
     }
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     (s, m)
 }
 
@@ -246,7 +246,13 @@ fn rigid_part(s: &Scene, m: &Model) -> Value {
     let (Some(traj), Some(sv)) = (&s.trajectory, &s.solver) else {
         return Value::Null;
     };
-    match rigid_trajectory(&m.rigid(), traj, s.joints.branch, sv.duration, sv.steps) {
+    match rigid_trajectory(
+        &m.rigid(),
+        traj,
+        s.robot.joints.branch,
+        sv.duration,
+        sv.steps,
+    ) {
         Err(e) => json!({ "error": e.to_string() }),
         Ok(rows) => {
             let last = rows.last().unwrap();

@@ -10,7 +10,7 @@
 use flexlink::kinematics::Geometry;
 use flexlink::model::Model;
 use flexlink::modes::natural_frequencies;
-use flexlink::scene::Configuration;
+use flexlink::robot::Configuration;
 
 /// The first `k` roots βL of the clamped–free frequency equation with mass ratio `r` = mt/(m2 L).
 fn analytic_beta_l(r: f64, k: usize) -> Vec<f64> {

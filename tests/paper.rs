@@ -15,7 +15,7 @@ use std::f64::consts::PI;
 use flexlink::paper::formula::{Formula, Symbols};
 use flexlink::paper::table::{Block, TableEntry, load, tables};
 use flexlink::paper::{CheckState, Status, counts, paper_check};
-use flexlink::scene::Configuration;
+use flexlink::robot::Configuration;
 use nalgebra::SMatrix;
 use proptest::prelude::*;
 

@@ -33,7 +33,7 @@ fn rigid_model_matches_pinocchio_golden() {
     for file in files {
         let g: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
         let scene = Scene::from_file(&root.join(g["scene"].as_str().unwrap())).unwrap();
-        let model = Model::from_scene(&scene).unwrap();
+        let model = Model::from_robot(&scene.robot).unwrap();
         let rigid = model.rigid();
         let states = g["states"].as_array().unwrap();
         // Per-field scales over the file.

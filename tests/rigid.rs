@@ -13,7 +13,8 @@ use flexlink::model::{Model, Rayleigh};
 use flexlink::rigid::{
     IkError, JointState, inverse_kinematics, joint_state, rigid_force, rigid_trajectory,
 };
-use flexlink::scene::{Branch, Configuration, JointKind, Scene};
+use flexlink::robot::{Branch, Configuration, JointKind};
+use flexlink::scene::Scene;
 use flexlink::trajectory::Trajectory;
 use proptest::prelude::*;
 
@@ -279,12 +280,12 @@ fn paper_scenes_run_on_their_grid() {
             .join("golden/scenes")
             .join(name);
         let scene = Scene::from_file(&path).unwrap();
-        let model = Model::from_scene(&scene).unwrap();
+        let model = Model::from_robot(&scene.robot).unwrap();
         let s = scene.solver.as_ref().unwrap();
         let rows = rigid_trajectory(
             &model.rigid(),
             scene.trajectory.as_ref().unwrap(),
-            scene.joints.branch,
+            scene.robot.joints.branch,
             s.duration,
             s.steps,
         )

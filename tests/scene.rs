@@ -7,9 +7,11 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use flexlink::integrate::settings::Integrator;
 use flexlink::inverse::bisection::Step4;
 use flexlink::inverse::horizon;
-use flexlink::scene::{Branch, Configuration, Integrator, JointKind, Scene, SceneError, Solver};
+use flexlink::robot::{Branch, Configuration, JointKind};
+use flexlink::scene::{Scene, SceneError, Solver};
 use flexlink::trajectory::{Drive, Trajectory};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
@@ -126,13 +128,17 @@ fn manifest() -> PathBuf {
 fn base_scene_parses_with_every_section() {
     let s = ok(BASE);
     assert_eq!(s.source, FILE);
-    assert_eq!(s.configuration, Configuration::PR);
-    assert_eq!(s.link1.length, 0.2);
-    assert_eq!(s.link2.elements, 5);
-    assert!(!s.link2.geometric_stiffening);
-    assert_eq!(s.payload_mass(), 0.020);
-    assert_eq!(s.gravity, Some([0.0, -9.81]));
-    let damping = s.damping.as_ref().map(|d| (d.alpha, d.beta, d.joints));
+    assert_eq!(s.robot.configuration, Configuration::PR);
+    assert_eq!(s.robot.link1.length, 0.2);
+    assert_eq!(s.robot.link2.elements, 5);
+    assert!(!s.robot.link2.geometric_stiffening);
+    assert_eq!(s.robot.payload_mass(), 0.020);
+    assert_eq!(s.robot.gravity, Some([0.0, -9.81]));
+    let damping = s
+        .robot
+        .damping
+        .as_ref()
+        .map(|d| (d.alpha, d.beta, d.joints));
     assert_eq!(damping, Some((0.005, 0.007, true)));
     match &s.drive {
         Some(Drive::Forces { f1, f2 }) => {
@@ -148,12 +154,12 @@ fn base_scene_parses_with_every_section() {
 #[test]
 fn minimal_scene_takes_the_defaults() {
     let s = ok(MINIMAL);
-    assert_eq!(s.configuration, Configuration::RR);
-    assert_eq!(s.elements(), 0);
-    assert_eq!(s.joints.alpha0, 0.0);
-    assert_eq!(s.joints.beta0, 0.0);
-    assert_eq!(s.joints.branch, Branch::Positive);
-    assert!(s.payload.is_none() && s.damping.is_none() && s.gravity.is_none());
+    assert_eq!(s.robot.configuration, Configuration::RR);
+    assert_eq!(s.robot.elements(), 0);
+    assert_eq!(s.robot.joints.alpha0, 0.0);
+    assert_eq!(s.robot.joints.beta0, 0.0);
+    assert_eq!(s.robot.joints.branch, Branch::Positive);
+    assert!(s.robot.payload.is_none() && s.robot.damping.is_none() && s.robot.gravity.is_none());
     assert!(s.trajectory.is_none() && s.solver.is_none());
     assert!(s.drive.is_none() && s.initial.is_none());
 }
@@ -166,7 +172,11 @@ fn optional_keys_take_their_documented_defaults() {
          [initial]\nq = [1, 2]\n"
     );
     let s = ok(&text);
-    let d = s.damping.as_ref().map(|d| (d.alpha, d.beta, d.joints));
+    let d = s
+        .robot
+        .damping
+        .as_ref()
+        .map(|d| (d.alpha, d.beta, d.joints));
     assert_eq!(d, Some((0.0, 0.01, true)));
     let solver = s.solver.clone().unwrap_or_else(|| Solver::new(0.0, 0));
     assert_eq!(solver, Solver::new(2.0, 10));
@@ -233,8 +243,8 @@ fn integers_are_accepted_where_reals_are_expected() {
         .replace("length = 0.8", "length = 1")
         .replace("center = [0.5, 0.0]", "center = [1, 0]");
     let s = ok(&text);
-    assert_eq!(s.joints.alpha0, 0.0);
-    assert_eq!(s.link2.length, 1.0);
+    assert_eq!(s.robot.joints.alpha0, 0.0);
+    assert_eq!(s.robot.link2.length, 1.0);
     assert_eq!(s.solver.map(|s| s.bisection.kappa), Some(3.0));
 }
 
@@ -242,12 +252,12 @@ fn integers_are_accepted_where_reals_are_expected() {
 fn fixed_angles_and_branch_per_configuration() {
     let pp = MINIMAL.replace("\"RR\"", "\"PP\"") + "[joints]\nalpha0 = 0.5\nbeta0 = -0.25\n";
     let s = ok(&pp);
-    assert_eq!((s.joints.alpha0, s.joints.beta0), (0.5, -0.25));
+    assert_eq!((s.robot.joints.alpha0, s.robot.joints.beta0), (0.5, -0.25));
     let rr = MINIMAL.to_string() + "[joints]\nbranch = \"negative\"\n";
-    assert_eq!(ok(&rr).joints.branch, Branch::Negative);
+    assert_eq!(ok(&rr).robot.joints.branch, Branch::Negative);
     let rp = MINIMAL.replace("\"RR\"", "\"RP\"") + "[joints]\nbeta0 = 0.1\n";
     let s = ok(&rp);
-    assert_eq!((s.joints.alpha0, s.joints.beta0), (0.0, 0.1));
+    assert_eq!((s.robot.joints.alpha0, s.robot.joints.beta0), (0.0, 0.1));
 }
 
 #[test]
@@ -308,15 +318,15 @@ fn expression_trajectory_and_motion_drive() {
 fn table_2_scenes_parse_to_the_papers_values() {
     let dir = manifest().join("golden/scenes");
     let cpr = Scene::from_file(&dir.join("cpr.toml")).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(cpr.configuration, Configuration::PR);
-    assert_eq!((cpr.link1.length, cpr.link1.mass), (0.2, 0.157));
-    assert_eq!(cpr.link2.length, 0.8);
-    assert_eq!(cpr.link2.mass_per_length, 0.0785);
-    assert_eq!(cpr.link2.youngs_modulus, 2e10);
-    assert_eq!(cpr.link2.second_moment, 2e-13);
-    assert_eq!(cpr.link2.elements, 5);
-    assert_eq!(cpr.payload_mass(), 0.020);
-    assert_eq!(cpr.joints.alpha0, 0.0);
+    assert_eq!(cpr.robot.configuration, Configuration::PR);
+    assert_eq!((cpr.robot.link1.length, cpr.robot.link1.mass), (0.2, 0.157));
+    assert_eq!(cpr.robot.link2.length, 0.8);
+    assert_eq!(cpr.robot.link2.mass_per_length, 0.0785);
+    assert_eq!(cpr.robot.link2.youngs_modulus, 2e10);
+    assert_eq!(cpr.robot.link2.second_moment, 2e-13);
+    assert_eq!(cpr.robot.link2.elements, 5);
+    assert_eq!(cpr.robot.payload_mass(), 0.020);
+    assert_eq!(cpr.robot.joints.alpha0, 0.0);
     assert_eq!(
         cpr.trajectory,
         Some(Trajectory::Circle {
@@ -331,9 +341,9 @@ fn table_2_scenes_parse_to_the_papers_values() {
     assert!(cpr.source.ends_with("cpr.toml"));
 
     let crp = Scene::from_file(&dir.join("crp.toml")).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(crp.configuration, Configuration::RP);
-    assert_eq!(crp.link1.mass, 0.226);
-    assert_eq!(crp.joints.beta0, 0.0);
+    assert_eq!(crp.robot.configuration, Configuration::RP);
+    assert_eq!(crp.robot.link1.mass, 0.226);
+    assert_eq!(crp.robot.joints.beta0, 0.0);
     assert_eq!(crp.solver.map(|s| (s.duration, s.steps)), Some((6.0, 600)));
 }
 
@@ -466,9 +476,9 @@ fn unknown_keys_at_every_level() {
 #[test]
 fn hub_model_key() {
     let rp = MINIMAL.replace("\"RR\"", "\"RP\"");
-    assert_eq!(ok(&rp).link2.hub, flexlink::scene::Hub::Nodes);
+    assert_eq!(ok(&rp).robot.link2.hub, flexlink::robot::Hub::Nodes);
     let aligned = rp.replace("elements = 0", "elements = 0\nhub = \"aligned\"");
-    assert_eq!(ok(&aligned).link2.hub, flexlink::scene::Hub::Aligned);
+    assert_eq!(ok(&aligned).robot.link2.hub, flexlink::robot::Hub::Aligned);
     assert_eq!(
         err(&MINIMAL.replace("elements = 0", "elements = 0\nhub = \"aligned\"")).to_string(),
         "bad.toml: key `link2.hub` is not used by configuration RR"
@@ -1030,14 +1040,14 @@ fn check(text: &str) -> Result<(), TestCaseError> {
     match Scene::from_str(text, FILE) {
         Ok(s) => {
             // what validation promises
-            prop_assert!(s.link1.length > 0.0 && s.link1.length.is_finite());
-            prop_assert!(s.link1.mass >= 0.0 && s.link1.mass.is_finite());
-            prop_assert!(s.link2.length > 0.0 && s.link2.length.is_finite());
-            prop_assert!(s.link2.mass_per_length > 0.0 && s.link2.youngs_modulus > 0.0);
-            prop_assert!(s.link2.second_moment > 0.0 && s.link2.elements <= 400);
-            prop_assert!(s.payload_mass() >= 0.0);
-            prop_assert!(s.joints.alpha0 == 0.0 || s.configuration.uses_alpha0());
-            prop_assert!(s.joints.beta0 == 0.0 || s.configuration.uses_beta0());
+            prop_assert!(s.robot.link1.length > 0.0 && s.robot.link1.length.is_finite());
+            prop_assert!(s.robot.link1.mass >= 0.0 && s.robot.link1.mass.is_finite());
+            prop_assert!(s.robot.link2.length > 0.0 && s.robot.link2.length.is_finite());
+            prop_assert!(s.robot.link2.mass_per_length > 0.0 && s.robot.link2.youngs_modulus > 0.0);
+            prop_assert!(s.robot.link2.second_moment > 0.0 && s.robot.link2.elements <= 400);
+            prop_assert!(s.robot.payload_mass() >= 0.0);
+            prop_assert!(s.robot.joints.alpha0 == 0.0 || s.robot.configuration.uses_alpha0());
+            prop_assert!(s.robot.joints.beta0 == 0.0 || s.robot.configuration.uses_beta0());
             if let Some(solver) = &s.solver {
                 prop_assert!(solver.duration > 0.0 && solver.steps >= 1);
                 prop_assert!(solver.bisection.epsilon > 0.0 && solver.bisection.kappa > 0.0);

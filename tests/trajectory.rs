@@ -152,7 +152,7 @@ steps = 50
 fn forward(drive: &str) -> flexlink::simulate::Outcome {
     use flexlink::simulate::{Grid, JointDrive, Simulation, forces::ForceInput};
     let scene = Scene::from_str(&format!("{POLE_SCENE}[drive]\n{drive}"), "pole.toml").unwrap();
-    let model = flexlink::model::Model::from_scene(&scene).unwrap();
+    let model = flexlink::model::Model::from_robot(&scene.robot).unwrap();
     let drive = match scene.drive.as_ref().unwrap() {
         Drive::Forces { f1, f2 } => JointDrive::Forces(ForceInput::Expr([f1.clone(), f2.clone()])),
         Drive::Motion { q1, q2 } => JointDrive::Motion([q1.clone(), q2.clone()]),

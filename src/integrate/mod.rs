@@ -18,6 +18,7 @@ pub mod arrowhead;
 pub mod control;
 pub mod explicit;
 pub mod generalized_alpha;
+pub mod settings;
 
 use crate::model::Model;
 
@@ -175,18 +176,10 @@ pub enum Method {
 }
 
 impl Method {
-    /// The method a scene's `[solver]` names (default generalized-α with its ρ∞).
-    pub fn from_settings(s: &crate::scene::Integration) -> Method {
-        match s.method {
-            crate::scene::Integrator::Dopri5 => Method::Explicit {
-                pair: explicit::Pair::Dopri5,
-                rtol: s.explicit_rtol(),
-                atol: s.atol,
-            },
-            crate::scene::Integrator::GeneralizedAlpha => {
-                Method::GeneralizedAlpha { rho_inf: s.rho_inf }
-            }
-        }
+    /// The method a scene's `[solver]` names (default generalized-α with its ρ∞); the same as
+    /// [`settings::Integration::method`].
+    pub fn from_settings(s: &settings::Integration) -> Method {
+        s.method()
     }
 
     /// A boxed stepper of this method.

@@ -30,7 +30,7 @@ use super::{InverseError, InverseOutcome, InverseRow};
 use crate::integrate::{Method, State, Stepper};
 use crate::model::Model;
 use crate::rigid::{RigidRow, inverse_kinematics, rigid_trajectory};
-use crate::scene::Branch;
+use crate::robot::Branch;
 use crate::simulate::{JointDrive, Simulation, forces::ForceInput};
 use crate::trajectory::Trajectory;
 use nalgebra::{Matrix2, Vector2};

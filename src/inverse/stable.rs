@@ -44,7 +44,7 @@
 use super::horizon::{self, HorizonOutcome, Mode, PreStart, Regularization};
 use super::zeros::{self, path_zeros, slowest_rates};
 use crate::model::Model;
-use crate::scene::Branch;
+use crate::robot::Branch;
 use crate::trajectory::Trajectory;
 use nalgebra::Complex;
 

@@ -211,7 +211,7 @@ pub fn window(rate: Option<f64>, duration: f64) -> f64 {
 pub fn path_zeros(
     model: &Model,
     trajectory: &crate::trajectory::Trajectory,
-    branch: crate::scene::Branch,
+    branch: crate::robot::Branch,
     t: f64,
 ) -> Result<Vec<Complex<f64>>, super::InverseError> {
     let rigid = model.rigid();

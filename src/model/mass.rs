@@ -255,7 +255,7 @@ impl Model {
     ) -> ([[T; 7]; 2], [T; 2]) {
         let zero = T::from(0.0);
         let geo = &self.geometry;
-        let sliding = geo.configuration.joint2() == crate::scene::JointKind::Prismatic;
+        let sliding = geo.configuration.joint2() == crate::robot::JointKind::Prismatic;
         let (cs, sn) = (fr.cos, fr.sin);
         let hu: [T; 4] = std::array::from_fn(|a| {
             let mut r = zero;
@@ -615,7 +615,7 @@ impl Model {
         let zero = T::from(0.0);
         let geo = &self.geometry;
         let elastic = local.is_some();
-        let sliding = geo.configuration.joint2() == crate::scene::JointKind::Prismatic;
+        let sliding = geo.configuration.joint2() == crate::robot::JointKind::Prismatic;
         let (u, ud) = local.unwrap_or(([zero; 4], [zero; 4]));
         let (c, sn) = (fr.cos, fr.sin);
         // ∂r/∂w = e₂ (zero on a rigid link 2)
@@ -767,7 +767,7 @@ impl Model {
         ];
         let (c, sn) = (fr.cos, fr.sin);
         let (cd, sd) = (rate(fr.d_cos), rate(fr.d_sin));
-        let sliding = geo.configuration.joint2() == crate::scene::JointKind::Prismatic;
+        let sliding = geo.configuration.joint2() == crate::robot::JointKind::Prismatic;
         let abscissa = |s: f64| if sliding { q[1] + (s - geo.l2) } else { s };
         let q2d = if sliding { qd[1] } else { 0.0 };
         let mut add = |x: f64, w: f64, xd_e: f64, wd: f64, mu: f64| {

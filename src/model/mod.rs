@@ -24,7 +24,7 @@ use crate::beam::shape::hermite;
 use crate::beam::stiffness::element_stiffness;
 use crate::boundary::{Clamp, clamp};
 use crate::kinematics::Geometry;
-use crate::scene::{Configuration, JointKind, Scene};
+use crate::robot::{Configuration, Hub, JointKind, Robot};
 use nalgebra::{DMatrix, DVector};
 
 /// Gauss–Legendre points per element for link 2: the kinetic-energy integrand |ṙ|² (and JᵀJ,
@@ -75,10 +75,8 @@ pub enum ModelError {
         what: &'static str,
     },
     /// A scene option that this version does not implement.
-    #[error("{file}: key `{key}`: {what} is not implemented in this version")]
+    #[error("key `{key}`: {what} is not implemented in this version")]
     Unsupported {
-        /// The scene file.
-        file: String,
         /// The key.
         key: &'static str,
         /// What is missing.
@@ -132,25 +130,29 @@ pub struct Model {
 }
 
 impl Model {
-    /// Builds the model that `scene` needs.
-    pub fn from_scene(scene: &Scene) -> Result<Model, ModelError> {
-        if scene.link2.geometric_stiffening && scene.configuration.joint2() == JointKind::Prismatic
+    /// Builds the model of `robot`: its geometry, n elements, masses, EI, payload, damping,
+    /// gravity and link-2 model (node clamp, hub-aligned, or with geometric stiffening).
+    ///
+    /// # Errors
+    /// [`ModelError::Unsupported`] for geometric stiffening with a P joint 2 (the scene reader
+    /// refuses that combination first, naming the file).
+    pub fn from_robot(robot: &Robot) -> Result<Model, ModelError> {
+        if robot.link2.geometric_stiffening && robot.configuration.joint2() == JointKind::Prismatic
         {
             return Err(ModelError::Unsupported {
-                file: scene.source.clone(),
                 key: "link2.geometric_stiffening",
                 what: "geometric stiffening with a P joint 2 (sliding link)",
             });
         }
         let geometry = Geometry {
-            configuration: scene.configuration,
-            l1: scene.link1.length,
-            l2: scene.link2.length,
-            alpha0: scene.joints.alpha0,
-            beta0: scene.joints.beta0,
+            configuration: robot.configuration,
+            l1: robot.link1.length,
+            l2: robot.link2.length,
+            alpha0: robot.joints.alpha0,
+            beta0: robot.joints.beta0,
         };
-        let payload = scene.payload.as_ref().map(|p| p.mass).filter(|&m| m > 0.0);
-        let damping = scene
+        let payload = robot.payload.as_ref().map(|p| p.mass).filter(|&m| m > 0.0);
+        let damping = robot
             .damping
             .as_ref()
             .map(|d| Rayleigh {
@@ -159,22 +161,22 @@ impl Model {
                 joints: d.joints,
             })
             .filter(|d| d.alpha != 0.0 || d.beta != 0.0);
-        let gravity = scene.gravity.filter(|g| g[0] != 0.0 || g[1] != 0.0);
-        let stiff = scene.link2.geometric_stiffening && scene.link2.elements > 0;
-        let aligned = scene.link2.hub == crate::scene::Hub::Aligned;
+        let gravity = robot.gravity.filter(|g| g[0] != 0.0 || g[1] != 0.0);
+        let link2 = &robot.link2;
+        let stiff = link2.geometric_stiffening && link2.elements > 0;
         let model = Model::new(
             geometry,
-            scene.link2.elements,
-            scene.link1.mass,
-            scene.link2.mass_per_length,
-            scene.link2.youngs_modulus * scene.link2.second_moment,
+            link2.elements,
+            robot.link1.mass,
+            link2.mass_per_length,
+            link2.youngs_modulus * link2.second_moment,
             payload,
             damping,
             gravity,
         );
         Ok(if stiff {
             model.with_geometric_stiffening()
-        } else if aligned {
+        } else if link2.hub == Hub::Aligned {
             model.with_hub_aligned()
         } else {
             model

@@ -2,7 +2,8 @@
 //! leaves out because the scene does not need them.
 
 use crate::model::{LINK1_POINTS, LINK2_POINTS, Model};
-use crate::scene::{JointKind, Scene};
+use crate::robot::JointKind;
+use crate::scene::Scene;
 use serde::Serialize;
 use std::fmt::Write;
 
@@ -158,7 +159,7 @@ pub fn report(scene: &Scene, model: &Model) -> Report {
     }
     let mut zeros = None;
     if let (Some(t), Some(sv)) = (&scene.trajectory, &scene.solver) {
-        let b = scene.joints.branch;
+        let b = scene.robot.joints.branch;
         match crate::inverse::stable::windows(model, t, b, sv.duration, sv.steps) {
             Ok(w) => {
                 let unstable = w.zeros.iter().filter(|z| z.re > 0.0).count();
@@ -195,7 +196,7 @@ pub fn report(scene: &Scene, model: &Model) -> Report {
         coordinates: model.dof_names(),
         element_length: (n > 0).then(|| model.element_length()),
         boundary,
-        hub: (c.joint2() == JointKind::Prismatic).then_some(scene.link2.hub.name()),
+        hub: (c.joint2() == JointKind::Prismatic).then_some(scene.robot.link2.hub.name()),
         included,
         left_out,
         tasks,

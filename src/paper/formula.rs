@@ -24,7 +24,7 @@ use std::fmt;
 use crate::expr::{ExprError, Leaf, Node, Vocabulary, parse_in};
 use crate::kinematics::Geometry;
 use crate::model::Model;
-use crate::scene::JointKind;
+use crate::robot::JointKind;
 
 /// How deeply the parser may recurse in a formula (each parenthesis, call, sign or exponent
 /// costs one or two levels). It bounds the depth of the formula tree, so evaluation and drop

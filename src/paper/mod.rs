@@ -33,7 +33,7 @@ use serde::Serialize;
 
 use crate::kinematics::Geometry;
 use crate::model::Model;
-use crate::scene::Configuration;
+use crate::robot::Configuration;
 use formula::{FormulaError, Symbols};
 use table::{Block, TableEntry, tables};
 
@@ -136,8 +136,8 @@ impl CheckState {
     /// The full state Q (length 2n+4) for `model` (from [`CheckState::model`]).
     pub fn q(&self, model: &Model) -> Vec<f64> {
         let q2 = match model.configuration().joint2() {
-            crate::scene::JointKind::Revolute => self.theta2,
-            crate::scene::JointKind::Prismatic => self.d2,
+            crate::robot::JointKind::Revolute => self.theta2,
+            crate::robot::JointKind::Prismatic => self.d2,
         };
         let mut q = vec![self.q1, q2];
         q.extend((0..2 * self.elements + 2).map(|k| {

@@ -24,7 +24,7 @@ use serde::Deserialize;
 
 use super::PaperError;
 use super::formula::{Formula, Symbol};
-use crate::scene::Configuration;
+use crate::robot::Configuration;
 
 /// The table files, by file name: `(name, contents)`.
 pub const SOURCES: [(&str, &str); 5] = [

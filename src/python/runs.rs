@@ -16,7 +16,7 @@ use std::path::PathBuf;
 
 /// The scene's model, as `flexlink` builds it.
 fn model(scene: &PyScene) -> PyResult<Model> {
-    Model::from_scene(&scene.scene).map_err(value_error)
+    Model::from_robot(&scene.scene.robot).map_err(value_error)
 }
 
 /// A progress reporter that calls the Python callable, if any, with the GIL taken back for

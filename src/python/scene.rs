@@ -45,7 +45,7 @@ impl PyScene {
 
     /// `flexlink check --json`: the resolved model (coordinates, terms included and left out).
     fn check<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let model = Model::from_scene(&self.scene).map_err(value_error)?;
+        let model = Model::from_robot(&self.scene.robot).map_err(value_error)?;
         json(py, &crate::output::check::report(&self.scene, &model))
     }
 
@@ -53,8 +53,8 @@ impl PyScene {
         format!(
             "Scene({:?}, {}, n = {})",
             self.scene.source,
-            self.scene.configuration.name(),
-            self.scene.elements()
+            self.scene.robot.configuration.name(),
+            self.scene.robot.elements()
         )
     }
 }
@@ -69,7 +69,7 @@ pub struct PyModel {
 impl PyModel {
     #[new]
     fn new(scene: &PyScene) -> PyResult<PyModel> {
-        Model::from_scene(&scene.scene)
+        Model::from_robot(&scene.scene.robot)
             .map(|model| PyModel { model })
             .map_err(value_error)
     }

@@ -15,7 +15,7 @@
 use crate::ad::{partial, seed};
 use crate::expr::{EvalError, Plain, Short};
 use crate::kinematics::Geometry;
-use crate::scene::{Branch, Configuration, JointKind};
+use crate::robot::{Branch, Configuration, JointKind};
 use num_dual::Dual2_64;
 
 /// Relative slack for workspace bounds (|cos| ≤ 1, 0 ≤ d2 ≤ L2): rounding in the closed forms is

@@ -6,7 +6,7 @@
 
 use super::ik::{IkError, JointState, joint_state};
 use crate::model::Model;
-use crate::scene::Branch;
+use crate::robot::Branch;
 use crate::trajectory::Trajectory;
 use nalgebra::{Matrix2, Vector2};
 

@@ -56,7 +56,7 @@ pub fn rigid(scene: &Scene, model: &Model) -> Result<Vec<RigidRecord>, RunError>
     let rows = rigid_trajectory(
         &model.rigid(),
         traj,
-        scene.joints.branch,
+        scene.robot.joints.branch,
         sv.duration,
         sv.steps,
     )
@@ -86,7 +86,7 @@ pub fn modes(
     }
     let start = match (&scene.trajectory, &scene.initial) {
         (Some(t), _) => {
-            crate::rigid::path_state(&model.geometry, scene.joints.branch, t, 0.0)
+            crate::rigid::path_state(&model.geometry, scene.robot.joints.branch, t, 0.0)
                 .map_err(|e| RunError::Ik {
                     file: scene.source.clone(),
                     source: e,
@@ -138,12 +138,11 @@ pub fn simulate(
         // on the rigid motion along the path continued back, undeformed.
         let traj = setup::trajectory(scene, "a replay from a negative first t")?;
         let t0 = -(windows[0] as f64) * sv.dt();
-        let st = crate::rigid::path_state(&model.geometry, scene.joints.branch, traj, t0).map_err(
-            |e| RunError::Ik {
+        let st = crate::rigid::path_state(&model.geometry, scene.robot.joints.branch, traj, t0)
+            .map_err(|e| RunError::Ik {
                 file: scene.source.clone(),
                 source: e,
-            },
-        )?;
+            })?;
         (st.q, st.qd)
     } else {
         setup::forward_start(scene, model)?

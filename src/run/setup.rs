@@ -4,11 +4,12 @@
 
 use super::{InverseSolver, RunError};
 use crate::integrate::control::Control;
+use crate::integrate::settings::Integrator;
 use crate::integrate::{Method, auto_substeps};
 use crate::inverse::{InverseOutcome, bisection, horizon, stable};
 use crate::model::Model;
 use crate::rigid::{path_state, rigid_trajectory};
-use crate::scene::{Integrator, Scene, Solver};
+use crate::scene::{Scene, Solver};
 use crate::simulate::{Grid, JointDrive, Outcome, Simulation, forces::ForceInput};
 use crate::trajectory::{Drive, Trajectory};
 use std::time::Instant;
@@ -45,7 +46,7 @@ pub fn substep_pose(scene: &Scene, model: &Model) -> [f64; 2] {
     let ik = scene.trajectory.as_ref().and_then(|t| {
         crate::rigid::inverse_kinematics(
             &model.geometry,
-            scene.joints.branch,
+            scene.robot.joints.branch,
             0.0,
             t.derivatives(0.0).0,
         )
@@ -96,7 +97,7 @@ pub fn bisection_settings(
         kappa: sv.bisection.kappa,
         max_iterations: sv.bisection.max_iterations,
         step4: sv.bisection.step4,
-        branch: scene.joints.branch,
+        branch: scene.robot.joints.branch,
         substeps: substeps(scene, model, sv, steps),
         control: control(sv),
     })
@@ -120,7 +121,7 @@ pub fn horizon_settings(
     Ok(horizon::Settings {
         duration: sv.duration,
         steps,
-        branch: scene.joints.branch,
+        branch: scene.robot.joints.branch,
         substeps: h
             .substeps
             .unwrap_or_else(|| horizon::default_substeps(automatic, sv.duration / steps as f64)),
@@ -163,7 +164,7 @@ pub fn stable_settings(
     Ok(stable::Settings {
         duration: sv.duration,
         steps,
-        branch: scene.joints.branch,
+        branch: scene.robot.joints.branch,
         substeps: st
             .substeps
             .unwrap_or_else(|| stable::default_substeps(automatic, sv.duration / steps as f64)),
@@ -247,7 +248,7 @@ pub fn forward_drive(scene: &Scene, model: &Model) -> Result<JointDrive, RunErro
             let rows = rigid_trajectory(
                 &model.rigid(),
                 traj,
-                scene.joints.branch,
+                scene.robot.joints.branch,
                 sv.duration,
                 FEEDFORWARD_STEPS,
             )
@@ -270,12 +271,13 @@ pub fn forward_start(scene: &Scene, model: &Model) -> Result<([f64; 2], [f64; 2]
     match (&scene.initial, &scene.trajectory) {
         (Some(i), _) => Ok((i.q, i.qd)),
         (None, Some(t)) => {
-            let st = path_state(&model.geometry, scene.joints.branch, t, 0.0).map_err(|e| {
-                RunError::Ik {
-                    file: scene.source.clone(),
-                    source: e,
-                }
-            })?;
+            let st =
+                path_state(&model.geometry, scene.robot.joints.branch, t, 0.0).map_err(|e| {
+                    RunError::Ik {
+                        file: scene.source.clone(),
+                        source: e,
+                    }
+                })?;
             Ok((st.q, st.qd))
         }
         (None, None) => Ok(([0.0; 2], [0.0; 2])),
@@ -355,6 +357,6 @@ pub fn forward_stop_kind(e: &crate::simulate::SimError) -> &'static str {
 /// The scene with link 2 divided into `elements` elements instead (the rest unchanged).
 pub fn with_elements(scene: &Scene, elements: usize) -> Scene {
     let mut s = scene.clone();
-    s.link2.elements = elements;
+    s.robot.link2.elements = elements;
     s
 }

@@ -5,7 +5,7 @@
 
 use crate::expr::ExprError;
 
-use super::Configuration;
+use crate::robot::Configuration;
 
 /// Why a scene could not be read. `file` is the path (or the name given to
 /// [`Scene::from_str`](super::Scene::from_str)); `key` the full dotted key, e.g. `link2.length`.

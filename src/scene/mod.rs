@@ -48,215 +48,13 @@ mod error;
 mod reader;
 mod sections;
 
-use std::fmt;
 use std::path::Path;
 
 pub use error::SceneError;
 
+use crate::integrate::settings::Integration;
+use crate::robot::Robot;
 use crate::trajectory::{Drive, Trajectory};
-
-/// The robot's joint types, joint 1 first (SPEC §1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
-pub enum Configuration {
-    /// revolute–revolute: q = (θ1, θ2)
-    RR,
-    /// revolute–prismatic: q = (θ1, d2), fixed angle β0
-    RP,
-    /// prismatic–revolute: q = (d1, θ2), fixed angle α0
-    PR,
-    /// prismatic–prismatic: q = (d1, d2), fixed angles α0, β0
-    PP,
-}
-
-/// The type of one joint.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum JointKind {
-    /// turns about its axis; coordinate θ \[rad\], generalized force τ \[N·m\]
-    Revolute,
-    /// slides along its axis; coordinate d \[m\], generalized force F \[N\]
-    Prismatic,
-}
-
-impl Configuration {
-    /// All four configurations, in the order the SPEC lists them.
-    pub const ALL: [Configuration; 4] = [
-        Configuration::RR,
-        Configuration::RP,
-        Configuration::PR,
-        Configuration::PP,
-    ];
-
-    /// The type of joint 1.
-    pub fn joint1(self) -> JointKind {
-        match self {
-            Configuration::RR | Configuration::RP => JointKind::Revolute,
-            Configuration::PR | Configuration::PP => JointKind::Prismatic,
-        }
-    }
-
-    /// The type of joint 2.
-    pub fn joint2(self) -> JointKind {
-        match self {
-            Configuration::RR | Configuration::PR => JointKind::Revolute,
-            Configuration::RP | Configuration::PP => JointKind::Prismatic,
-        }
-    }
-
-    /// The name as written in scene files: `"RR"`, `"RP"`, `"PR"` or `"PP"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Configuration::RR => "RR",
-            Configuration::RP => "RP",
-            Configuration::PR => "PR",
-            Configuration::PP => "PP",
-        }
-    }
-
-    /// The configuration of a name as written in scene files (exact, upper case).
-    pub fn from_name(name: &str) -> Option<Configuration> {
-        Configuration::ALL.into_iter().find(|c| c.name() == name)
-    }
-
-    /// Whether the fixed angle α0 (direction of link 1 on a sliding joint 1) is used: PR, PP.
-    pub fn uses_alpha0(self) -> bool {
-        self.joint1() == JointKind::Prismatic
-    }
-
-    /// Whether the fixed angle β0 (slide axis X2 against X1) is used: RP, PP.
-    pub fn uses_beta0(self) -> bool {
-        self.joint2() == JointKind::Prismatic
-    }
-
-    /// Whether the rigid inverse kinematics has two solutions, so that `joints.branch` picks
-    /// one: RR (sign of θ2) and PR (sign of sin(α0 + θ2)). RP and PP have one solution and do
-    /// not take `branch`.
-    pub fn uses_branch(self) -> bool {
-        self.joint2() == JointKind::Revolute
-    }
-}
-
-impl fmt::Display for Configuration {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// Which of the two rigid inverse-kinematics solutions to take (SPEC §1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Branch {
-    /// RR: θ2 ≥ 0; PR: sin(α0 + θ2) ≥ 0
-    Positive,
-    /// RR: θ2 < 0; PR: sin(α0 + θ2) < 0
-    Negative,
-}
-
-impl Branch {
-    /// The name as written in scene files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Branch::Positive => "positive",
-            Branch::Negative => "negative",
-        }
-    }
-}
-
-/// Where link 2's elements sit relative to the hub of a P joint 2 (SPEC §1, `link2.hub`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Hub {
-    /// The paper's clamp: n material elements over the whole link, every node inside the hub
-    /// clamped (captured and released as d2 changes).
-    #[default]
-    Nodes,
-    /// The n elements cover the free part from the hub to the tip and move with it: the clamp is
-    /// exactly at the hub (`crate::model::aligned`).
-    Aligned,
-}
-
-impl Hub {
-    /// The name as written in scene files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Hub::Nodes => "nodes",
-            Hub::Aligned => "aligned",
-        }
-    }
-}
-
-/// `[link1]`: the rigid uniform rod from the joint-1 axis to O1.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Link1 {
-    /// L1: length of link 1 \[m\], > 0
-    pub length: f64,
-    /// m1: mass of link 1 \[kg\], ≥ 0
-    pub mass: f64,
-}
-
-/// `[link2]`: the flexible Euler–Bernoulli link.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Link2 {
-    /// L2: length of link 2 \[m\], > 0
-    pub length: f64,
-    /// m2: mass per length of link 2 \[kg/m\], > 0
-    pub mass_per_length: f64,
-    /// E: Young's modulus \[N/m²\], > 0
-    pub youngs_modulus: f64,
-    /// I: second moment of area of the section \[m⁴\], > 0
-    pub second_moment: f64,
-    /// n: number of finite elements, 0 ≤ n ≤ 400; 0 gives the rigid robot
-    pub elements: usize,
-    /// whether to add the geometric (centrifugal) stiffening of the beam; default `false`,
-    /// the paper's linear beam
-    pub geometric_stiffening: bool,
-    /// the hub model of a P joint 2; default [`Hub::Nodes`], the paper's (a P joint 2 only)
-    pub hub: Hub,
-}
-
-/// `[payload]`: a point mass at the tip.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Payload {
-    /// mt: payload mass \[kg\], ≥ 0
-    pub mass: f64,
-}
-
-/// `[joints]`: fixed angles and the inverse-kinematics branch. An angle the configuration does
-/// not use is 0.0; so is one that the scene omits.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Joints {
-    /// α0: angle of link 1 for a prismatic joint 1 (PR, PP) \[rad\]; default 0
-    pub alpha0: f64,
-    /// β0: angle of the slide axis X2 against X1 for a prismatic joint 2 (RP, PP) \[rad\];
-    /// default 0
-    pub beta0: f64,
-    /// inverse-kinematics branch (RR, PR); default [`Branch::Positive`]
-    pub branch: Branch,
-}
-
-impl Default for Joints {
-    fn default() -> Self {
-        Joints {
-            alpha0: 0.0,
-            beta0: 0.0,
-            branch: Branch::Positive,
-        }
-    }
-}
-
-/// `[damping]`: Rayleigh damping D = α·M(Q) + β·K (paper eq. 4). A key left out of a present
-/// section is 0 (`alpha`, `beta`) or `true` (`joints`); a scene without the section has no
-/// damping.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Damping {
-    /// α: mass-proportional coefficient \[1/s\], ≥ 0; default 0
-    pub alpha: f64,
-    /// β: stiffness-proportional coefficient \[s\], ≥ 0; default 0
-    pub beta: f64,
-    /// whether α·M acts on the joint coordinates too (the paper's reading, default `true`)
-    /// or only on the elastic block (`false`)
-    pub joints: bool,
-}
 
 /// `[solver]`: the time grid and, each apart, the settings of the integrator, of the paper's
 /// algorithm and of the whole-horizon solver (SPEC §2, §3). Every name a scene gives is resolved
@@ -277,73 +75,6 @@ pub struct Solver {
     pub horizon: Horizon,
     /// The stable inverse (`inverse --solver stable`).
     pub stable: Stable,
-}
-
-/// The forward integrators a scene may name in `solver.integrator`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Integrator {
-    /// `"generalized-alpha"` (default): implicit, second order, numerical damping ρ∞
-    /// (`crate::integrate::generalized_alpha`).
-    GeneralizedAlpha,
-    /// `"dopri5"`: explicit Dormand–Prince 5(4) with step control (`crate::integrate::explicit`).
-    Dopri5,
-}
-
-impl Integrator {
-    /// Every integrator with its name in `solver.integrator`.
-    pub const NAMED: &'static [(&'static str, Integrator)] = &[
-        ("generalized-alpha", Integrator::GeneralizedAlpha),
-        ("dopri5", Integrator::Dopri5),
-    ];
-    /// Its name in `solver.integrator`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Integrator::GeneralizedAlpha => "generalized-alpha",
-            Integrator::Dopri5 => "dopri5",
-        }
-    }
-}
-
-/// `solver.integrator`, `substeps`, `rho_inf`, `rtol`, `atol`: how a forward run integrates.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct Integration {
-    /// The integrator; default generalized-α.
-    pub method: Integrator,
-    /// Integrator substeps per time step, 1 ≤ substeps ≤ 10⁵ (fixed steps); absent: the
-    /// implicit integrator's steps are chosen by accuracy (`crate::integrate::control`, at
-    /// [`Integration::rtol`]), the explicit one uses 1 (its own step control runs inside).
-    pub substeps: Option<usize>,
-    /// ρ∞: spectral radius at infinite frequency of the generalized-α integrator, in \[0, 1\];
-    /// default 0.9
-    pub rho_inf: f64,
-    /// `solver.rtol`, > 0: the accuracy the steps aim at — for generalized-α the local error
-    /// tolerance of its step control relative to the running elastic-deflection scale
-    /// (`crate::integrate::control`), for `dopri5` its relative tolerance; absent: each
-    /// method's default ([`Integration::controlled_rtol`], [`Integration::explicit_rtol`])
-    pub rtol: Option<f64>,
-    /// Absolute tolerance of the explicit integrator, > 0; default 1e-12
-    pub atol: f64,
-}
-
-impl Integration {
-    /// The default `solver.rtol` of generalized-α's step control (docs/decisions.md): the
-    /// tolerance that makes each scene's default forward run accurate to about 1 % of its peak
-    /// tip deflection against an rtol-1e-10 explicit reference: 1e-3 per second of run
-    /// (`crate::integrate::control::UNIT_TIME`), docs/integration-step.md.
-    pub const DEFAULT_RTOL: f64 = 1e-3;
-    /// The default `solver.rtol` of the explicit integrator: 1e-10 (a reference solution).
-    pub const DEFAULT_EXPLICIT_RTOL: f64 = 1e-10;
-
-    /// `solver.rtol` for generalized-α's step control, else [`Integration::DEFAULT_RTOL`].
-    pub fn controlled_rtol(&self) -> f64 {
-        self.rtol.unwrap_or(Integration::DEFAULT_RTOL)
-    }
-
-    /// `solver.rtol` for the explicit integrator, else [`Integration::DEFAULT_EXPLICIT_RTOL`].
-    pub fn explicit_rtol(&self) -> f64 {
-        self.rtol.unwrap_or(Integration::DEFAULT_EXPLICIT_RTOL)
-    }
 }
 
 /// `solver.epsilon`, `kappa`, `max_iterations`, `step4`: the paper's algorithm (SPEC §2).
@@ -406,7 +137,7 @@ impl Solver {
     /// Default iteration cap.
     pub const DEFAULT_MAX_ITERATIONS: usize = 60;
     /// Default ρ∞.
-    pub const DEFAULT_RHO_INF: f64 = 0.9;
+    pub const DEFAULT_RHO_INF: f64 = Integration::DEFAULT_RHO_INF;
 
     /// A solver over `duration` \[s\] in `steps` steps with every other setting at its default.
     pub fn new(duration: f64, steps: usize) -> Solver {
@@ -414,13 +145,7 @@ impl Solver {
         Solver {
             duration,
             steps,
-            integration: Integration {
-                method: Integrator::GeneralizedAlpha,
-                substeps: None,
-                rho_inf: Solver::DEFAULT_RHO_INF,
-                rtol: None,
-                atol: 1e-12,
-            },
+            integration: Integration::default(),
             bisection: Bisection {
                 epsilon: Solver::DEFAULT_EPSILON,
                 kappa: Solver::DEFAULT_KAPPA,
@@ -478,20 +203,9 @@ pub struct Initial {
 pub struct Scene {
     /// the file path (or the name given to [`Scene::from_str`]) that every error names
     pub source: String,
-    /// the joint types
-    pub configuration: Configuration,
-    /// the rigid link 1
-    pub link1: Link1,
-    /// the flexible link 2
-    pub link2: Link2,
-    /// the tip payload, if any
-    pub payload: Option<Payload>,
-    /// fixed angles and IK branch (defaults when the section is absent)
-    pub joints: Joints,
-    /// Rayleigh damping, if any
-    pub damping: Option<Damping>,
-    /// (gx, gy): gravity in the base frame \[m/s²\], if any (the default plane is horizontal)
-    pub gravity: Option<[f64; 2]>,
+    /// the robot: joint types, links, payload, fixed angles, damping, gravity
+    #[serde(flatten)]
+    pub robot: Robot,
     /// the desired tip path χ(t), if any
     pub trajectory: Option<Trajectory>,
     /// the time grid and inverse-solver settings, if any
@@ -527,15 +241,5 @@ impl Scene {
     #[allow(clippy::should_implement_trait)] // takes the source name too, so not `FromStr`
     pub fn from_str(text: &str, source: &str) -> Result<Scene, SceneError> {
         sections::scene(text, source)
-    }
-
-    /// The number of elastic coordinates' elements, n (0 for the rigid robot).
-    pub fn elements(&self) -> usize {
-        self.link2.elements
-    }
-
-    /// The payload mass mt \[kg\] (0 without a payload).
-    pub fn payload_mass(&self) -> f64 {
-        self.payload.as_ref().map_or(0.0, |p| p.mass)
     }
 }

@@ -3,8 +3,9 @@
 
 use toml::{Table, Value};
 
-use super::{Configuration, SceneError};
+use super::SceneError;
 use crate::expr::Expr;
+use crate::robot::Configuration;
 
 type Result<T> = std::result::Result<T, SceneError>;
 

@@ -5,12 +5,13 @@
 use toml::Table;
 
 use super::reader::{Bound, Section, printable};
-use super::{
-    Branch, Configuration, Damping, Hub, Initial, Integrator, JointKind, Joints, Link1, Link2,
-    Payload, Scene, SceneError, Solver,
-};
+use super::{Initial, Scene, SceneError, Solver};
+use crate::integrate::settings::Integrator;
 use crate::inverse::bisection::Step4;
 use crate::inverse::horizon::{PreStart, Regularization};
+use crate::robot::{
+    Branch, Configuration, Damping, Hub, JointKind, Joints, Link1, Link2, Payload, Robot,
+};
 use crate::trajectory::{Drive, Trajectory};
 
 type Result<T> = std::result::Result<T, SceneError>;
@@ -45,24 +46,7 @@ pub(super) fn scene(text: &str, source: &str) -> Result<Scene> {
     let root = Section::root(&file, &table);
     root.allow(TOP)?;
 
-    let configuration = configuration(&root)?;
-    let link1 = link1(&root)?;
-    let link2 = link2(&root, configuration)?;
-    let payload = match root.section("payload")? {
-        Some(s) => {
-            s.allow(&["mass"])?;
-            Some(Payload {
-                mass: s.real_req("mass", Bound::NonNegative)?,
-            })
-        }
-        None => None,
-    };
-    let joints = joints(&root, configuration)?;
-    let damping = match root.section("damping")? {
-        Some(s) => Some(damping(&s)?),
-        None => None,
-    };
-    let gravity = root.pair("gravity", Bound::Finite)?;
+    let robot = robot(&root)?;
     let trajectory = match root.section("trajectory")? {
         Some(s) => Some(trajectory(&s)?),
         None => None,
@@ -88,6 +72,35 @@ pub(super) fn scene(text: &str, source: &str) -> Result<Scene> {
 
     Ok(Scene {
         source: source.to_string(),
+        robot,
+        trajectory,
+        solver,
+        drive,
+        initial,
+    })
+}
+
+/// `configuration`, `[link1]`, `[link2]`, `[payload]`, `[joints]`, `[damping]`, `gravity`.
+fn robot(root: &Section) -> Result<Robot> {
+    let configuration = configuration(root)?;
+    let link1 = link1(root)?;
+    let link2 = link2(root, configuration)?;
+    let payload = match root.section("payload")? {
+        Some(s) => {
+            s.allow(&["mass"])?;
+            Some(Payload {
+                mass: s.real_req("mass", Bound::NonNegative)?,
+            })
+        }
+        None => None,
+    };
+    let joints = joints(root, configuration)?;
+    let damping = match root.section("damping")? {
+        Some(s) => Some(damping(&s)?),
+        None => None,
+    };
+    let gravity = root.pair("gravity", Bound::Finite)?;
+    Ok(Robot {
         configuration,
         link1,
         link2,
@@ -95,10 +108,6 @@ pub(super) fn scene(text: &str, source: &str) -> Result<Scene> {
         joints,
         damping,
         gravity,
-        trajectory,
-        solver,
-        drive,
-        initial,
     })
 }
 
@@ -163,13 +172,22 @@ fn link2(root: &Section, configuration: Configuration) -> Result<Link2> {
         Some("aligned") => Hub::Aligned,
         _ => Hub::Nodes,
     };
+    let geometric_stiffening = s.flag("geometric_stiffening")?.unwrap_or(false);
+    if geometric_stiffening && configuration.joint2() == JointKind::Prismatic {
+        return Err(s.bad_value(
+            "geometric_stiffening",
+            "geometric stiffening with a P joint 2 (sliding link) is not implemented in this \
+             version"
+                .to_string(),
+        ));
+    }
     Ok(Link2 {
         length: s.real_req("length", Bound::Positive)?,
         mass_per_length: s.real_req("mass_per_length", Bound::Positive)?,
         youngs_modulus: s.real_req("youngs_modulus", Bound::Positive)?,
         second_moment: s.real_req("second_moment", Bound::Positive)?,
         elements: s.count_req("elements", 0, MAX_ELEMENTS)?,
-        geometric_stiffening: s.flag("geometric_stiffening")?.unwrap_or(false),
+        geometric_stiffening,
         hub,
     })
 }

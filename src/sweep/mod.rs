@@ -184,7 +184,7 @@ pub struct Setting {
 /// The setting list of a sweep of `scene` (see the module documentation).
 pub fn default_plan(scene: &Scene) -> Result<Vec<Setting>, SweepError> {
     let sv = run::solver(scene, "a sweep")?;
-    let (m0, n0, e0) = (sv.steps, scene.elements(), sv.bisection.epsilon);
+    let (m0, n0, e0) = (sv.steps, scene.robot.elements(), sv.bisection.epsilon);
     let ns: Vec<usize> = if n0 == 0 {
         vec![]
     } else {
@@ -440,7 +440,7 @@ struct RunResult {
 }
 
 fn model_of(scene: &Scene) -> Result<Model, SweepError> {
-    Model::from_scene(scene).map_err(|e| SweepError::Model {
+    Model::from_robot(&scene.robot).map_err(|e| SweepError::Model {
         file: scene.source.clone(),
         source: e,
     })
@@ -462,7 +462,7 @@ fn replay(
     }
     let traj = run::trajectory(scene, "a replay")?;
     let (p, v, a) = traj.derivatives(0.0);
-    let st = crate::rigid::joint_state(&model.geometry, scene.joints.branch, 0.0, [p, v, a])
+    let st = crate::rigid::joint_state(&model.geometry, scene.robot.joints.branch, 0.0, [p, v, a])
         .map_err(|e| RunError::Ik {
             file: scene.source.clone(),
             source: e,

@@ -52,7 +52,7 @@ fn matrices_json_has_spec_keys_and_matches_reference() {
         ("crp.toml", vec![0.05, 0.33, 0.48, 0.8]),
     ] {
         let path = golden(scene);
-        let model = Model::from_scene(&Scene::from_file(&path).unwrap()).unwrap();
+        let model = Model::from_robot(&Scene::from_file(&path).unwrap().robot).unwrap();
         for q2 in q2s {
             let st = temp_text(&format!("state-{scene}-{q2}.json"), &state_json(14, q2));
             let out = run_ok(bin().args(["matrices"]).arg(&path).arg("--state").arg(&st));

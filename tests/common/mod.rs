@@ -4,7 +4,7 @@
 
 use flexlink::kinematics::Geometry;
 use flexlink::model::{Model, Rayleigh};
-use flexlink::scene::{Configuration, JointKind};
+use flexlink::robot::{Configuration, JointKind};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 

@@ -8,7 +8,7 @@ use flexlink::expr::Expr;
 use flexlink::integrate::{Method, State, StepContext};
 use flexlink::kinematics::Geometry;
 use flexlink::model::{Model, Rayleigh};
-use flexlink::scene::Configuration;
+use flexlink::robot::Configuration;
 use flexlink::simulate::{Grid, JointDrive, Simulation, forces::ForceInput};
 
 /// The run's length \[s\], its rows \[s\] and flexlink's fixed step \[s\] (the 1 ms).

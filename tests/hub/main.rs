@@ -13,7 +13,7 @@ use flexlink::expr::Expr;
 use flexlink::integrate::Method;
 use flexlink::kinematics::Geometry;
 use flexlink::model::{Model, Rayleigh};
-use flexlink::scene::Configuration;
+use flexlink::robot::Configuration;
 use flexlink::simulate::{Grid, JointDrive, Outcome, Simulation};
 
 fn ex(s: &str) -> Expr {

@@ -203,7 +203,7 @@ fn self_check_falls_with_the_square_of_the_step() {
         .replace("duration = 4.0", "duration = 0.5")
         .replace("steps = 400", "steps = 50");
     let scene = flexlink::scene::Scene::from_str(&text, "rr_rigid").unwrap();
-    let model = flexlink::model::Model::from_scene(&scene).unwrap();
+    let model = flexlink::model::Model::from_robot(&scene.robot).unwrap();
     let traj = scene.trajectory.as_ref().unwrap();
     let sv = scene.solver.as_ref().unwrap();
     let method = Method::from_settings(&sv.integration);
@@ -259,7 +259,7 @@ fn link2_rate_sums_the_revolute_joints() {
     use flexlink::model::Model;
     use flexlink::scene::Scene;
     let rate = |name: &str| {
-        let m = Model::from_scene(&Scene::from_file(&golden(name)).unwrap()).unwrap();
+        let m = Model::from_robot(&Scene::from_file(&golden(name)).unwrap().robot).unwrap();
         flexlink::simulate::link2_rate(&m, [2.0, 3.0])
     };
     assert_eq!(rate("rr.toml"), 5.0);
@@ -288,7 +288,7 @@ fn rows_replay_true_through_an_independent_integrator() {
     use flexlink::simulate::{Grid, JointDrive, Simulation};
     for name in ["cpr.toml", "crp.toml", "pp.toml", "rr.toml"] {
         let s = Scene::from_file(&golden(name)).unwrap();
-        let m = Model::from_scene(&s).unwrap();
+        let m = Model::from_robot(&s.robot).unwrap();
         let run = command::inverse(&s, &m, InverseSolver::Bisection, &mut |_| {}).unwrap();
         // up to where it stops: without the row at which a diverging run stops (thrown off
         // the path or the link, its violent motion is the stop test's evidence, not a result)

@@ -19,12 +19,12 @@ use std::path::{Path, PathBuf};
 /// with the model, the rigid force of step k + 1 and Δt.
 fn state_after(scene: &str, k: usize) -> (Model, State, [f64; 2], f64, usize) {
     let s = Scene::from_file(&golden(scene)).unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     let sv = s.solver.as_ref().unwrap();
     let rows = rigid_trajectory(
         &m.rigid(),
         s.trajectory.as_ref().unwrap(),
-        s.joints.branch,
+        s.robot.joints.branch,
         sv.duration,
         sv.steps,
     )
@@ -407,12 +407,12 @@ fn cost_decreases_monotonically() {
     use flexlink::inverse::horizon::{Regularization, Settings, solve};
     let scene = short_cpr("mono.toml", "");
     let s = Scene::from_file(&scene).unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     let sv = s.solver.as_ref().unwrap();
     let settings = Settings {
         duration: sv.duration,
         steps: 50,
-        branch: s.joints.branch,
+        branch: s.robot.joints.branch,
         substeps: 2,
         rho_inf: sv.integration.rho_inf,
         lambda: 1e-6,
@@ -611,7 +611,7 @@ fn run_inverse_horizon_uses_the_scene_keys() {
         .replace("duration = 1.0", "duration = 0.2");
     std::fs::write(&scene, text).unwrap();
     let s = Scene::from_file(&scene).unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     let settings = run::horizon_settings(&s, &m, 20).unwrap();
     assert_eq!(settings.steps, 20);
     assert_eq!(settings.substeps, SHORT_K);
@@ -647,7 +647,7 @@ fn continuation_prefixes_and_solve() {
     assert!(continuation_windows(1, 8).is_empty());
     let scene = short_cpr("continuation.toml", "");
     let s = Scene::from_file(&scene).unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     let base = flexlink::run::horizon_settings(&s, &m, 20).unwrap();
     let settings = Settings {
         duration: 0.2,
@@ -672,7 +672,7 @@ fn pre_actuation_from_the_path() {
     use flexlink::inverse::horizon::{PreStart, Settings, solve};
     let scene = short_cpr("pre_path.toml", "");
     let s = Scene::from_file(&scene).unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     let base = flexlink::run::horizon_settings(&s, &m, 20).unwrap();
     let settings = Settings {
         duration: 0.2,
@@ -706,7 +706,7 @@ fn pre_actuation_starts_differ_as_documented() {
     use flexlink::inverse::horizon::{PreStart, Settings, solve};
     let scene = short_cpr("pre_starts.toml", "");
     let s = Scene::from_file(&scene).unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     let base = flexlink::run::horizon_settings(&s, &m, 20).unwrap();
     let run = |pre_start| {
         let settings = Settings {

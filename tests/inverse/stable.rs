@@ -120,7 +120,7 @@ fn rr_rows_start_before_the_path_and_replay_on_it_from_the_first_row() {
 /// The library solve on `scene` with its damping α scaled by `1 + eps`.
 fn forces_with_alpha(text: &str, eps: f64) -> (Vec<[f64; 2]>, [f64; 2]) {
     let scene = Scene::from_str(text, "scene.toml").unwrap();
-    let mut model = Model::from_scene(&scene).unwrap();
+    let mut model = Model::from_robot(&scene.robot).unwrap();
     if let Some(d) = model.damping.as_mut() {
         d.alpha *= 1.0 + eps;
     }
@@ -177,11 +177,18 @@ fn the_windows_let_the_slowest_unstable_zero_decay_to_1e_minus_3() {
     // RR's slowest unstable rate hardly varies along its path (47–49 1/s), so the window from
     // the rates' lower quartile is ln(1000)/σ_u(0) to within a few per cent.
     let scene = Scene::from_file(&golden("rr.toml")).unwrap();
-    let model = Model::from_scene(&scene).unwrap();
+    let model = Model::from_robot(&scene.robot).unwrap();
     let traj = scene.trajectory.as_ref().unwrap();
     let sv = scene.solver.as_ref().unwrap();
-    let w = stable::windows(&model, traj, scene.joints.branch, sv.duration, sv.steps).unwrap();
-    let z0 = path_zeros(&model, traj, scene.joints.branch, 0.0).unwrap();
+    let w = stable::windows(
+        &model,
+        traj,
+        scene.robot.joints.branch,
+        sv.duration,
+        sv.steps,
+    )
+    .unwrap();
+    let z0 = path_zeros(&model, traj, scene.robot.joints.branch, 0.0).unwrap();
     let (u, s) = slowest_rates(&z0);
     let target = (1.0 / WINDOW_DECAY).ln();
     let pre = w.pre * u.unwrap();
@@ -268,13 +275,16 @@ fn assert_converged_to_a_tenth_of_a_millimetre(path: &std::path::Path, name: &st
     );
     let e = replay_tip_error(&scene, &refined);
     assert!(e < 1e-4, "refined replay {e:e} m off the path");
-    if scene.link2.hub == flexlink::scene::Hub::Aligned {
-        let n = scene.link2.elements;
+    if scene.robot.link2.hub == flexlink::robot::Hub::Aligned {
+        let n = scene.robot.link2.elements;
         let text = std::fs::read_to_string(path)
             .unwrap()
             .replace(&format!("elements = {n}"), &format!("elements = {}", 2 * n));
         let finer = temp_text(&format!("{name}_2n.toml"), &text);
-        assert_eq!(Scene::from_file(&finer).unwrap().link2.elements, 2 * n);
+        assert_eq!(
+            Scene::from_file(&finer).unwrap().robot.link2.elements,
+            2 * n
+        );
         let k = summary["substeps"].as_u64().unwrap() as usize;
         let rep = temp_file(&format!("{name}_2n_replay.csv"));
         let o = bin()
@@ -318,7 +328,7 @@ fn pp_aligned_is_tracked_after_the_prefixes() {
     let path = d.join("pp_aligned.toml");
     std::fs::write(&path, text).unwrap();
     let scene = Scene::from_file(&path).unwrap();
-    assert_eq!(scene.link2.hub, flexlink::scene::Hub::Aligned);
+    assert_eq!(scene.robot.link2.hub, flexlink::robot::Hub::Aligned);
     assert_converged_to_a_tenth_of_a_millimetre(&path, "pp_aligned");
 }
 

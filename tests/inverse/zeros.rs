@@ -83,7 +83,7 @@ fn check_against_rosenbrock(model: &Model, st: &State) {
 fn the_zeros_are_the_singularities_of_the_transfer_matrix_on_every_configuration() {
     for name in ["cpr.toml", "crp.toml", "rr.toml", "pp.toml"] {
         let scene = Scene::from_file(&golden(name)).unwrap();
-        let model = Model::from_scene(&scene).unwrap();
+        let model = Model::from_robot(&scene.robot).unwrap();
         let traj = scene.trajectory.as_ref().unwrap();
         let rigid = model.rigid();
         // on the path at t = 2 s, moving (Coriolis terms in R_V), a clamp inside the hub for
@@ -91,7 +91,7 @@ fn the_zeros_are_the_singularities_of_the_transfer_matrix_on_every_configuration
         let t = 2.0;
         let js = flexlink::rigid::joint_state(
             &rigid.geometry,
-            scene.joints.branch,
+            scene.robot.joints.branch,
             t,
             traj.derivatives(t).into(),
         )
@@ -99,7 +99,7 @@ fn the_zeros_are_the_singularities_of_the_transfer_matrix_on_every_configuration
         let f = flexlink::rigid::rigid_force(&rigid, &js);
         let st = state_at(&model, js.q, js.qd, f);
         check_against_rosenbrock(&model, &st);
-        let z = path_zeros(&model, traj, scene.joints.branch, t).unwrap();
+        let z = path_zeros(&model, traj, scene.robot.joints.branch, t).unwrap();
         let free = model.active(st.q[1]).unwrap();
         assert_eq!(z, tip_zeros(&model, &st, &free).unwrap(), "{name}");
     }
@@ -112,8 +112,8 @@ fn undamped_at_rest_the_zeros_come_in_pairs_of_opposite_sign() {
         .replace("alpha = 0.01", "alpha = 0.0")
         .replace("beta = 0.002", "beta = 0.0");
     let scene = Scene::from_str(&text, "rr_undamped.toml").unwrap();
-    assert!(scene.damping.is_none() || text.contains("alpha = 0.0"));
-    let model = Model::from_scene(&scene).unwrap();
+    assert!(scene.robot.damping.is_none() || text.contains("alpha = 0.0"));
+    let model = Model::from_robot(&scene.robot).unwrap();
     let st = state_at(&model, [0.3, 1.1], [0.0, 0.0], [0.0, 0.0]);
     check_against_rosenbrock(&model, &st);
     let free = model.active(st.q[1]).unwrap();
@@ -135,8 +135,8 @@ fn the_rigid_arm_has_no_zeros() {
         .unwrap()
         .replace("elements = 5", "elements = 0");
     let scene = Scene::from_str(&text, "rigid.toml").unwrap();
-    let model = Model::from_scene(&scene).unwrap();
+    let model = Model::from_robot(&scene.robot).unwrap();
     let traj = scene.trajectory.as_ref().unwrap();
-    let z = path_zeros(&model, traj, scene.joints.branch, 0.0).unwrap();
+    let z = path_zeros(&model, traj, scene.robot.joints.branch, 0.0).unwrap();
     assert!(z.is_empty(), "{z:?}");
 }

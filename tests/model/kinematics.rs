@@ -2,7 +2,7 @@
 
 use flexlink::kinematics::Geometry;
 use flexlink::model::Model;
-use flexlink::scene::Configuration;
+use flexlink::robot::Configuration;
 
 /// The tip is the material point s = L2 with its flexural displacement (eq. 7).
 #[test]

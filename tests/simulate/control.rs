@@ -18,7 +18,7 @@ const PROMISE: f64 = 0.01;
 
 fn scene(path: &std::path::Path) -> (Scene, Model) {
     let s = Scene::from_file(path).unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     (s, m)
 }
 
@@ -171,7 +171,7 @@ fn fixed_substeps_ignore_rtol() {
     let fixed = text.replace("steps = 400", "steps = 400\nsubsteps = 3");
     let (a, m) = (
         Scene::from_str(&fixed, "fixed").unwrap(),
-        Model::from_scene(&Scene::from_str(&fixed, "fixed").unwrap()).unwrap(),
+        Model::from_robot(&Scene::from_str(&fixed, "fixed").unwrap().robot).unwrap(),
     );
     let b = Scene::from_str(
         &fixed.replace("substeps = 3", "substeps = 3\nrtol = 1e-6"),
@@ -262,7 +262,7 @@ fn unresolved_high_modes_after_a_force_step_are_said() {
         .replace("duration = 4.0", "duration = 0.5")
         .replace("steps = 400", "steps = 50");
     let s = Scene::from_str(&text, "step.toml").unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     let r = command::simulate(&s, &m, None, None, &mut |_| {}).unwrap();
     assert!(r.outcome.failure.is_none(), "{:?}", r.outcome.failure);
     let st = r.outcome.control.unwrap();
@@ -282,7 +282,7 @@ fn unresolved_high_modes_after_a_force_step_are_said() {
         "stiff.toml",
     )
     .unwrap();
-    let ms = Model::from_scene(&stiff).unwrap();
+    let ms = Model::from_robot(&stiff.robot).unwrap();
     let long = flexlink::integrate::control::ControlStats {
         accepted: 50,
         h_max: 0.01,
@@ -338,7 +338,7 @@ fn a_throwing_drive_does_not_creep_below_the_floor() {
         .replace("steps = 400", "steps = 10")
         + "\n[drive]\nf1 = \"t^2.5\"\nf2 = \"exp(1000*t)\"\n";
     let s = Scene::from_str(&text, "throw.toml").unwrap();
-    let m = Model::from_scene(&s).unwrap();
+    let m = Model::from_robot(&s.robot).unwrap();
     match command::simulate(&s, &m, None, None, &mut |_| {}) {
         Ok(r) => {
             let st = r.outcome.control.unwrap();

@@ -16,7 +16,7 @@ use flexlink::integrate::{Method, State};
 use flexlink::kinematics::Geometry;
 use flexlink::model::{Model, Rayleigh};
 use flexlink::modes::natural_frequencies;
-use flexlink::scene::Configuration;
+use flexlink::robot::Configuration;
 use flexlink::simulate::forces::ForceInput;
 use flexlink::simulate::{Grid, JointDrive, Outcome, Simulation};
 use nalgebra::DMatrix;
@@ -391,7 +391,7 @@ fn spin_up_with_geometric_stiffening() {
                 &format!("geometric_stiffening = {stiff}"),
             );
         let scene = Scene::from_str(&t, "spinup.toml").unwrap();
-        let model = Model::from_scene(&scene).unwrap();
+        let model = Model::from_robot(&scene.robot).unwrap();
         let Some(Drive::Motion { q1, q2 }) = &scene.drive else {
             panic!("motion drive")
         };
@@ -443,7 +443,7 @@ fn unresolved_runs_are_reported_by_their_energy_balance() {
     use flexlink::simulate::energy_balance_warning;
     let path = golden("extreme/heavy_payload.toml");
     let scene = flexlink::scene::Scene::from_file(&path).unwrap();
-    let model = Model::from_scene(&scene).unwrap();
+    let model = Model::from_robot(&scene.robot).unwrap();
     let drive = run::forward_drive(&scene, &model).unwrap();
     let sv = scene.solver.as_ref().unwrap();
     let method = Method::from_settings(&sv.integration);

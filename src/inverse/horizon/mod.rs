@@ -102,7 +102,7 @@ use super::bisection::row;
 use crate::integrate::generalized_alpha::GeneralizedAlpha;
 use crate::model::Model;
 use crate::rigid::RigidRow;
-use crate::scene::Branch;
+use crate::robot::Branch;
 use crate::trajectory::Trajectory;
 use problem::{Problem, Run};
 

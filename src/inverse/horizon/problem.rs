@@ -487,7 +487,7 @@ impl<'a> Problem<'a> {
 fn continued(
     rigid: &Model,
     trajectory: &Trajectory,
-    branch: crate::scene::Branch,
+    branch: crate::robot::Branch,
     times: &[f64],
     anchor: [f64; 2],
 ) -> Result<Vec<RigidRow>, InverseError> {
