@@ -129,10 +129,30 @@ def expand(tree):
     return out
 
 
-def resolve(segs, here, children):
-    """Absolute module path of a `use`/inline path written in module `here`, or None if external."""
+def inline_mods(code):
+    """(start, end) character ranges of the inline `mod name { … }` blocks of a file."""
+    out = []
+    for m in re.finditer(r"\bmod\s+\w+\s*\{", code):
+        depth, i = 0, m.end() - 1
+        while i < len(code):
+            depth += code[i] == "{"
+            depth -= code[i] == "}"
+            if depth == 0:
+                break
+            i += 1
+        out.append((m.start(), i))
+    return out
+
+
+def resolve(segs, here, children, depth=0):
+    """Absolute module path of a `use`/inline path written in module `here` (inside `depth`
+    inline modules), or None if external."""
     if not segs:
         return None
+    if segs[0] == "super" and depth > 0:
+        segs = ["self"] + segs[1:] if depth == 1 else segs[1:]
+        if depth > 2:
+            return None
     head = segs[0]
     if head == "crate":
         return segs[1:]
@@ -156,15 +176,23 @@ def graph():
         code = strip(f.read_text())
         here = module_of(f)
         children = set(re.findall(r"\bmod\s+(\w+)\s*;", code))
-        paths = use_trees(code)
-        no_use = re.sub(r"\buse\s+[^;]+;", "", code)
+        blocks = inline_mods(code)
+
+        def depth(pos):
+            return sum(a <= pos <= b for a, b in blocks)
+
+        paths = []
+        for m in re.finditer(r"\buse\s+([^;]+);", code):
+            for p in expand(m.group(1).replace("\n", " ").strip()):
+                paths.append((p, depth(m.start())))
+        no_use = re.sub(r"\buse\s+[^;]+;", lambda m: " " * len(m.group(0)), code)
         for m in re.finditer(r"\b((?:crate|super|self)(?:::\w+)+)", no_use):
-            paths.append(m.group(1).split("::"))
+            paths.append((m.group(1).split("::"), depth(m.start())))
         for child in children:
             for m in re.finditer(r"(?<![:\w])" + child + r"((?:::\w+)+)", no_use):
-                paths.append([child] + [s for s in m.group(1).split("::") if s])
-        for segs in paths:
-            mod = resolve(segs, here, children)
+                paths.append(([child] + [s for s in m.group(1).split("::") if s], 0))
+        for segs, d in paths:
+            mod = resolve(segs, here, children, d)
             if mod is None:
                 continue
             target = file_of(mod, files)

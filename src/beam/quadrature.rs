@@ -58,3 +58,9 @@ pub fn gauss_legendre_on(p: usize, h: f64) -> (Vec<f64>, Vec<f64>) {
         w.iter().map(|wi| 0.5 * h * wi).collect(),
     )
 }
+
+/// Gauss–Legendre points per element for link 2: the kinetic-energy integrand |ṙ|² (and JᵀJ,
+/// Jᵀa) is a polynomial of degree 6 in x (ṙ is cubic), so 4 points (exact to degree 7) suffice.
+pub const LINK2_POINTS: usize = 4;
+/// Gauss–Legendre points for link 1, a rigid rod: |ṙ|² is quadratic in σ, 2 points are exact.
+pub const LINK1_POINTS: usize = 2;

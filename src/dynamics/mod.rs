@@ -28,26 +28,6 @@ pub struct JacobianWeights {
 }
 
 impl Model {
-    /// r(Q, Q̇, Q̈) for joint forces `f` \[N or N·m\], all 2n+4 rows, into `res`, element by
-    /// element without forming M (with geometric stiffening too). `work`, scratch from
-    /// [`Evaluation::zeros`], is not written (call [`Model::evaluate_into`] for M, C·Q̇, G); it
-    /// stays in the signature for the callers that hold one.
-    pub fn residual_into<T: Real>(
-        &self,
-        q: &[T],
-        v: &[T],
-        acc: &[T],
-        f: [T; 2],
-        work: &mut Evaluation<T>,
-        res: &mut DVector<T>,
-    ) {
-        let _ = work;
-        if self.hub_aligned() {
-            return self.aligned_residual(q, v, acc, f, self.damping_terms(), res);
-        }
-        self.residual_by_elements(q, v, acc, f, self.damping_terms(), res);
-    }
-
     /// r from an evaluation `work` of M, C·Q̇ and G at (`q`, `v`) ([`Model::evaluate_into`]):
     /// the products with M's and K's patterns (the assembled form of eq. 2).
     fn assembled_residual<T: Real>(
@@ -92,7 +72,7 @@ impl Model {
     /// over its points ([`Model::element_forces`], the points and kinematics of
     /// [`Model::evaluate_into`]) goes straight into its six rows, without forming M; then link 1, the forces and
     /// K·(Q + β·Q̇). Equal to the assembled form to rounding (`tests/model/`).
-    fn residual_by_elements<T: Real>(
+    pub(crate) fn residual_by_elements<T: Real>(
         &self,
         q: &[T],
         v: &[T],
@@ -146,14 +126,8 @@ impl Model {
         }
     }
 
-    /// S = w_q·∂r/∂Q + w_v·∂r/∂Q̇ + w_a·∂r/∂Q̈ at (`q`, `v`, `acc`), all 2n+4 rows and columns,
-    /// into `out` (entries outside M's pattern are left untouched; `out` starts zeroed and is
-    /// only ever filled here). The joint forces do not depend on the state, so they drop out.
-    ///
-    /// Without geometric stiffening, from the one-pass tangent ([`tangent`]: M, R_Q, R_V element
-    /// by element from second- and third-order num-dual kinematics); with stiffening (M dense
-    /// through the foreshortening), one num-dual residual per column.
-    pub fn residual_jacobian(
+    /// [`Model::residual_jacobian`] for the node-clamped link 2.
+    pub(crate) fn clamped_residual_jacobian(
         &self,
         q: &[f64],
         v: &[f64],
@@ -163,9 +137,6 @@ impl Model {
     ) {
         if self.stiffening.is_some() {
             return self.residual_jacobian_by_columns(q, v, acc, w, out);
-        }
-        if self.hub_aligned() {
-            return self.aligned_jacobian(q, v, acc, (w.q, w.v, w.a), self.damping_terms(), out);
         }
         for_each_in_pattern(self.dofs(), |i, k| out[(i, k)] = 0.0);
         self.tangent_entries(q, v, acc, |i, c, m, rq, rv| {
@@ -214,19 +185,9 @@ impl Model {
         self.energy_and_damping_power(q, v).1
     }
 
-    /// (E, Q̇ᵀDQ̇) \[J, W\]: T and its joint-free part from [`Model::kinetic_energies`]
-    /// (Q̇ᵀα·MQ̇ = 2α·T, or 2α·T_e with `damping.joints = false`), the elastic terms by pattern
-    /// products with K (O(n)), and the gravity potential.
-    pub fn energy_and_damping_power(&self, q: &[f64], v: &[f64]) -> (f64, f64) {
+    /// [`Model::energy_and_damping_power`] for the node-clamped link 2.
+    pub(crate) fn clamped_energy_and_damping_power(&self, q: &[f64], v: &[f64]) -> (f64, f64) {
         let (alpha, beta, joints) = self.damping_terms();
-        if self.hub_aligned() {
-            let [t, te, qkq, vkv] = self.aligned_energies(q, v);
-            let damped = if joints { t } else { te };
-            return (
-                t + 0.5 * qkq + self.gravity_potential(q),
-                2.0 * alpha * damped + beta * vkv,
-            );
-        }
         let (t, te) = self.kinetic_energies(q, v);
         let (mut qkq, mut vkv) = (0.0, 0.0);
         let k = self.stiffness_at(q[1]);

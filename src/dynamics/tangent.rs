@@ -194,17 +194,14 @@ fn add_point(d: &PointDerivatives, mu: f64, g: [f64; 2], ls: &LocalState, b: &mu
 }
 
 impl Model {
-    /// (M, R_Q, R_V) of the residual at (`q`, `v`, `acc`) into `out` (see the module docs; the
-    /// joint forces do not depend on the state and drop out).
-    pub fn residual_tangent(&self, q: &[f64], v: &[f64], acc: &[f64], out: &mut Tangent) {
-        if self.hub_aligned() {
-            // element by element, from dual vectors over each element's local coordinates
-            let d = self.damping_terms();
-            self.aligned_jacobian(q, v, acc, (1.0, 0.0, 0.0), d, &mut out.rq);
-            self.aligned_jacobian(q, v, acc, (0.0, 1.0, 0.0), d, &mut out.rv);
-            self.aligned_jacobian(q, v, acc, (0.0, 0.0, 1.0), d, &mut out.mass);
-            return;
-        }
+    /// [`Model::residual_tangent`] for the node-clamped link 2.
+    pub(crate) fn clamped_residual_tangent(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        acc: &[f64],
+        out: &mut Tangent,
+    ) {
         if self.geometric_stiffening() {
             let w = |q, v, a| JacobianWeights { q, v, a };
             self.residual_jacobian_by_columns(q, v, acc, w(1.0, 0.0, 0.0), &mut out.rq);

@@ -176,10 +176,18 @@ pub enum Method {
 }
 
 impl Method {
-    /// The method a scene's `[solver]` names (default generalized-α with its ρ∞); the same as
-    /// [`settings::Integration::method`].
+    /// The method a scene's `[solver]` names (default generalized-α with its ρ∞).
     pub fn from_settings(s: &settings::Integration) -> Method {
-        s.method()
+        match s.method {
+            settings::Integrator::Dopri5 => Method::Explicit {
+                pair: explicit::Pair::Dopri5,
+                rtol: s.explicit_rtol(),
+                atol: s.atol,
+            },
+            settings::Integrator::GeneralizedAlpha => {
+                Method::GeneralizedAlpha { rho_inf: s.rho_inf }
+            }
+        }
     }
 
     /// A boxed stepper of this method.

@@ -1,7 +1,6 @@
 //! `solver.integrator`, `substeps`, `rho_inf`, `rtol`, `atol` (SPEC §3): how a forward run
 //! integrates, with the defaults and the checks a setting must pass.
 
-use super::{Method, explicit};
 use crate::validate::{Invalid, require};
 
 /// The forward integrators a scene may name in `solver.integrator`.
@@ -118,21 +117,6 @@ impl Integration {
             "solver.atol",
             "> 0",
         )
-    }
-
-    /// The stepping method these settings name (generalized-α with its ρ∞, or the explicit
-    /// pair with its tolerances).
-    pub fn method(&self) -> Method {
-        match self.method {
-            Integrator::Dopri5 => Method::Explicit {
-                pair: explicit::Pair::Dopri5,
-                rtol: self.explicit_rtol(),
-                atol: self.atol,
-            },
-            Integrator::GeneralizedAlpha => Method::GeneralizedAlpha {
-                rho_inf: self.rho_inf,
-            },
-        }
     }
 }
 

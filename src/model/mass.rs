@@ -511,18 +511,15 @@ impl Model {
         }
     }
 
-    /// M(Q), C·Q̇ and G at state (`q`, `qd`) of length [`Model::dofs`], into `out`.
-    ///
-    /// The caller checks the lengths ([`Model::check_state`]); clamped coordinates keep their
-    /// rows and columns (the boundary conditions remove them later). `out` must come from
-    /// [`Evaluation::zeros`] and only ever be filled here: entries outside M's sparsity pattern
-    /// are left untouched (zero).
-    pub fn evaluate_into<T: Real>(&self, q: &[T], qd: &[T], out: &mut Evaluation<T>) {
+    /// [`Model::evaluate_into`] for the node-clamped link 2 (with or without stiffening).
+    pub(crate) fn clamped_evaluate_into<T: Real>(
+        &self,
+        q: &[T],
+        qd: &[T],
+        out: &mut Evaluation<T>,
+    ) {
         if self.stiffening.is_some() {
             return self.evaluate_stiffened_into(q, qd, out);
-        }
-        if self.hub_aligned() {
-            return self.evaluate_aligned_into(q, qd, out);
         }
         let zero = T::from(0.0);
         // M's pattern is the joint rows and columns plus the band |i − k| ≤ 3 of the elastic
@@ -728,17 +725,8 @@ impl Model {
         e
     }
 
-    /// (T, T_e) \[J\]: the kinetic energy ½Σμ|ṙ|² at (`q`, `qd`) over the quadrature points of
-    /// M, and the same with the joint rates set to zero (the part α·M damps when
-    /// `damping.joints = false`). Velocities by the product rule on the frame's derivatives
-    /// (`Frames`; link 1 by a dual vector along the two rate vectors): a small fraction of
-    /// the cost of M, and ½Q̇ᵀMQ̇ = T to rounding (tested). For the energy bookkeeping of the
-    /// forward runs.
-    pub fn kinetic_energies(&self, q: &[f64], qd: &[f64]) -> (f64, f64) {
-        if self.hub_aligned() {
-            let [t, te, _, _] = self.aligned_energies(q, qd);
-            return (t, te);
-        }
+    /// [`Model::kinetic_energies`] for the node-clamped link 2.
+    pub(crate) fn clamped_kinetic_energies(&self, q: &[f64], qd: &[f64]) -> (f64, f64) {
         type D2 = DualSVec<f64, 2>;
         let geo = &self.geometry;
         let (mut t, mut te) = (0.0, 0.0);

@@ -22,7 +22,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use serde::Deserialize;
 
-use super::PaperError;
+use super::error::PaperError;
 use super::formula::{Formula, Symbol};
 use crate::robot::Configuration;
 

@@ -3,7 +3,7 @@
 
 use toml::{Table, Value};
 
-use super::SceneError;
+use super::error::SceneError;
 use crate::expr::Expr;
 use crate::robot::Configuration;
 

@@ -4,8 +4,9 @@
 
 use toml::Table;
 
+use super::error::SceneError;
 use super::reader::{Bound, Section, printable};
-use super::{Initial, Scene, SceneError, Solver};
+use super::resolved::{Initial, Scene, Solver};
 use crate::integrate::settings::Integrator;
 use crate::inverse::bisection::Step4;
 use crate::inverse::horizon::{PreStart, Regularization};
