@@ -22,46 +22,11 @@ impl Model {
         (alpha, beta, joints): (f64, f64, bool),
     ) -> [T; 6] {
         let zero = T::from(0.0);
-        let geo = &self.geometry;
         let gv = self.gravity.unwrap_or([0.0, 0.0]);
         let k = if j == 0 { 2 } else { 6 };
         let (q, v) = (&st.q, &st.v);
-        // r = o(q1) + X·e1(q1) + w·e2(q1) (a P joint 2: the frame turns with q1 alone), X = q2 +
-        // s − L2 the abscissa, w(q2, u) the deflection at fixed s. num-dual differentiates the
-        // frame once per element (o, e1, e2 and their first and second derivatives in q1) and the
-        // shape functions of the current length per point (w_q2 = ∂w/∂q2 at fixed s; ẇ and the
-        // velocity-product ẅ_c along Q̇); J and a_c follow by the product rule:
-        // J = [o′ + X·e1′ + w·e2′, e1 + w_q2·e2, N_m·e2],
-        // a_c = (o″ + X·e1″ + w·e2″)·q̇1² + 2·(q̇2·e1′ + ẇ·e2′)·q̇1 + ẅ_c·e2.
-        let f = geo.link2_frame(Dual2::new(q[0], T::from(1.0), zero), Dual2::from_re(q[1]));
-        let parts = |d: &Dual2<T>| [d.re, d.v1, d.v2];
-        let (o, c, sn) = (
-            [parts(&f.origin[0]), parts(&f.origin[1])],
-            parts(&f.cos),
-            parts(&f.sin),
-        );
-        // e1 = (cos, sin), e2 = (−sin, cos), each with its derivatives 0, 1, 2 in q1.
-        let e1 = |i: usize| [c[i], sn[i]];
-        let e2 = |i: usize| [-sn[i], c[i]];
-        let u: [T; 4] = std::array::from_fn(|c| {
-            if j == 0 || at_hub(j, c) {
-                zero
-            } else {
-                q[2 + c]
-            }
-        });
-        let ua: [Dual2<T>; 4] = std::array::from_fn(|c| {
-            if j == 0 || at_hub(j, c) {
-                Dual2::from_re(zero)
-            } else {
-                Dual2::new(q[2 + c], v[2 + c], zero)
-            }
-        });
-        let q2d: num_dual::Dual<T> = num_dual::Dual::new(q[1], T::from(1.0));
-        let d_dual = self.covered_length(q2d);
-        let q2a = Dual2::new(q[1], v[1], zero);
-        let d_a = self.covered_length(q2a);
-        let (v1, v2) = (v[0], v[1]);
+        let frame = FrameParts::at(&self.geometry, q[0], q[1]);
+        let deflection = ElementDeflection::new(self, j, st);
         // x for the joint rows (0) and the elastic rows (1).
         let x: [[T; 6]; 2] = std::array::from_fn(|elastic_row| {
             std::array::from_fn(|c| {
@@ -71,42 +36,10 @@ impl Model {
         });
         let same = joints || alpha == 0.0;
         let mut e = [zero; 6];
-        let n = self.elements as f64;
         let mut point = |s: T, mu: T| {
-            let xa = q[1] + s - geo.l2;
-            // w, w_q2, N_m, ẇ, ẅ_c (all zero inside the hub)
-            let (w, wq2, nn, wd, wdd) = if j == 0 {
-                (zero, zero, [zero; 4], zero, zero)
-            } else {
-                let l = d_dual / n;
-                let xl = num_dual::Dual::from_re(s) - geo.l2 + d_dual - l * (j - 1) as f64;
-                let nd = hermite_of_length(xl, l);
-                // (node 0's columns, at the hub, stay zero)
-                let nn: [T; 4] =
-                    std::array::from_fn(|m| if at_hub(j, m) { zero } else { nd[m].re });
-                let mut wq2 = zero;
-                for m in 0..4 {
-                    wq2 += nd[m].eps * u[m];
-                }
-                let la = d_a / n;
-                let xla = Dual2::from_re(s) - geo.l2 + d_a - la * (j - 1) as f64;
-                let na = hermite_of_length(xla, la);
-                let wa = na[0] * ua[0] + na[1] * ua[1] + na[2] * ua[2] + na[3] * ua[3];
-                (wa.re, wq2, nn, wa.v1, wa.v2)
-            };
-            let mut jac = [[zero; 6]; 2];
-            let mut ac = [zero; 2];
-            for cc in 0..2 {
-                jac[cc][0] = o[cc][1] + e1(1)[cc] * xa + e2(1)[cc] * w;
-                jac[cc][1] = e1(0)[cc] + e2(0)[cc] * wq2;
-                for m in 0..4 {
-                    jac[cc][2 + m] = e2(0)[cc] * nn[m];
-                }
-                ac[cc] = (o[cc][2] + e1(2)[cc] * xa + e2(2)[cc] * w) * v1 * v1
-                    + (e1(1)[cc] * v2 + e2(1)[cc] * wd) * v1 * 2.0
-                    + e2(0)[cc] * wdd;
-            }
-            let ra = [ac[0], ac[1]];
+            let xa = q[1] + s - self.geometry.l2;
+            let (w, wq2, nn, wd, wdd) = deflection.at(self, j, s);
+            let (jac, ra) = frame.point_jacobian(xa, (w, wq2, nn, wd, wdd), v[0], v[1]);
             let accel = |x: &[T; 6]| {
                 let (mut ax, mut ay) = (ra[0] - gv[0], ra[1] - gv[1]);
                 for c in 0..k {
@@ -124,16 +57,29 @@ impl Model {
         };
         self.element_mass_points(j, q[1], &mut point);
         if j > 0 {
-            let stretch = self.aligned_stretch(q[1], v[1]);
-            let u: [T; 4] = std::array::from_fn(|c| q[2 + c]);
-            let ud: [T; 4] = std::array::from_fn(|c| v[2 + c]);
-            let (rows, d2_row) = self.aligned_elastic_rows(j, &stretch, &u, &ud, beta);
-            for r in 0..4 {
-                e[2 + r] += rows[r];
-            }
-            e[1] += d2_row;
+            self.add_element_elastic_rows(j, st, beta, &mut e);
         }
         e
+    }
+
+    /// Adds element j's elastic and β-damping forces (and its share of the d2 row) to its rows
+    /// `e` ([`Model::aligned_elastic_rows`]).
+    fn add_element_elastic_rows<T: Real>(
+        &self,
+        j: usize,
+        st: &LocalState<T>,
+        beta: f64,
+        e: &mut [T; 6],
+    ) {
+        let (q, v) = (&st.q, &st.v);
+        let stretch = self.aligned_stretch(q[1], v[1]);
+        let u: [T; 4] = std::array::from_fn(|c| q[2 + c]);
+        let ud: [T; 4] = std::array::from_fn(|c| v[2 + c]);
+        let (rows, d2_row) = self.aligned_elastic_rows(j, &stretch, &u, &ud, beta);
+        for r in 0..4 {
+            e[2 + r] += rows[r];
+        }
+        e[1] += d2_row;
     }
 
     /// Calls `f(s, μ)` at the mass points of element j of the hub-aligned link 2 at d2 = `q2`
@@ -240,5 +186,128 @@ impl Model {
         let a1 = crate::model::mass::mass_damping(damping.0, damping.2, false, 0);
         let r0 = m * (lift1(acc[0], wa) + lift1(v[0], wv) * a1) + c - g;
         out[(0, 0)] += r0.eps;
+    }
+}
+
+/// Frame 2 of a P joint 2 at (q1, q2) with its first and second derivatives in q1 (the frame
+/// turns with q1 alone): the origin o, e1 = (cos, sin) and e2 = (−sin, cos), each as
+/// [value, ∂/∂q1, ∂²/∂q1²], differentiated once per element by num-dual.
+struct FrameParts<T> {
+    o: [[T; 3]; 2],
+    c: [T; 3],
+    sn: [T; 3],
+}
+
+impl<T: Real> FrameParts<T> {
+    fn at(geo: &crate::kinematics::Geometry, q1: T, q2: T) -> FrameParts<T> {
+        let zero = T::from(0.0);
+        let f = geo.link2_frame(Dual2::new(q1, T::from(1.0), zero), Dual2::from_re(q2));
+        let parts = |d: &Dual2<T>| [d.re, d.v1, d.v2];
+        FrameParts {
+            o: [parts(&f.origin[0]), parts(&f.origin[1])],
+            c: parts(&f.cos),
+            sn: parts(&f.sin),
+        }
+    }
+
+    fn e1(&self, i: usize) -> [T; 2] {
+        [self.c[i], self.sn[i]]
+    }
+
+    fn e2(&self, i: usize) -> [T; 2] {
+        [-self.sn[i], self.c[i]]
+    }
+
+    /// J = ∂r/∂(q1, q2, u) at fixed s and the velocity-product acceleration a_c of the point
+    /// r = o(q1) + X·e1(q1) + w·e2(q1), X = `xa` the abscissa, from the deflection's
+    /// (w, w_q2, N_m, ẇ, ẅ_c) and the joint rates (q̇1, q̇2), by the product rule:
+    /// J = [o′ + X·e1′ + w·e2′, e1 + w_q2·e2, N_m·e2],
+    /// a_c = (o″ + X·e1″ + w·e2″)·q̇1² + 2·(q̇2·e1′ + ẇ·e2′)·q̇1 + ẅ_c·e2.
+    fn point_jacobian(
+        &self,
+        xa: T,
+        (w, wq2, nn, wd, wdd): (T, T, [T; 4], T, T),
+        v1: T,
+        v2: T,
+    ) -> ([[T; 6]; 2], [T; 2]) {
+        let zero = T::from(0.0);
+        let o = &self.o;
+        let mut jac = [[zero; 6]; 2];
+        let mut ac = [zero; 2];
+        for cc in 0..2 {
+            jac[cc][0] = o[cc][1] + self.e1(1)[cc] * xa + self.e2(1)[cc] * w;
+            jac[cc][1] = self.e1(0)[cc] + self.e2(0)[cc] * wq2;
+            for m in 0..4 {
+                jac[cc][2 + m] = self.e2(0)[cc] * nn[m];
+            }
+            ac[cc] = (o[cc][2] + self.e1(2)[cc] * xa + self.e2(2)[cc] * w) * v1 * v1
+                + (self.e1(1)[cc] * v2 + self.e2(1)[cc] * wd) * v1 * 2.0
+                + self.e2(0)[cc] * wdd;
+        }
+        (jac, ac)
+    }
+}
+
+/// Element j's nodal values and the covered length, as the deflection at its points needs them:
+/// u (node 0's, at the hub, zero), u along Q̇ as second-order duals, d = max(d2, d_min) with its
+/// derivative in q2 and along Q̇.
+struct ElementDeflection<T> {
+    u: [T; 4],
+    ua: [Dual2<T>; 4],
+    d_dual: num_dual::Dual<T>,
+    d_a: Dual2<T>,
+}
+
+impl<T: Real> ElementDeflection<T> {
+    fn new(model: &Model, j: usize, st: &LocalState<T>) -> ElementDeflection<T> {
+        let zero = T::from(0.0);
+        let (q, v) = (&st.q, &st.v);
+        let u: [T; 4] = std::array::from_fn(|c| {
+            if j == 0 || at_hub(j, c) {
+                zero
+            } else {
+                q[2 + c]
+            }
+        });
+        let ua: [Dual2<T>; 4] = std::array::from_fn(|c| {
+            if j == 0 || at_hub(j, c) {
+                Dual2::from_re(zero)
+            } else {
+                Dual2::new(q[2 + c], v[2 + c], zero)
+            }
+        });
+        let q2d: num_dual::Dual<T> = num_dual::Dual::new(q[1], T::from(1.0));
+        let q2a = Dual2::new(q[1], v[1], zero);
+        ElementDeflection {
+            u,
+            ua,
+            d_dual: model.covered_length(q2d),
+            d_a: model.covered_length(q2a),
+        }
+    }
+
+    /// (w, w_q2, N_m, ẇ, ẅ_c) at material point `s` \[m\] of element j: the deflection, its
+    /// derivative in q2 at fixed s, the shape values (node 0's columns zero), and the deflection's
+    /// first and second derivatives along Q̇ (all zero inside the hub, j = 0).
+    fn at(&self, model: &Model, j: usize, s: T) -> (T, T, [T; 4], T, T) {
+        let zero = T::from(0.0);
+        if j == 0 {
+            return (zero, zero, [zero; 4], zero, zero);
+        }
+        let (l2, n) = (model.geometry.l2, model.elements as f64);
+        let (u, ua) = (&self.u, &self.ua);
+        let l = self.d_dual / n;
+        let xl = num_dual::Dual::from_re(s) - l2 + self.d_dual - l * (j - 1) as f64;
+        let nd = hermite_of_length(xl, l);
+        let nn: [T; 4] = std::array::from_fn(|m| if at_hub(j, m) { zero } else { nd[m].re });
+        let mut wq2 = zero;
+        for m in 0..4 {
+            wq2 += nd[m].eps * u[m];
+        }
+        let la = self.d_a / n;
+        let xla = Dual2::from_re(s) - l2 + self.d_a - la * (j - 1) as f64;
+        let na = hermite_of_length(xla, la);
+        let wa = na[0] * ua[0] + na[1] * ua[1] + na[2] * ua[2] + na[3] * ua[3];
+        (wa.re, wq2, nn, wa.v1, wa.v2)
     }
 }
