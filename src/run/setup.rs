@@ -2,7 +2,8 @@
 //! settings, a forward run's drive and start; and the timed runs that [`crate::sweep`],
 //! [`crate::suite`] and the golden tests make.
 
-use super::{InverseSolver, RunError};
+use super::choice::InverseSolver;
+use super::error::RunError;
 use crate::integrate::control::Control;
 use crate::integrate::{Method, auto_substeps};
 use crate::inverse::{InverseOutcome, bisection, horizon, stable};
