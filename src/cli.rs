@@ -1,8 +1,12 @@
 //! The command line's grammar (SPEC §4): every command with its arguments, as `clap` parses
 //! them. The binary (`src/main.rs`) matches on [`Command`] and calls [`crate::run::command`].
+//! The choices (`--solver`, `--interp`) parse straight into the library's enums
+//! ([`InverseSolver`], [`Interp`]) by their [`ValueEnum`] below, spelled by their `name`.
 //! Built with the `cli` feature.
 
-use clap::{Parser, Subcommand};
+use crate::run::{Interp, InverseSolver};
+use clap::builder::PossibleValue;
+use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 /// `flexlink`'s arguments.
@@ -66,8 +70,8 @@ pub enum Command {
         #[arg(long)]
         forces: Option<PathBuf>,
         /// How to read --forces between rows: `hold` (row i over (t_{i-1}, t_i], default) or `linear`.
-        #[arg(long, default_value = "hold", value_parser = ["hold", "linear"])]
-        interp: String,
+        #[arg(long, value_enum, default_value_t = Interp::Hold)]
+        interp: Interp,
         /// Integrator substeps per grid step, overriding the scene's `solver.substeps` and the
         /// automatic choice (replay an inverse output with the substeps its summary names).
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
@@ -88,8 +92,8 @@ pub enum Command {
         plots: Option<PathBuf>,
         /// The inverse solver: `stable` (exact tip tracking with pre- and post-actuation,
         /// default), `horizon` (fixed-start least squares) or `bisection` (the paper's).
-        #[arg(long, default_value = "stable", value_parser = ["stable", "horizon", "bisection"])]
-        solver: String,
+        #[arg(long, value_enum, default_value_t = InverseSolver::Stable)]
+        solver: InverseSolver,
         /// `--solver horizon` with `solver.pre_actuation`: write the pre-actuation forces
         /// (t,f1,f2; row j held over (t_j − Δt, t_j], t ≤ 0) to this CSV (the stable inverse
         /// writes its windows in the rows themselves).
@@ -145,4 +149,30 @@ pub enum Command {
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
     },
+}
+
+/// `--solver`'s values, by [`InverseSolver::name`], in the order `--help` lists them.
+impl ValueEnum for InverseSolver {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[
+            InverseSolver::Stable,
+            InverseSolver::Horizon,
+            InverseSolver::Bisection,
+        ]
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.name()))
+    }
+}
+
+/// `--interp`'s values, by [`Interp::name`].
+impl ValueEnum for Interp {
+    fn value_variants<'a>() -> &'a [Self] {
+        Interp::ALL
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.name()))
+    }
 }

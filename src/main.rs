@@ -9,13 +9,14 @@ use flexlink::model::Model;
 use flexlink::output::file::{check_outputs, write_atomic};
 use flexlink::output::rows::to_csv;
 use flexlink::output::{check, matrices};
-use flexlink::run::InverseSolver;
 use flexlink::run::command::{self, Progress};
+use flexlink::run::{Interp, InverseSolver};
 use flexlink::scene::Scene;
 use flexlink::simulate::forces::ForceInput;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// The scene read from `path` and its model.
 fn load(path: &Path) -> Result<(Scene, Model)> {
     let scene = Scene::from_file(path)?;
     let model = Model::from_scene(&scene)?;
@@ -23,8 +24,8 @@ fn load(path: &Path) -> Result<(Scene, Model)> {
 }
 
 /// The paths that are given, as a list.
-fn given<'a>(paths: &[Option<&'a PathBuf>]) -> Vec<&'a Path> {
-    paths.iter().flatten().map(|p| p.as_path()).collect()
+fn given<'a>(paths: &[Option<&'a Path>]) -> Vec<&'a Path> {
+    paths.iter().flatten().copied().collect()
 }
 
 /// Writes `bytes` to the file `output` whole, or to stdout.
@@ -92,60 +93,25 @@ fn stopped(s: &Scene, why: &dyn std::fmt::Display, written: usize, total: usize)
     anyhow!("{}: {why} ({written} of {total} steps written)", s.source)
 }
 
+/// Runs the parsed command: each arm calls the library and prints or writes what it returns.
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Check { scene, json } => {
-            let (s, m) = load(&scene)?;
-            let r = check::report(&s, &m);
-            match json {
-                true => println!("{}", serde_json::to_string_pretty(&r)?),
-                false => print!("{}", r.to_text()),
-            }
-        }
-        Command::Matrices { scene, state } => {
-            let (_, m) = load(&scene)?;
-            let text = std::fs::read_to_string(&state)
-                .with_context(|| format!("cannot read state file {}", state.display()))?;
-            let at = |e: &dyn std::fmt::Display| anyhow!("{}: {e}", state.display());
-            let st: matrices::State = serde_json::from_str(&text).map_err(|e| at(&e))?;
-            let out = matrices::matrices(&m, &st).map_err(|e| at(&e))?;
-            println!("{}", serde_json::to_string(&out)?);
-        }
-        Command::Modes { scene, q1, q2 } => {
-            let (s, m) = load(&scene)?;
-            let w = command::modes(&s, &m, q1, q2)?;
-            let hz: Vec<f64> = w.iter().map(|w| w / std::f64::consts::TAU).collect();
-            println!("{}", serde_json::json!({"omega": w, "hz": hz}));
-        }
+        Command::Check { scene, json } => check_cmd(&scene, json),
+        Command::Matrices { scene, state } => matrices_cmd(&scene, &state),
+        Command::Modes { scene, q1, q2 } => modes_cmd(&scene, q1, q2),
         Command::Simulate {
             scene,
             forces,
             interp,
             substeps,
             output,
-        } => {
-            check_outputs(
-                &given(&[Some(&scene), forces.as_ref()]),
-                &given(&[output.as_ref()]),
-            )?;
-            let (s, m) = load(&scene)?;
-            let source = forces.as_ref().map(|p| p.display().to_string());
-            let read = match &forces {
-                Some(p) => Some(ForceInput::from_csv(p, interp == "linear")?),
-                None => None,
-            };
-            let k = substeps.map(|k| k as usize);
-            let mut bar = Bar::default();
-            let forces = read.zip(source.as_deref());
-            let r = command::simulate(&s, &m, forces, k, &mut |p| bar.report(p))?;
-            drop(bar);
-            let rows = r.records();
-            write_out(output.as_deref(), &table(&s, &rows)?)?;
-            warn(&s, &r.outcome.warnings);
-            if let Some(e) = &r.outcome.failure {
-                return Err(stopped(&s, e, rows.len().saturating_sub(1), r.steps));
-            }
-        }
+        } => simulate_cmd(
+            &scene,
+            forces.as_deref(),
+            interp,
+            substeps,
+            output.as_deref(),
+        ),
         Command::Inverse {
             scene,
             output,
@@ -154,90 +120,190 @@ fn run(cli: Cli) -> Result<()> {
             pre,
             json,
         } => {
-            let figures = plots.as_deref().map(flexlink::output::plots::figure_paths);
-            let mut outs = given(&[output.as_ref(), pre.as_ref()]);
-            outs.extend(figures.iter().flatten().map(PathBuf::as_path));
-            check_outputs(&[&scene], &outs)?;
-            let (s, m) = load(&scene)?;
-            let solver = InverseSolver::from_name(&solver)
-                .ok_or_else(|| anyhow!("--solver: unknown solver `{solver}`"))?;
-            if solver != InverseSolver::Horizon && pre.is_some() {
-                return Err(anyhow!("--pre needs --solver horizon"));
-            }
-            let mut bar = Bar::default();
-            let r = command::inverse(&s, &m, solver, &mut |p| bar.report(p))?;
-            drop(bar);
-            write_out(output.as_deref(), &table(&s, &r.records())?)?;
-            if let Some(p) = &pre {
-                write_atomic(p, &table(&s, &r.pre)?)?;
-            }
-            warn(&s, &r.warnings);
-            let text = match json {
-                true => serde_json::to_string(&r.summary)?,
-                false => r.summary.to_string(),
+            let outs = Outputs {
+                csv: output.as_deref(),
+                plots: plots.as_deref(),
+                pre: pre.as_deref(),
             };
-            match output {
-                Some(_) => println!("{text}"),
-                None => eprintln!("{text}"),
-            }
-            if let Some(dir) = &plots {
-                let duration = s.solver.as_ref().map_or(f64::INFINITY, |sv| sv.duration);
-                flexlink::output::plots::inverse_figures(&r.outcome.rows, &m, duration, dir)?;
-            }
-            if let Some(why) = &r.summary.stopped {
-                let (done, total) = (r.summary.steps_written, r.summary.steps_total);
-                return Err(stopped(&s, why, done, total));
-            }
+            inverse_cmd(&scene, solver, outs, json)
         }
-        Command::PaperCheck { json } => {
-            let entries = flexlink::paper::paper_check()?;
-            match json {
-                true => println!("{}", serde_json::to_string_pretty(&entries)?),
-                false => print!("{}", flexlink::paper::report_text(&entries)),
-            }
-        }
+        Command::PaperCheck { json } => paper_check_cmd(json),
         Command::Sweep {
             scene,
             output,
             plot,
             shard,
-        } => {
-            check_outputs(&[&scene], &given(&[output.as_ref(), plot.as_ref()]))?;
-            let s = Scene::from_file(&scene)?;
-            let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
-            let rows = command::sweep(&s, shard.as_deref(), &mut |done, total, r| {
-                if tty {
-                    eprintln!("flexlink: sweep {done}/{total}: {}", r.describe());
-                }
-            })?;
-            write_out(output.as_deref(), &flexlink::sweep::to_csv(&rows)?)?;
-            if let Some(p) = &plot {
-                let title = format!("error against run time: {}", s.source);
-                flexlink::sweep::plot::write(&flexlink::sweep::plot::points(&rows), &title, p)?;
-            }
-        }
+        } => sweep_cmd(&scene, output.as_deref(), plot.as_deref(), shard.as_deref()),
         Command::Merge {
             output,
             inputs,
             plot,
-        } => {
-            let ins: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-            check_outputs(&ins, &given(&[Some(&output), plot.as_ref()]))?;
-            let rows = command::merge(&ins)?;
-            write_atomic(&output, &flexlink::sweep::to_csv(&rows)?)?;
-            if let Some(p) = &plot {
-                let title = format!("error against run time: {}", output.display());
-                flexlink::sweep::plot::write(&flexlink::sweep::plot::points(&rows), &title, p)?;
-            }
+        } => merge_cmd(&output, &inputs, plot.as_deref()),
+        Command::Suite { dir } => {
+            print!("{}", command::suite(&dir)?);
+            Ok(())
         }
-        Command::Suite { dir } => print!("{}", command::suite(&dir)?),
-        Command::Rigid { scene, output } => {
-            check_outputs(&[&scene], &given(&[output.as_ref()]))?;
-            let (s, m) = load(&scene)?;
-            write_out(output.as_deref(), &table(&s, &command::rigid(&s, &m)?)?)?;
-        }
+        Command::Rigid { scene, output } => rigid_cmd(&scene, output.as_deref()),
+    }
+}
+
+/// `flexlink check`: the resolved model, as text or JSON.
+fn check_cmd(scene: &Path, json: bool) -> Result<()> {
+    let (s, m) = load(scene)?;
+    let r = check::report(&s, &m);
+    match json {
+        true => println!("{}", serde_json::to_string_pretty(&r)?),
+        false => print!("{}", r.to_text()),
     }
     Ok(())
+}
+
+/// `flexlink matrices`: the matrices at the state read from `state`, as JSON.
+fn matrices_cmd(scene: &Path, state: &Path) -> Result<()> {
+    let (_, m) = load(scene)?;
+    let text = std::fs::read_to_string(state)
+        .with_context(|| format!("cannot read state file {}", state.display()))?;
+    let at = |e: &dyn std::fmt::Display| anyhow!("{}: {e}", state.display());
+    let st: matrices::State = serde_json::from_str(&text).map_err(|e| at(&e))?;
+    let out = matrices::matrices(&m, &st).map_err(|e| at(&e))?;
+    println!("{}", serde_json::to_string(&out)?);
+    Ok(())
+}
+
+/// `flexlink modes`: the natural frequencies, as JSON.
+fn modes_cmd(scene: &Path, q1: Option<f64>, q2: Option<f64>) -> Result<()> {
+    let (s, m) = load(scene)?;
+    let w = command::modes(&s, &m, q1, q2)?;
+    let hz: Vec<f64> = w.iter().map(|w| w / std::f64::consts::TAU).collect();
+    println!("{}", serde_json::json!({"omega": w, "hz": hz}));
+    Ok(())
+}
+
+/// `flexlink simulate`: the forward run's rows, under the forces read from `forces` if given.
+fn simulate_cmd(
+    scene: &Path,
+    forces: Option<&Path>,
+    interp: Interp,
+    substeps: Option<u64>,
+    output: Option<&Path>,
+) -> Result<()> {
+    check_outputs(&given(&[Some(scene), forces]), &given(&[output]))?;
+    let (s, m) = load(scene)?;
+    let source = forces.map(|p| p.display().to_string());
+    let read = match forces {
+        Some(p) => Some(ForceInput::from_csv(p, interp.is_linear())?),
+        None => None,
+    };
+    let k = substeps.map(|k| k as usize);
+    let mut bar = Bar::default();
+    let forces = read.zip(source.as_deref());
+    let r = command::simulate(&s, &m, forces, k, &mut |p| bar.report(p))?;
+    drop(bar);
+    let rows = r.records();
+    write_out(output, &table(&s, &rows)?)?;
+    warn(&s, &r.outcome.warnings);
+    if let Some(e) = &r.outcome.failure {
+        return Err(stopped(&s, e, rows.len().saturating_sub(1), r.steps));
+    }
+    Ok(())
+}
+
+/// Where `flexlink inverse` writes: the rows (else stdout), the figures, the pre-actuation.
+struct Outputs<'a> {
+    csv: Option<&'a Path>,
+    plots: Option<&'a Path>,
+    pre: Option<&'a Path>,
+}
+
+/// `flexlink inverse`: the rows, the pre-actuation forces, the warnings, the summary (on
+/// stdout with `-o`, else on stderr) and the figures; an error where the run stopped.
+fn inverse_cmd(scene: &Path, solver: InverseSolver, out: Outputs, json: bool) -> Result<()> {
+    let figures = out.plots.map(flexlink::output::plots::figure_paths);
+    let mut outs = given(&[out.csv, out.pre]);
+    outs.extend(figures.iter().flatten().map(PathBuf::as_path));
+    check_outputs(&[scene], &outs)?;
+    let (s, m) = load(scene)?;
+    if solver != InverseSolver::Horizon && out.pre.is_some() {
+        return Err(anyhow!("--pre needs --solver horizon"));
+    }
+    let mut bar = Bar::default();
+    let r = command::inverse(&s, &m, solver, &mut |p| bar.report(p))?;
+    drop(bar);
+    write_out(out.csv, &table(&s, &r.records())?)?;
+    if let Some(p) = out.pre {
+        write_atomic(p, &table(&s, &r.pre)?)?;
+    }
+    warn(&s, &r.warnings);
+    let text = match json {
+        true => serde_json::to_string(&r.summary)?,
+        false => r.summary.to_string(),
+    };
+    match out.csv {
+        Some(_) => println!("{text}"),
+        None => eprintln!("{text}"),
+    }
+    if let Some(dir) = out.plots {
+        let duration = s.solver.as_ref().map_or(f64::INFINITY, |sv| sv.duration);
+        flexlink::output::plots::inverse_figures(&r.outcome.rows, &m, duration, dir)?;
+    }
+    if let Some(why) = &r.summary.stopped {
+        let (done, total) = (r.summary.steps_written, r.summary.steps_total);
+        return Err(stopped(&s, why, done, total));
+    }
+    Ok(())
+}
+
+/// `flexlink paper-check`: the paper's formulas against the derived ones, as text or JSON.
+fn paper_check_cmd(json: bool) -> Result<()> {
+    let entries = flexlink::paper::paper_check()?;
+    match json {
+        true => println!("{}", serde_json::to_string_pretty(&entries)?),
+        false => print!("{}", flexlink::paper::report_text(&entries)),
+    }
+    Ok(())
+}
+
+/// `flexlink sweep`: the sweep's rows (its progress on a terminal) and its plot.
+fn sweep_cmd(
+    scene: &Path,
+    output: Option<&Path>,
+    plot: Option<&Path>,
+    shard: Option<&str>,
+) -> Result<()> {
+    check_outputs(&[scene], &given(&[output, plot]))?;
+    let s = Scene::from_file(scene)?;
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let rows = command::sweep(&s, shard, &mut |done, total, r| {
+        if tty {
+            eprintln!("flexlink: sweep {done}/{total}: {}", r.describe());
+        }
+    })?;
+    write_out(output, &flexlink::sweep::to_csv(&rows)?)?;
+    if let Some(p) = plot {
+        let title = format!("error against run time: {}", s.source);
+        flexlink::sweep::plot::write(&flexlink::sweep::plot::points(&rows), &title, p)?;
+    }
+    Ok(())
+}
+
+/// `flexlink merge`: the shards joined into `output`, and the plot.
+fn merge_cmd(output: &Path, inputs: &[PathBuf], plot: Option<&Path>) -> Result<()> {
+    let ins: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    check_outputs(&ins, &given(&[Some(output), plot]))?;
+    let rows = command::merge(&ins)?;
+    write_atomic(output, &flexlink::sweep::to_csv(&rows)?)?;
+    if let Some(p) = plot {
+        let title = format!("error against run time: {}", output.display());
+        flexlink::sweep::plot::write(&flexlink::sweep::plot::points(&rows), &title, p)?;
+    }
+    Ok(())
+}
+
+/// `flexlink rigid`: the rigid rows.
+fn rigid_cmd(scene: &Path, output: Option<&Path>) -> Result<()> {
+    check_outputs(&[scene], &given(&[output]))?;
+    let (s, m) = load(scene)?;
+    write_out(output, &table(&s, &command::rigid(&s, &m)?)?)
 }
 
 /// The arguments, or exit: `--help` and `--version` print as clap prints them; a usage error

@@ -6,8 +6,8 @@
 use super::convert::{columns, json, value_error, vector};
 use super::scene::PyScene;
 use crate::model::Model;
-use crate::run::InverseSolver;
 use crate::run::command::{self, Progress};
+use crate::run::{Interp, InverseSolver};
 use crate::simulate::forces::ForceInput;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -51,7 +51,8 @@ pub fn rigid<'py>(py: Python<'py>, scene: &PyScene) -> PyResult<Bound<'py, PyDic
 /// The joint forces of `simulate(forces=…)`: a CSV path (read as `--forces`), a dict with
 /// `t`, `f1`, `f2` arrays (an `inverse` result replays as it is) or an (N, 3) array of rows
 /// `t, f1, f2`.
-fn force_table(forces: &Bound<'_, PyAny>, linear: bool) -> PyResult<(ForceInput, String)> {
+fn force_table(forces: &Bound<'_, PyAny>, interp: Interp) -> PyResult<(ForceInput, String)> {
+    let linear = interp.is_linear();
     if let Ok(path) = forces.extract::<PathBuf>() {
         let table = ForceInput::from_csv(&path, linear).map_err(value_error)?;
         return Ok((table, path.display().to_string()));
@@ -119,20 +120,13 @@ pub fn simulate<'py>(
     interp: &str,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let linear = match interp {
-        "hold" => false,
-        "linear" => true,
-        other => {
-            return Err(value_error(format!(
-                "interp: `{other}` is not hold or linear"
-            )));
-        }
-    };
+    let interp = Interp::from_name(interp)
+        .ok_or_else(|| value_error(format!("interp: `{interp}` is not hold or linear")))?;
     if substeps.is_some_and(|k| !(1..=100_000).contains(&k)) {
         return Err(value_error("substeps: must be in 1..=100000"));
     }
     let m = model(scene)?;
-    let table = forces.map(|f| force_table(f, linear)).transpose()?;
+    let table = forces.map(|f| force_table(f, interp)).transpose()?;
     let s = &scene.scene;
     let mut report = reporter(progress);
     let r = py
