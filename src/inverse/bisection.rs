@@ -107,14 +107,7 @@ pub fn solve(
     let mut trials = method.stepper();
     let mut accepted = method.stepper();
     let stepper = trials.as_mut();
-    let mut out = InverseOutcome {
-        rows: vec![],
-        failed_steps: 0,
-        forward_integrations: 0,
-        failure: None,
-        max_link2_rate: (0.0, 0.0),
-        warnings: vec![],
-    };
+    let mut out = InverseOutcome::empty();
     let rigid = model.rigid();
     let rows = match rigid_trajectory(
         &rigid,

@@ -120,6 +120,18 @@ pub struct InverseOutcome {
 }
 
 impl InverseOutcome {
+    /// No rows, no integrations, no failure: where a solve starts, and (with its `failure`
+    /// set) the outcome of one that could not start.
+    pub fn empty() -> InverseOutcome {
+        InverseOutcome {
+            rows: vec![],
+            failed_steps: 0,
+            forward_integrations: 0,
+            failure: None,
+            max_link2_rate: (0.0, 0.0),
+            warnings: vec![],
+        }
+    }
     /// Raises [`InverseOutcome::max_link2_rate`] to the rate of `s` if it is larger.
     pub(crate) fn note_rate(&mut self, model: &crate::model::Model, s: &crate::integrate::State) {
         crate::simulate::raise_link2_rate(&mut self.max_link2_rate, model, s);

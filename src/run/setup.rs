@@ -214,12 +214,8 @@ pub fn inverse(
             let o = match stable::solve(model, traj, settings, &mut |_, _| {}) {
                 Ok(o) => o.horizon.inverse,
                 Err(e) => InverseOutcome {
-                    rows: vec![],
-                    failed_steps: 0,
-                    forward_integrations: 0,
                     failure: Some(e),
-                    max_link2_rate: (0.0, 0.0),
-                    warnings: vec![],
+                    ..InverseOutcome::empty()
                 },
             };
             Ok((o, start.elapsed().as_secs_f64()))

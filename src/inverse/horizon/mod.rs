@@ -416,14 +416,7 @@ pub fn solve_mode(
     progress: &mut dyn FnMut(usize, f64),
 ) -> HorizonOutcome {
     let mut out = HorizonOutcome {
-        inverse: InverseOutcome {
-            rows: vec![],
-            failed_steps: 0,
-            forward_integrations: 0,
-            failure: None,
-            max_link2_rate: (0.0, 0.0),
-            warnings: vec![],
-        },
+        inverse: InverseOutcome::empty(),
         iterations: 0,
         coarse_iterations: 0,
         costs: vec![],
