@@ -52,16 +52,63 @@ pub struct Report {
 /// Builds the report for `scene` and its `model`.
 pub fn report(scene: &Scene, model: &Model) -> Report {
     let n = model.elements;
-    let mut included = vec![];
-    let mut left_out = vec![];
-    let mut out = |term: &str, reason: &str| {
-        left_out.push(LeftOut {
+    let c = model.configuration();
+    let mut terms = Terms::default();
+    link_terms(model, &mut terms);
+    load_terms(model, &mut terms);
+    let boundary = boundary(model, &mut terms);
+    if model.geometric_stiffening() {
+        terms.include("geometric stiffening: axial foreshortening ½∫(∂w/∂σ)² in the link-2 kinematics (M dense, 6 Gauss points per element)".into());
+    } else {
+        terms.leave_out(
+            "geometric stiffening",
+            "link2.geometric_stiffening = false: the paper's linear beam",
+        );
+    }
+    let mut tasks = tasks(scene);
+    let zeros = zeros(scene, model, &mut tasks);
+    Report {
+        scene: scene.source.clone(),
+        configuration: c.name().to_string(),
+        elements: n,
+        dofs: model.dofs(),
+        coordinates: model.dof_names(),
+        element_length: (n > 0).then(|| model.element_length()),
+        boundary,
+        hub: (c.joint2() == JointKind::Prismatic).then_some(scene.link2.hub.name()),
+        included: terms.included,
+        left_out: terms.left_out,
+        tasks,
+        zeros,
+    }
+}
+
+/// The terms of a report, in the order they are found: those included and those left out.
+#[derive(Default)]
+struct Terms {
+    included: Vec<String>,
+    left_out: Vec<LeftOut>,
+}
+
+impl Terms {
+    /// A term the model includes.
+    fn include(&mut self, term: String) {
+        self.included.push(term);
+    }
+
+    /// A term the model leaves out, and why.
+    fn leave_out(&mut self, term: &str, reason: &str) {
+        self.left_out.push(LeftOut {
             term: term.into(),
             reason: reason.into(),
-        })
-    };
-    let c = model.configuration();
-    included.push(match c.joint1() {
+        });
+    }
+}
+
+/// The links' terms: link 1's rigid rod, link 2's elements (or its rigid rod), M and C·Q̇.
+fn link_terms(model: &Model, terms: &mut Terms) {
+    let n = model.elements;
+    terms.include(match model.configuration().joint1() {
         JointKind::Prismatic => format!(
             "link 1: rigid rod, T1 = ½·m1·ḋ1² (m1 = {} kg, translating at α0 = {} rad)",
             model.m1, model.geometry.alpha0
@@ -72,38 +119,49 @@ pub fn report(scene: &Scene, model: &Model) -> Report {
         ),
     });
     if n > 0 {
-        included.push(format!(
+        terms.include(format!(
             "link 2: {n} Euler–Bernoulli elements, T2 = ½∫m2|ṙ|²ds by {LINK2_POINTS}-point Gauss–Legendre per element (exact for the degree-6 integrand)"
         ));
-        included.push(format!(
+        terms.include(format!(
             "elastic coordinates u1…u{} (cubic Hermite), K by AD of the strain energy (E·I = {} N·m²)",
             2 * n + 2,
             model.ei
         ));
-        included
-            .push("M(Q) = ∂²T/∂Q̇² and C·Q̇ (eq. 3) by num-dual automatic differentiation".into());
+        terms
+            .include("M(Q) = ∂²T/∂Q̇² and C·Q̇ (eq. 3) by num-dual automatic differentiation".into());
     } else {
-        included.push("link 2: rigid rod (T2 = ½∫m2|ṙ|²ds with u ≡ 0)".into());
-        included
-            .push("M(q) and C·q̇ of the rigid robot by num-dual automatic differentiation".into());
-        out("elastic coordinates", "elements = 0: the rigid robot");
-        out("stiffness K", "elements = 0: no elastic coordinates");
+        terms.include("link 2: rigid rod (T2 = ½∫m2|ṙ|²ds with u ≡ 0)".into());
+        terms.include(
+            "M(q) and C·q̇ of the rigid robot by num-dual automatic differentiation".into(),
+        );
+        terms.leave_out("elastic coordinates", "elements = 0: the rigid robot");
+        terms.leave_out("stiffness K", "elements = 0: no elastic coordinates");
     }
+}
+
+/// The payload, the damping and gravity: each included, or left out with why.
+fn load_terms(model: &Model, terms: &mut Terms) {
     match model.payload {
-        Some(mt) => included.push(format!("payload: point mass mt = {mt} kg at the tip")),
-        None => out("payload", "no [payload] (or mass 0)"),
+        Some(mt) => terms.include(format!("payload: point mass mt = {mt} kg at the tip")),
+        None => terms.leave_out("payload", "no [payload] (or mass 0)"),
     }
     match model.damping {
-        Some(d) => included.push(damping_line(model, d)),
-        None => out("damping", "no [damping] (or α = β = 0)"),
+        Some(d) => terms.include(damping_line(model, d)),
+        None => terms.leave_out("damping", "no [damping] (or α = β = 0)"),
     }
     match model.gravity {
-        Some(g) => included.push(format!("gravity ({}, {}) m/s²", g[0], g[1])),
-        None => out("gravity", "no gravity key: motion in the horizontal plane"),
+        Some(g) => terms.include(format!("gravity ({}, {}) m/s²", g[0], g[1])),
+        None => terms.leave_out("gravity", "no gravity key: motion in the horizontal plane"),
     }
-    let boundary = match c.joint2() {
+}
+
+/// The boundary condition of link 2, with the moving hub's terms (a P joint 2) or why there
+/// is none.
+fn boundary(model: &Model, terms: &mut Terms) -> String {
+    let n = model.elements;
+    match model.configuration().joint2() {
         JointKind::Revolute => {
-            out(
+            terms.leave_out(
                 "moving boundary (hub capture and release)",
                 "R joint 2: link 2 is clamped at O2",
             );
@@ -115,29 +173,25 @@ pub fn report(scene: &Scene, model: &Model) -> Report {
         }
         JointKind::Prismatic => {
             if let Some(d_min) = model.min_free_length() {
-                included.push(format!("moving hub, aligned (link2.hub = \"aligned\"): the {n} elements cover the free part d2 (length d2/{n} each) and move with it, the clamp exactly at the hub; the material flowing through the hub in T and P; elastic coordinates clamped below d2 = {d_min} m (0.01·L2)"));
+                terms.include(format!("moving hub, aligned (link2.hub = \"aligned\"): the {n} elements cover the free part d2 (length d2/{n} each) and move with it, the clamp exactly at the hub; the material flowing through the hub in T and P; elastic coordinates clamped below d2 = {d_min} m (0.01·L2)"));
                 "rigid hub at s_h = L2 − d2, elements aligned with it (node 0 at the hub)"
                     .to_string()
             } else if n > 0 {
-                included.push("moving hub: nodes with s_k ≤ L2 − d2 clamped, the set changing with d2 (time-dependent boundary condition)".into());
+                terms.include("moving hub: nodes with s_k ≤ L2 − d2 clamped, the set changing with d2 (time-dependent boundary condition)".into());
                 "rigid hub at s_h = L2 − d2: nodes inside it clamped (link2.hub = \"nodes\", the paper's)".to_string()
             } else {
-                out(
+                terms.leave_out(
                     "moving boundary (hub capture and release)",
                     "elements = 0: no elastic coordinates to clamp",
                 );
                 "rigid link 2 sliding through the hub".to_string()
             }
         }
-    };
-    if model.geometric_stiffening() {
-        included.push("geometric stiffening: axial foreshortening ½∫(∂w/∂σ)² in the link-2 kinematics (M dense, 6 Gauss points per element)".into());
-    } else {
-        out(
-            "geometric stiffening",
-            "link2.geometric_stiffening = false: the paper's linear beam",
-        );
     }
+}
+
+/// What the scene asks of the solvers: its trajectory, its drive, its grid.
+fn tasks(scene: &Scene) -> Vec<String> {
     let mut tasks = vec![];
     if let Some(t) = &scene.trajectory {
         tasks.push(format!("trajectory: {t}"));
@@ -156,50 +210,45 @@ pub fn report(scene: &Scene, model: &Model) -> Report {
             s.bisection.max_iterations
         ));
     }
-    let mut zeros = None;
-    if let (Some(t), Some(sv)) = (&scene.trajectory, &scene.solver) {
-        let b = scene.joints.branch;
-        match crate::inverse::stable::windows(model, t, b, sv.duration, sv.steps) {
-            Ok(w) => {
-                let unstable = w.zeros.iter().filter(|z| z.re > 0.0).count();
-                let slowest = w
-                    .zeros
-                    .iter()
-                    .filter(|z| z.re > 0.0)
-                    .map(|z| z.re)
-                    .fold(f64::INFINITY, f64::min);
-                let mut line = format!(
-                    "tip-output zeros at t = 0: {} ({unstable} unstable",
-                    w.zeros.len()
-                );
-                if unstable > 0 {
-                    let _ = write!(line, ", slowest Re {} 1/s", crate::expr::Short(slowest));
-                }
-                let _ = write!(
-                    line,
-                    "); the stable inverse's windows from the zeros along the path: T_pre = {} s, T_post = {} s",
-                    crate::expr::Short(w.pre),
-                    crate::expr::Short(w.post)
-                );
-                tasks.push(line);
-                zeros = Some(w.zeros.iter().map(|z| [z.re, z.im]).collect());
+    tasks
+}
+
+/// With a trajectory and `[solver]`: the zeros of the linearized tip output at the path's
+/// start, \[re, im\] \[1/s\], and their line in `tasks` (or why they are not computable).
+fn zeros(scene: &Scene, model: &Model, tasks: &mut Vec<String>) -> Option<Vec<[f64; 2]>> {
+    let (Some(t), Some(sv)) = (&scene.trajectory, &scene.solver) else {
+        return None;
+    };
+    let b = scene.joints.branch;
+    match crate::inverse::stable::windows(model, t, b, sv.duration, sv.steps) {
+        Ok(w) => {
+            let unstable = w.zeros.iter().filter(|z| z.re > 0.0).count();
+            let slowest = w
+                .zeros
+                .iter()
+                .filter(|z| z.re > 0.0)
+                .map(|z| z.re)
+                .fold(f64::INFINITY, f64::min);
+            let mut line = format!(
+                "tip-output zeros at t = 0: {} ({unstable} unstable",
+                w.zeros.len()
+            );
+            if unstable > 0 {
+                let _ = write!(line, ", slowest Re {} 1/s", crate::expr::Short(slowest));
             }
-            Err(e) => tasks.push(format!("tip-output zeros at t = 0: not computable: {e}")),
+            let _ = write!(
+                line,
+                "); the stable inverse's windows from the zeros along the path: T_pre = {} s, T_post = {} s",
+                crate::expr::Short(w.pre),
+                crate::expr::Short(w.post)
+            );
+            tasks.push(line);
+            Some(w.zeros.iter().map(|z| [z.re, z.im]).collect())
         }
-    }
-    Report {
-        scene: scene.source.clone(),
-        configuration: c.name().to_string(),
-        elements: n,
-        dofs: model.dofs(),
-        coordinates: model.dof_names(),
-        element_length: (n > 0).then(|| model.element_length()),
-        boundary,
-        hub: (c.joint2() == JointKind::Prismatic).then_some(scene.link2.hub.name()),
-        included,
-        left_out,
-        tasks,
-        zeros,
+        Err(e) => {
+            tasks.push(format!("tip-output zeros at t = 0: not computable: {e}"));
+            None
+        }
     }
 }
 

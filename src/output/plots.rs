@@ -16,15 +16,12 @@ pub struct PlotError {
     pub message: String,
 }
 
+/// A series: its legend name, its points (t, value), its colour.
 type Series<'a> = (&'a str, Vec<(f64, f64)>, RGBColor);
 
-fn panel(
-    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
-    title: &str,
-    ylabel: &str,
-    series: &[Series],
-    tracked: Option<[f64; 2]>,
-) -> Result<(), String> {
+/// The series' x range and y range (widened by 1 on each side where it is flat), or an error
+/// where there is no finite y.
+fn ranges(series: &[Series]) -> Result<([f64; 2], [f64; 2]), String> {
     let xs = series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
     let ys = series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
     let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
@@ -40,6 +37,18 @@ fn panel(
         y0 -= 1.0;
         y1 += 1.0;
     }
+    Ok(([x0, x1], [y0, y1]))
+}
+
+/// Draws one panel of `series` on `area`, the windows outside `tracked` \[s\] shaded.
+fn panel(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    title: &str,
+    ylabel: &str,
+    series: &[Series],
+    tracked: Option<[f64; 2]>,
+) -> Result<(), String> {
+    let ([x0, x1], [y0, y1]) = ranges(series)?;
     let pad = 0.05 * (y1 - y0);
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 18))
@@ -110,6 +119,33 @@ pub fn inverse_figures(
 ) -> Result<Vec<PathBuf>, PlotError> {
     let outside = rows.iter().any(|r| !crate::inverse::on_path(r.t, duration));
     let tracked = outside.then_some([0.0, duration]);
+    let figs = figures(rows, model);
+    std::fs::create_dir_all(dir).map_err(|e| PlotError {
+        file: dir.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let mut written = vec![];
+    for (name, panels) in &figs {
+        let path = dir.join(name);
+        write_figure(&path, panels, tracked)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// A panel: its title, its y label and its series.
+type Panel = (String, String, Vec<Series<'static>>);
+
+/// A figure: its file name and its two panels, one above the other.
+type Fig = (&'static str, [Panel; 2]);
+
+/// The series' colours: the rigid model, the flexible model, their difference.
+const BLUE: RGBColor = RGBColor(31, 119, 180);
+const ORANGE: RGBColor = RGBColor(255, 127, 14);
+const GREEN: RGBColor = RGBColor(44, 160, 44);
+
+/// The figures of [`FIGURES`] from the run's `rows`, the axes named for `model`'s joints.
+fn figures(rows: &[InverseRow], model: &crate::model::Model) -> Vec<Fig> {
     let joint = |k: usize| {
         if model.is_revolute(k) {
             format!("θ{} (rad)", k + 1)
@@ -124,98 +160,106 @@ pub fn inverse_figures(
             format!("F{} (N)", k + 1)
         }
     };
-    let names = [joint(0), joint(1), force(0), force(1)];
-    std::fs::create_dir_all(dir).map_err(|e| PlotError {
-        file: dir.display().to_string(),
-        message: e.to_string(),
-    })?;
-    let col = |f: &dyn Fn(&InverseRow) -> f64| rows.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>();
-    let blue = RGBColor(31, 119, 180);
-    let orange = RGBColor(255, 127, 14);
-    let green = RGBColor(44, 160, 44);
-    type Fig<'a> = (&'a str, [(String, String, Vec<Series<'a>>); 2]);
-    let figs: Vec<Fig> = vec![
+    let tip = |title: &str, ylabel: &str, name: &'static str, f: fn(&InverseRow) -> f64| {
+        let pts = rows.iter().map(|r| (r.t, f(r))).collect();
+        (
+            title.to_string(),
+            ylabel.to_string(),
+            vec![(name, pts, ORANGE)],
+        )
+    };
+    let displacement = [joint(0), joint(1)];
+    let forces = [force(0), force(1)];
+    vec![
         (
             "joints.svg",
-            [
-                (
-                    "(a) joint 1 displacement".to_string(),
-                    names[0].to_string(),
-                    vec![
-                        ("rigid model", col(&|r| r.q_rigid[0]), blue),
-                        ("flexible model", col(&|r| r.q[0]), orange),
-                        ("deviation", col(&|r| r.q[0] - r.q_rigid[0]), green),
-                    ],
-                ),
-                (
-                    "(b) joint 2 displacement".to_string(),
-                    names[1].to_string(),
-                    vec![
-                        ("rigid model", col(&|r| r.q_rigid[1]), blue),
-                        ("flexible model", col(&|r| r.q[1]), orange),
-                        ("deviation", col(&|r| r.q[1] - r.q_rigid[1]), green),
-                    ],
-                ),
-            ],
+            joint_panels(
+                rows,
+                "displacement",
+                displacement,
+                |r| [r.q_rigid, r.q],
+                "deviation",
+            ),
         ),
         (
             "forces.svg",
-            [
-                (
-                    "(a) joint 1 force".to_string(),
-                    names[2].to_string(),
-                    vec![
-                        ("rigid model", col(&|r| r.f_rigid[0]), blue),
-                        ("flexible model", col(&|r| r.f[0]), orange),
-                        ("difference", col(&|r| r.f[0] - r.f_rigid[0]), green),
-                    ],
-                ),
-                (
-                    "(b) joint 2 force".to_string(),
-                    names[3].to_string(),
-                    vec![
-                        ("rigid model", col(&|r| r.f_rigid[1]), blue),
-                        ("flexible model", col(&|r| r.f[1]), orange),
-                        ("difference", col(&|r| r.f[1] - r.f_rigid[1]), green),
-                    ],
-                ),
-            ],
+            joint_panels(rows, "force", forces, |r| [r.f_rigid, r.f], "difference"),
         ),
         (
             "tip.svg",
             [
-                (
-                    "(a) tip flexural displacement".to_string(),
-                    "w_tip (m)".to_string(),
-                    vec![("u_{2n+1}", col(&|r| r.w_tip), orange)],
+                tip(
+                    "(a) tip flexural displacement",
+                    "w_tip (m)",
+                    "u_{2n+1}",
+                    |r| r.w_tip,
                 ),
-                (
-                    "(b) tip slope".to_string(),
-                    "slope (rad)".to_string(),
-                    vec![("u_{2n+2}", col(&|r| r.slope_tip), orange)],
-                ),
+                tip("(b) tip slope", "slope (rad)", "u_{2n+2}", |r| r.slope_tip),
             ],
         ),
-    ];
-    let mut written = vec![];
-    for (name, panels) in &figs {
-        let path = dir.join(name);
-        let err = |message: String| PlotError {
-            file: path.display().to_string(),
-            message,
-        };
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, (900, 700)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-            let areas = root.split_evenly((2, 1));
-            for (area, (title, ylabel, series)) in areas.iter().zip(panels) {
-                panel(area, title, ylabel, series, tracked).map_err(err)?;
-            }
-            root.present().map_err(|e| err(e.to_string()))?;
+    ]
+}
+
+/// The panels "(a) joint 1 `what`" and "(b) joint 2 `what`" ([`versus`]), their y axes
+/// `ylabels`, of the rows' rigid and flexible values `[rigid, flexible]` per joint.
+fn joint_panels(
+    rows: &[InverseRow],
+    what: &str,
+    ylabels: [String; 2],
+    values: fn(&InverseRow) -> [[f64; 2]; 2],
+    gap: &'static str,
+) -> [Panel; 2] {
+    [0, 1].map(|k| {
+        let col = |m: usize| rows.iter().map(|r| (r.t, values(r)[m][k])).collect();
+        let title = format!("({}) joint {} {what}", ["a", "b"][k], k + 1);
+        versus(&title, ylabels[k].clone(), col(0), col(1), gap)
+    })
+}
+
+/// A panel of the rigid model's values against the flexible model's, and their difference
+/// (flexible − rigid) named `gap`.
+fn versus(
+    title: &str,
+    ylabel: String,
+    rigid: Vec<(f64, f64)>,
+    flexible: Vec<(f64, f64)>,
+    gap: &'static str,
+) -> Panel {
+    let difference = flexible
+        .iter()
+        .zip(&rigid)
+        .map(|(a, b)| (a.0, a.1 - b.1))
+        .collect();
+    (
+        title.to_string(),
+        ylabel,
+        vec![
+            ("rigid model", rigid, BLUE),
+            ("flexible model", flexible, ORANGE),
+            (gap, difference, GREEN),
+        ],
+    )
+}
+
+/// Writes one figure's `panels` to `path` whole, the windows outside `tracked` shaded.
+fn write_figure(
+    path: &Path,
+    panels: &[Panel; 2],
+    tracked: Option<[f64; 2]>,
+) -> Result<(), PlotError> {
+    let err = |message: String| PlotError {
+        file: path.display().to_string(),
+        message,
+    };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let areas = root.split_evenly((2, 1));
+        for (area, (title, ylabel, series)) in areas.iter().zip(panels) {
+            panel(area, title, ylabel, series, tracked).map_err(err)?;
         }
-        crate::output::file::write_atomic(&path, svg.as_bytes()).map_err(|e| err(e.to_string()))?;
-        written.push(path);
+        root.present().map_err(|e| err(e.to_string()))?;
     }
-    Ok(written)
+    crate::output::file::write_atomic(path, svg.as_bytes()).map_err(|e| err(e.to_string()))
 }

@@ -134,7 +134,6 @@ pub fn sig4(x: f64) -> String {
 
 impl fmt::Display for InverseSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let u = self.force_units;
         writeln!(f, "solver: {}", self.solver)?;
         writeln!(
             f,
@@ -149,6 +148,22 @@ impl fmt::Display for InverseSummary {
         writeln!(f, "max delta: {} m", sig4(self.max_delta))?;
         writeln!(f, "failed steps: {}", self.failed_steps)?;
         writeln!(f, "forward integrations: {}", self.forward_integrations)?;
+        self.write_steps(f)?;
+        self.write_windows(f)?;
+        self.write_forces(f)?;
+        if let Some(h) = &self.horizon {
+            h.write(f, self.substeps, self.force_units)?;
+        }
+        if let Some(st) = &self.stable {
+            st.write(f)?;
+        }
+        write!(f, "wall time: {} s", sig4(self.wall_s))
+    }
+}
+
+impl InverseSummary {
+    /// The substeps (or the steps chosen by accuracy) and the self-check at them.
+    fn write_steps(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.substeps == 0 {
             writeln!(f, "steps: chosen by accuracy (solver.rtol)")?;
         } else {
@@ -163,7 +178,11 @@ impl fmt::Display for InverseSummary {
                 "twice the substeps"
             },
             sig4(self.self_check.unwrap_or(f64::NAN))
-        )?;
+        )
+    }
+
+    /// T_pre and T_post where there are any, and the zeros (the stable inverse).
+    fn write_windows(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.pre_actuation > 0.0 {
             writeln!(f, "pre-actuation: {} s", sig4(self.pre_actuation))?;
         }
@@ -183,6 +202,12 @@ impl fmt::Display for InverseSummary {
             }
             writeln!(f, ")")?;
         }
+        Ok(())
+    }
+
+    /// The joint forces against the rigid robot's, and link 2's largest rate.
+    fn write_forces(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let u = self.force_units;
         for k in 0..2 {
             writeln!(
                 f,
@@ -207,80 +232,90 @@ impl fmt::Display for InverseSummary {
             "max link 2 rate: {} rad/s at t = {} s",
             sig4(self.max_link2_rate[0]),
             sig4(self.max_link2_rate[1])
+        )
+    }
+}
+
+impl HorizonSummary {
+    /// Its lines of the summary's text; `substeps` are the solver's, `u` the force units.
+    fn write(&self, f: &mut fmt::Formatter<'_>, substeps: usize, u: [&str; 2]) -> fmt::Result {
+        let h = self;
+        writeln!(f, "horizon stop: {}", h.stop)?;
+        writeln!(
+            f,
+            "horizon iterations: {} ({} in the coarse phase at {} substeps), {} runs",
+            h.iterations, h.coarse_iterations, h.coarse_substeps, h.runs
         )?;
-        if let Some(h) = &self.horizon {
-            writeln!(f, "horizon stop: {}", h.stop)?;
+        writeln!(
+            f,
+            "horizon cost: {} -> {} m^2",
+            sig4(h.cost[0]),
+            sig4(h.cost[1])
+        )?;
+        if let Some([c, at]) = h.coarse_transfer {
             writeln!(
                 f,
-                "horizon iterations: {} ({} in the coarse phase at {} substeps), {} runs",
-                h.iterations, h.coarse_iterations, h.coarse_substeps, h.runs
+                "coarse phase cost: {} m^2 at {} substeps, {} m^2 at {}",
+                sig4(c),
+                h.coarse_substeps,
+                sig4(at),
+                substeps
             )?;
-            writeln!(
-                f,
-                "horizon cost: {} -> {} m^2",
-                sig4(h.cost[0]),
-                sig4(h.cost[1])
-            )?;
-            if let Some([c, at]) = h.coarse_transfer {
-                writeln!(
-                    f,
-                    "coarse phase cost: {} m^2 at {} substeps, {} m^2 at {}",
-                    sig4(c),
-                    h.coarse_substeps,
-                    sig4(at),
-                    self.substeps
-                )?;
-            }
-            writeln!(
-                f,
-                "max tip error after 0.5 s: {} m",
-                sig4(h.max_tip_error_after_half_second)
-            )?;
-            writeln!(f, "max |w_tip|: {} m", sig4(h.max_w_tip))?;
-            if h.pre_steps > 0 {
-                writeln!(
-                    f,
-                    "pre-actuation forces: {} steps, max |f1| {} {}, max |f2| {} {}",
-                    h.pre_steps,
-                    sig4(h.pre_max_force[0]),
-                    u[0],
-                    sig4(h.pre_max_force[1]),
-                    u[1]
-                )?;
-            }
         }
-        if let Some(st) = &self.stable {
-            writeln!(f, "stable stop: {}", st.stop)?;
+        writeln!(
+            f,
+            "max tip error after 0.5 s: {} m",
+            sig4(h.max_tip_error_after_half_second)
+        )?;
+        writeln!(f, "max |w_tip|: {} m", sig4(h.max_w_tip))?;
+        if h.pre_steps > 0 {
             writeln!(
                 f,
-                "stable iterations: {}, {} runs, cost {} -> {} m^2",
-                st.iterations,
-                st.runs,
-                sig4(st.cost[0]),
-                sig4(st.cost[1])
+                "pre-actuation forces: {} steps, max |f1| {} {}, max |f2| {} {}",
+                h.pre_steps,
+                sig4(h.pre_max_force[0]),
+                u[0],
+                sig4(h.pre_max_force[1]),
+                u[1]
             )?;
-            writeln!(f, "solve cost: {} replays of its forces", sig4(st.replays))?;
-            let name = |k: usize| {
-                serde_json::to_value(st.windows[k])
-                    .ok()
-                    .and_then(|v| v.as_str().map(String::from))
-                    .unwrap_or_default()
-            };
-            writeln!(
-                f,
-                "windows: T_pre {} ({}), T_post {} ({}) s from the zeros",
-                sig4(st.windows_from_zeros[0]),
-                name(0),
-                sig4(st.windows_from_zeros[1]),
-                name(1)
-            )?;
-            writeln!(
-                f,
-                "max tip error in the windows: {} m",
-                sig4(st.max_tip_error_windows)
-            )?;
-            writeln!(f, "max |w_tip|: {} m", sig4(st.max_w_tip))?;
         }
-        write!(f, "wall time: {} s", sig4(self.wall_s))
+        Ok(())
+    }
+}
+
+impl StableSummary {
+    /// Its lines of the summary's text.
+    fn write(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let st = self;
+        writeln!(f, "stable stop: {}", st.stop)?;
+        writeln!(
+            f,
+            "stable iterations: {}, {} runs, cost {} -> {} m^2",
+            st.iterations,
+            st.runs,
+            sig4(st.cost[0]),
+            sig4(st.cost[1])
+        )?;
+        writeln!(f, "solve cost: {} replays of its forces", sig4(st.replays))?;
+        let name = |k: usize| {
+            serde_json::to_value(st.windows[k])
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_default()
+        };
+        writeln!(
+            f,
+            "windows: T_pre {} ({}), T_post {} ({}) s from the zeros",
+            sig4(st.windows_from_zeros[0]),
+            name(0),
+            sig4(st.windows_from_zeros[1]),
+            name(1)
+        )?;
+        writeln!(
+            f,
+            "max tip error in the windows: {} m",
+            sig4(st.max_tip_error_windows)
+        )?;
+        writeln!(f, "max |w_tip|: {} m", sig4(st.max_w_tip))
     }
 }
