@@ -331,9 +331,8 @@ fn stable_summary(o: &stable::StableOutcome, duration: f64) -> StableSummary {
 }
 
 impl SolverRun {
-    /// The command's run: the validity warning of the linear beam appended, the summary
-    /// assembled (the tip errors over the rows on \[0, `duration`\]), `stopped` set where the
-    /// run stopped or its answer is refused.
+    /// The command's run: the validity warning of the linear beam appended to the solver's
+    /// warnings, the summary assembled ([`SolverRun::summary`]).
     fn finish(
         self,
         model: &Model,
@@ -341,62 +340,61 @@ impl SolverRun {
         duration: f64,
         wall_s: f64,
     ) -> InverseRun {
-        let SolverRun {
-            outcome,
-            substeps,
-            self_check,
-            steps_total,
-            actuation,
-            zeros,
-            pre,
-            horizon,
-            stable,
-            mut warnings,
-        } = self;
-        if let Some(last) = outcome.rows.last() {
-            if let Some(w) =
-                crate::simulate::spin_softening_warning(model, outcome.max_link2_rate, last.q)
-            {
-                warnings.push(w);
-            }
+        let summary = self.summary(model, solver, duration, wall_s);
+        let mut warnings = self.warnings;
+        if let Some(last) = self.outcome.rows.last() {
+            let rate = self.outcome.max_link2_rate;
+            warnings.extend(crate::simulate::spin_softening_warning(model, rate, last.q));
         }
+        InverseRun {
+            outcome: self.outcome,
+            pre: self.pre,
+            summary,
+            warnings,
+        }
+    }
+
+    /// The summary (SPEC §4): the tip errors over the rows on \[0, `duration`\], `stopped`
+    /// set where the run stopped or its answer is refused ([`insane_answer`]).
+    fn summary(
+        &self,
+        model: &Model,
+        solver: InverseSolver,
+        duration: f64,
+        wall_s: f64,
+    ) -> InverseSummary {
+        let outcome = &self.outcome;
         let stopped = match &outcome.failure {
             Some(e) => Some(e.to_string()),
-            None => insane_answer(&outcome, reach(model)),
+            None => insane_answer(outcome, reach(model)),
         };
         let fm = outcome.force_maxima();
         // The summary's tip errors are over the rows on [0, T].
         let (max_tip_error, rms_tip_error) = outcome.tip_errors_on_path(duration);
         let unit = |k: usize| if model.is_revolute(k) { "N·m" } else { "N" };
-        let summary = InverseSummary {
+        InverseSummary {
             solver: solver.name(),
             steps_written: outcome.rows.len().saturating_sub(1),
-            steps_total,
+            steps_total: self.steps_total,
             max_tip_error,
             rms_tip_error,
             failed_steps: outcome.failed_steps,
             forward_integrations: outcome.forward_integrations,
             wall_s,
-            substeps,
-            self_check,
+            substeps: self.substeps,
+            self_check: self.self_check,
             stopped,
-            pre_actuation: actuation[0],
-            post_actuation: actuation[1],
-            zeros,
+            pre_actuation: self.actuation[0],
+            post_actuation: self.actuation[1],
+            zeros: self.zeros.clone(),
             max_delta: outcome.max_delta(),
             force_units: [unit(0), unit(1)],
             max_force: fm.held,
             max_force_rigid: fm.rigid,
             max_force_difference: fm.difference,
             max_link2_rate: [outcome.max_link2_rate.0, outcome.max_link2_rate.1],
-            horizon,
-            stable,
-        };
-        InverseRun {
-            outcome,
-            pre,
-            summary,
-            warnings,
+            horizon: self.horizon.clone(),
+            stable: self.stable.clone(),
         }
     }
 }
