@@ -2,7 +2,8 @@
 //! settings, a forward run's drive and start; and the timed runs that [`crate::sweep`],
 //! [`crate::suite`] and the golden tests make.
 
-use super::{InverseSolver, RunError};
+use super::choice::InverseSolver;
+use super::error::RunError;
 use crate::integrate::control::Control;
 use crate::integrate::settings::Integrator;
 use crate::integrate::{Method, auto_substeps};
@@ -214,12 +215,8 @@ pub fn inverse(
             let o = match stable::solve(model, traj, settings, &mut |_, _| {}) {
                 Ok(o) => o.horizon.inverse,
                 Err(e) => InverseOutcome {
-                    rows: vec![],
-                    failed_steps: 0,
-                    forward_integrations: 0,
                     failure: Some(e),
-                    max_link2_rate: (0.0, 0.0),
-                    warnings: vec![],
+                    ..InverseOutcome::empty()
                 },
             };
             Ok((o, start.elapsed().as_secs_f64()))
