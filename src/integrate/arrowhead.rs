@@ -106,45 +106,7 @@ impl Arrowhead {
             return None;
         }
         let e0 = elastic.first().copied().unwrap_or(0);
-        let mut band = vec![0.0; m * WIDTH];
-        let at = |i: usize, c: usize| i * WIDTH + (c + BAND - i);
-        for i in 0..m {
-            for c in i.saturating_sub(BAND)..(i + BAND + 1).min(m) {
-                band[at(i, c)] = full[(e0 + i, e0 + c)];
-            }
-        }
-        let mut lower = vec![0.0; m * BAND];
-        let mut pivots = vec![0; m];
-        for k in 0..m {
-            let last = (k + BAND).min(m - 1);
-            let mut p = k;
-            for i in k + 1..=last {
-                if band[at(i, k)].abs() > band[at(p, k)].abs() {
-                    p = i;
-                }
-            }
-            let pivot = band[at(p, k)];
-            if pivot == 0.0 || !pivot.is_finite() {
-                return None;
-            }
-            pivots[k] = p;
-            let right = (k + 2 * BAND).min(m - 1);
-            if p != k {
-                for c in k..=right {
-                    band.swap(at(k, c), at(p, c));
-                }
-            }
-            for i in k + 1..=last {
-                let f = band[at(i, k)] / band[at(k, k)];
-                lower[k * BAND + (i - k - 1)] = f;
-                band[at(i, k)] = 0.0;
-                if f != 0.0 {
-                    for c in k + 1..=right {
-                        band[at(i, c)] -= f * band[at(k, c)];
-                    }
-                }
-            }
-        }
+        let (band, lower, pivots) = band_lu(full, e0, m)?;
         let mut a = Arrowhead {
             b,
             m,
@@ -161,18 +123,27 @@ impl Arrowhead {
                 a.border_rows[r * m + c] = full[(free[r], e0 + c)];
             }
         }
+        a.factor_schur(full, free, e0)?;
+        Some(a)
+    }
+
+    /// E⁻¹·C into `e_inv_c` and the Schur complement A′ = A − B·E⁻¹·C, factored (LU with
+    /// partial pivoting), into `schur`; `None` at a zero pivot of A′. `e0`: the first elastic
+    /// coordinate of the free set.
+    fn factor_schur(&mut self, full: &DMatrix<f64>, free: &[usize], e0: usize) -> Option<()> {
+        let (b, m) = (self.b, self.m);
         let mut col = vec![0.0; m];
         let mut schur = [0.0; 4];
         for c in 0..b {
             for (i, x) in col.iter_mut().enumerate() {
                 *x = full[(e0 + i, free[c])];
             }
-            a.band_solve(&mut col);
-            a.e_inv_c[c * m..(c + 1) * m].copy_from_slice(&col);
+            self.band_solve(&mut col);
+            self.e_inv_c[c * m..(c + 1) * m].copy_from_slice(&col);
             for r in 0..b {
                 let mut s = full[(free[r], free[c])];
                 for (k, y) in col.iter().enumerate() {
-                    s -= a.border_rows[r * m + k] * y;
+                    s -= self.border_rows[r * m + k] * y;
                 }
                 schur[r * 2 + c] = s;
             }
@@ -180,7 +151,7 @@ impl Arrowhead {
         if b == 2 && schur[2].abs() > schur[0].abs() {
             schur.swap(0, 2);
             schur.swap(1, 3);
-            a.schur_swap = true;
+            self.schur_swap = true;
         }
         if b >= 1 && (schur[0] == 0.0 || !schur[0].is_finite()) {
             return None;
@@ -193,8 +164,8 @@ impl Arrowhead {
                 return None;
             }
         }
-        a.schur = schur;
-        Some(a)
+        self.schur = schur;
+        Some(())
     }
 
     /// y ← E⁻¹·y (length m).
@@ -266,9 +237,56 @@ impl Arrowhead {
     }
 }
 
+/// The banded LU with partial pivoting of the elastic block E (the m coordinates from `e0` of
+/// `full`): (E's band after the elimination, the multipliers, the pivot rows) as [`Arrowhead`]
+/// stores them; `None` at a zero pivot.
+fn band_lu(full: &DMatrix<f64>, e0: usize, m: usize) -> Option<(Vec<f64>, Vec<f64>, Vec<usize>)> {
+    let mut band = vec![0.0; m * WIDTH];
+    let at = |i: usize, c: usize| i * WIDTH + (c + BAND - i);
+    for i in 0..m {
+        for c in i.saturating_sub(BAND)..(i + BAND + 1).min(m) {
+            band[at(i, c)] = full[(e0 + i, e0 + c)];
+        }
+    }
+    let mut lower = vec![0.0; m * BAND];
+    let mut pivots = vec![0; m];
+    for k in 0..m {
+        let last = (k + BAND).min(m - 1);
+        let mut p = k;
+        for i in k + 1..=last {
+            if band[at(i, k)].abs() > band[at(p, k)].abs() {
+                p = i;
+            }
+        }
+        let pivot = band[at(p, k)];
+        if pivot == 0.0 || !pivot.is_finite() {
+            return None;
+        }
+        pivots[k] = p;
+        let right = (k + 2 * BAND).min(m - 1);
+        if p != k {
+            for c in k..=right {
+                band.swap(at(k, c), at(p, c));
+            }
+        }
+        for i in k + 1..=last {
+            let f = band[at(i, k)] / band[at(k, k)];
+            lower[k * BAND + (i - k - 1)] = f;
+            band[at(i, k)] = 0.0;
+            if f != 0.0 {
+                for c in k + 1..=right {
+                    band[at(i, c)] -= f * band[at(k, c)];
+                }
+            }
+        }
+    }
+    Some((band, lower, pivots))
+}
+
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::integrate::arrowhead::{Arrowhead, BAND, NewtonFactor};
+    use nalgebra::{DMatrix, DVector};
 
     /// A bound on the condition number of the test matrices (the weak diagonal's 1e-3 against
     /// entries of order 1, and the pivoting it forces): the two solves differ by up to

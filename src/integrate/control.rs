@@ -71,7 +71,8 @@
 //! a small fraction of the error the step is allowed, in both displacement and velocity, and no
 //! absolute floor takes over at small h.
 
-use super::State;
+pub use super::newton::NewtonTolerance;
+use super::state::State;
 use crate::model::Model;
 
 /// The unit of the tolerance per unit time \[s\]: 1 (rtol is the error per second of run).
@@ -135,16 +136,6 @@ pub fn highest_locked_frequency(model: &Model) -> f64 {
 pub struct Control {
     /// The local error tolerance relative to the error scale \[1\], 0 < rtol < 1.
     pub rtol: f64,
-}
-
-/// Per-coordinate absolute tolerances of Newton's stopping test: a correction ΔQ̈ converges
-/// when β′|ΔQ̈_i| ≤ `q\[i\]` and γ′|ΔQ̈_i| ≤ `v\[i\]` on every free coordinate i.
-#[derive(Clone, Debug, PartialEq)]
-pub struct NewtonTolerance {
-    /// Displacement tolerances \[m or rad\], dim Q.
-    pub q: Vec<f64>,
-    /// Velocity tolerances \[m/s or rad/s\], dim Q.
-    pub v: Vec<f64>,
 }
 
 /// What a controlled run did.

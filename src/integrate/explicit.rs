@@ -3,7 +3,9 @@
 //! (paper eq. 2 solved for the accelerations). For non-stiff cross-checks and high-accuracy
 //! reference runs: on a stiff beam its step is bounded by the highest elastic mode.
 
-use super::{Counters, State, StepContext, StepError, Stepper, check_finite};
+use super::error::{StepError, check_finite};
+use super::state::State;
+use super::stepper::{Counters, StepContext, Stepper};
 use crate::model::Model;
 use ode_solvers::{DVector as OdeVector, Dopri5, OutputType, System};
 
@@ -89,6 +91,48 @@ impl System<f64, OdeVector<f64>> for Rhs<'_> {
     }
 }
 
+impl Explicit {
+    /// The pair's integration of `rhs` from `t0` to `t1` \[s\] from `y0`, first step `h`:
+    /// its statistics and final y.
+    fn integrate(
+        &self,
+        rhs: Rhs,
+        t0: f64,
+        t1: f64,
+        h: f64,
+        y0: OdeVector<f64>,
+    ) -> Result<(ode_solvers::dop_shared::Stats, Option<OdeVector<f64>>), StepError> {
+        let err = |e: ode_solvers::dop_shared::IntegrationError| StepError::Explicit {
+            t: t0,
+            reason: e.to_string(),
+        };
+        match self.pair {
+            Pair::Dopri5 => {
+                let mut solver = Dopri5::from_param(
+                    rhs,
+                    t0,
+                    t1,
+                    h,
+                    y0,
+                    self.rtol,
+                    self.atol,
+                    0.9,
+                    0.04,
+                    0.2,
+                    10.0,
+                    h,
+                    0.0,
+                    MAX_STEPS,
+                    u32::MAX,
+                    OutputType::Sparse,
+                );
+                let stats = solver.integrate().map_err(err)?;
+                Ok((stats, solver.y_out().last().cloned()))
+            }
+        }
+    }
+}
+
 impl Stepper for Explicit {
     fn step(
         &mut self,
@@ -111,34 +155,7 @@ impl Stepper for Explicit {
             template: s,
             failed: failed.clone(),
         };
-        let err = |e: ode_solvers::dop_shared::IntegrationError| StepError::Explicit {
-            t: s.t,
-            reason: e.to_string(),
-        };
-        let (stats, y) = match self.pair {
-            Pair::Dopri5 => {
-                let mut solver = Dopri5::from_param(
-                    rhs,
-                    s.t,
-                    t1,
-                    h,
-                    y0,
-                    self.rtol,
-                    self.atol,
-                    0.9,
-                    0.04,
-                    0.2,
-                    10.0,
-                    h,
-                    0.0,
-                    MAX_STEPS,
-                    u32::MAX,
-                    OutputType::Sparse,
-                );
-                let stats = solver.integrate().map_err(err)?;
-                (stats, solver.y_out().last().cloned())
-            }
-        };
+        let (stats, y) = self.integrate(rhs, s.t, t1, h, y0)?;
         if failed.get() {
             return Err(StepError::SingularMass { t: s.t });
         }
