@@ -11,25 +11,24 @@
 //! α_m = (2ρ∞ − 1)/(ρ∞ + 1), α_f = ρ∞/(ρ∞ + 1), γ = ½ − α_m + α_f, β = ¼(1 − α_m + α_f)²:
 //! second order, unconditionally stable, high-frequency damping set by ρ∞ (1: none).
 //!
-//! Newton on Q̈_{n+1} ([`super::newton`]): the iteration matrix S = ∂r/∂Q̈ + γ′·∂r/∂Q̇ + β′·∂r/∂Q with
-//! β′ = h²β(1−α_f)/(1−α_m), γ′ = hγ(1−α_f)/(1−α_m) is formed by num-dual
-//! ([`Model::residual_jacobian`]: element by element from the one-pass tangent of
-//! [`crate::dynamics::tangent`], or one dual residual per column for the dense M of geometric
-//! stiffening), factored ([`super::arrowhead`]: a bordered banded LU in O(n), dense LU for the
-//! dense M of geometric stiffening), and reused across steps
-//! (modified Newton) while it converges well; it is re-formed when the step size or the free
-//! set changes, when an iteration contracts by less than half, or once when a step reaches
-//! [`SLOW_ITERATIONS`] iterations. Once a step's correction is below [`BROYDEN_START`] of the
-//! robot's size, its further corrections are Broyden's (a secant method on top of the cached
-//! matrix, see `broyden::Secant`): superlinear where modified Newton is linear, for a few vector
+//! Newton on Q̈_{n+1} ([`super::newton`]): the iteration matrix
+//! S = ∂r/∂Q̈ + γ′·∂r/∂Q̇ + β′·∂r/∂Q with β′ = h²β(1−α_f)/(1−α_m), γ′ = hγ(1−α_f)/(1−α_m) is
+//! formed by num-dual ([`Model::residual_jacobian`]: element by element from the one-pass
+//! tangent of [`crate::dynamics::tangent`], or one dual residual per column for the dense M of
+//! geometric stiffening), factored ([`super::arrowhead`]: a bordered banded LU in O(n), dense LU
+//! for the dense M of geometric stiffening), and reused across steps (modified Newton) while it
+//! converges well; it is re-formed when the step size or the free set changes, when an
+//! iteration contracts by less than half, or once when a step reaches [`SLOW_ITERATIONS`]
+//! iterations. Once a step's correction is below [`BROYDEN_START`] of the robot's size, its
+//! further corrections are Broyden's (a secant method on top of the cached matrix, see
+//! `broyden::Secant`): superlinear where modified Newton is linear, for a few vector
 //! operations per iteration; the cached matrix itself is never changed.
 //!
-//! Predictor (`predictor.rs`): a step over an interval this stepper has solved before (the inverse solvers'
-//! repeated trials from one accepted state) starts from that solution — interpolated linearly
-//! in the joint force between the two such solutions nearest in force — and with the Newton
-//! matrix that
-//! step ended with; else linear extrapolation of Q̈ from the last two steps of a continuing
-//! run; else Q̈_n. The predictor is only the starting guess.
+//! Predictor (`predictor.rs`): a step over an interval this stepper has solved before (the
+//! inverse solvers' repeated trials from one accepted state) starts from that solution —
+//! interpolated linearly in the joint force between the two such solutions nearest in force —
+//! and with the Newton matrix that step ended with; else linear extrapolation of Q̈ from the
+//! last two steps of a continuing run; else Q̈_n. The predictor is only the starting guess.
 //!
 //! Convergence test, under step control ([`super::control`], set by
 //! [`Stepper::set_newton_tolerance`]): on every free coordinate i, the displacement correction
@@ -37,13 +36,16 @@
 //! tolerances a fixed fraction of the step's error tolerance
 //! ([`super::control::Controller::newton_tolerance`]), or a correction within 64 ulps of the
 //! largest free acceleration (the residual's rounding), or an iteration that has stopped
-//! contracting after [`SLOW_ITERATIONS`] within the fixed-step test below. At fixed steps (`solver.substeps`): the
-//! scaled displacement correction β′·max_k|ΔQ̈_k| ≤ tol·max(1, L1 + L2) \[m or rad\] with
-//! tol = [`NEWTON_TOLERANCE`]·(h/1 ms)³, clamped to \[[`NEWTON_FLOOR`], [`NEWTON_TOLERANCE`]\]
-//! (kept so that fixed-step results, and the inverse solvers' outputs replayed at their
-//! substeps, stay as they were). The joint rows of the residual at the returned
-//! state ([`Stepper::joint_rows`], the forces a prescribed motion needs) come from the last
-//! evaluation plus the first-order change S·Δ of the final, sub-tolerance correction.
+//! contracting after [`SLOW_ITERATIONS`] within the fixed-step test below. At fixed steps
+//! (`solver.substeps`): the scaled displacement correction β′·max_k|ΔQ̈_k| ≤ tol·max(1, L1 + L2)
+//! \[m or rad\] with tol = [`NEWTON_TOLERANCE`]·(h/1 ms)³, clamped to
+//! \[[`NEWTON_FLOOR`], [`NEWTON_TOLERANCE`]\] (kept so that fixed-step results, and the
+//! inverse solvers' outputs replayed at their substeps, stay as they were). The joint rows of
+//! the residual at the returned state ([`Stepper::joint_rows`], the forces a prescribed motion
+//! needs) come from the last evaluation plus the first-order change S·Δ of the final,
+//! sub-tolerance correction. The residual max_i|r_i| on the free rows at the last iterate is
+//! reported ([`GeneralizedAlpha::newton_report`], [`StepError::Newton`]), not tested: a test on
+//! it as well would stop some steps at other iterates and change their results.
 
 use super::control::NewtonTolerance;
 use super::error::{StepError, check_finite};

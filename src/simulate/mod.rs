@@ -1,9 +1,9 @@
 //! Forward dynamics on the solver grid (`flexlink simulate`; SPEC §3 `[drive]`, §4).
 //!
 //! Joint forces (expressions or a table) or prescribed joint motions drive the flexible model;
-//! the chosen [`Stepper`](crate::integrate::Stepper) advances it, with steps chosen by accuracy ([`Grid::control`],
-//! [`crate::integrate::control`]: equal steps within each grid interval, ending on its grid
-//! time) or `substeps` fixed steps per grid step. For a P joint 2 the hub
+//! the chosen [`Stepper`](crate::integrate::Stepper) advances it, with steps chosen by accuracy
+//! ([`Grid::control`], [`crate::integrate::control`]: equal steps within each grid interval,
+//! ending on its grid time) or `substeps` fixed steps per grid step. For a P joint 2 the hub
 //! is an event: a node enters or leaves the hub at the time d2 crosses L2 − k·le, located inside
 //! the step by the Illinois method on the step length (not snapped to the grid); a captured
 //! node's displacement, slope and their rates are set to zero and the energy this removes is
