@@ -108,8 +108,6 @@ fn horizon(c: &mut Criterion) {
         pre_start: flexlink::inverse::horizon::PreStart::Rest,
         max_iterations: DEFAULT_MAX_ITERATIONS,
         continuation: flexlink::inverse::horizon::DEFAULT_CONTINUATION,
-        post_actuation: 0.0,
-        window_weights: [0.0; 2],
     };
     let mut g = c.benchmark_group("horizon");
     g.sample_size(10);

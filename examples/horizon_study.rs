@@ -39,8 +39,6 @@ fn main() {
             _ => flexlink::inverse::horizon::PreStart::Path,
         },
         max_iterations: a[4].parse().expect("CAP"),
-        post_actuation: 0.0,
-        window_weights: [0.0; 2],
         continuation: a
             .get(7)
             .map_or(flexlink::inverse::horizon::DEFAULT_CONTINUATION, |w| {

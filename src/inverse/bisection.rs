@@ -26,7 +26,8 @@
 //! - [`Step4::RigidIk`] (`"rigid-ik"`): ΔΘ = IK(χ(t_i)) − IK(χ^C(t_i)) by the closed-form IK
 //!   (the same to first order; differs for large Δχ, and fails where χ^C leaves the workspace).
 
-use super::{InverseError, InverseOutcome, InverseRow};
+use super::error::InverseError;
+use super::outcome::{InverseOutcome, InverseRow};
 use crate::integrate::{Method, State, Stepper};
 use crate::model::Model;
 use crate::rigid::{RigidRow, inverse_kinematics, rigid_trajectory};
@@ -106,18 +107,15 @@ pub fn solve(
 ) -> InverseOutcome {
     let mut trials = method.stepper();
     let mut accepted = method.stepper();
-    let stepper = trials.as_mut();
-    let mut out = InverseOutcome {
-        rows: vec![],
-        failed_steps: 0,
-        forward_integrations: 0,
-        failure: None,
-        max_link2_rate: (0.0, 0.0),
-        warnings: vec![],
+    let mut out = InverseOutcome::empty();
+    let ctx = Context {
+        model,
+        rigid: model.rigid(),
+        trajectory,
+        settings: &settings,
     };
-    let rigid = model.rigid();
     let rows = match rigid_trajectory(
-        &rigid,
+        &ctx.rigid,
         trajectory,
         settings.branch,
         settings.duration,
@@ -136,76 +134,39 @@ pub fn solve(
         accepted.as_ref(),
         settings.duration / settings.steps.max(1) as f64,
     );
-    let n = model.dofs();
-    let r0 = &rows[0];
-    let mut s = State::zeros(n);
-    s.q[..2].copy_from_slice(&r0.state.q);
-    s.v[..2].copy_from_slice(&r0.state.qd);
-    if let Err(e) = sim.start(&mut s, r0.f) {
-        out.failure = Some(e.into());
-        return out;
-    }
-    out.rows.push(row(model, &s, r0, r0.f, trajectory, 0, 0));
+    let mut s = match start(model, &mut sim, &rows[0]) {
+        Ok(s) => s,
+        Err(e) => {
+            out.failure = Some(e.into());
+            return out;
+        }
+    };
+    out.rows
+        .push(row(model, &s, &rows[0], rows[0].f, trajectory, 0, 0));
     out.note_rate(model, &s);
     for i in 1..=settings.steps {
-        match step(
-            model,
-            &rigid,
-            &mut sim,
-            stepper,
-            &s,
-            &rows[i],
-            &rows[i - 1],
-            trajectory,
-            &settings,
-        ) {
+        let next = match step(&ctx, &mut sim, trials.as_mut(), &s, &rows[i], &rows[i - 1]) {
             Ok((_, f, iterations, integrations, _)) => {
                 out.forward_integrations += integrations + 1;
-                let trial = match sim.trial(accepted.as_mut(), &s, rows[i].t, settings.substeps, f)
-                {
-                    Ok(t) => t,
-                    Err(e) => {
-                        out.failure = Some(e.into());
-                        return out;
-                    }
-                };
-                sim.commit(&trial);
-                s = trial.state;
-                out.note_rate(model, &s);
-                out.rows.push(row(
-                    model,
+                let found = (f, iterations, integrations + 1);
+                accept(
+                    &ctx,
+                    &mut sim,
+                    accepted.as_mut(),
                     &s,
                     &rows[i],
-                    f,
-                    trajectory,
-                    iterations,
-                    integrations + 1,
-                ));
-                if out.rows.last().is_some_and(|r| r.delta >= settings.epsilon) {
-                    out.failed_steps += 1;
-                }
-                let wmax = (2..n).step_by(2).map(|k| s.q[k].abs()).fold(0.0, f64::max);
-                if !wmax.is_finite() || wmax > model.geometry.l2 {
-                    out.failure = Some(InverseError::Diverged {
-                        t: s.t,
-                        w: wmax,
-                        l2: model.geometry.l2,
-                    });
-                    return out;
-                }
-                let reach = model.geometry.l1 + model.geometry.l2;
-                let err = out.rows.last().map_or(0.0, |r| r.tip_error);
-                if !err.is_finite() || err > reach {
-                    out.failure = Some(InverseError::LostPath {
-                        t: s.t,
-                        error: err,
-                        reach,
-                    });
-                    return out;
-                }
+                    found,
+                    &mut out,
+                )
             }
             Err((e, integrations)) => {
                 out.forward_integrations += integrations;
+                Err(e)
+            }
+        };
+        match next {
+            Ok(n) => s = n,
+            Err(e) => {
                 out.failure = Some(e);
                 return out;
             }
@@ -216,23 +177,104 @@ pub fn solve(
     out
 }
 
+/// What every step of a run shares: the flexible model, its rigid counterpart, the path and
+/// the settings.
+struct Context<'a> {
+    model: &'a Model,
+    rigid: Model,
+    trajectory: &'a Trajectory,
+    settings: &'a Settings,
+}
+
+/// The fixed start at t = 0 (SPEC §1): the rigid IK of `r0`, elastic coordinates at rest at
+/// zero, its accelerations consistent under the rigid force F^r(0).
+fn start(
+    model: &Model,
+    sim: &mut Simulation,
+    r0: &RigidRow,
+) -> Result<State, crate::simulate::SimError> {
+    let mut s = State::zeros(model.dofs());
+    s.q[..2].copy_from_slice(&r0.state.q);
+    s.v[..2].copy_from_slice(&r0.state.qd);
+    sim.start(&mut s, r0.f)?;
+    Ok(s)
+}
+
+/// Integrates the step's accepted force from `s` to t_i = `r.t` on the replay `stepper`,
+/// commits it and writes its row (`found`: the force, the bisection iterations and the
+/// integrations of the step), counting the step as failed if its replayed δ ≥ ε; the state
+/// reached, or why the run stops there.
+fn accept(
+    ctx: &Context,
+    sim: &mut Simulation,
+    stepper: &mut dyn Stepper,
+    s: &State,
+    r: &RigidRow,
+    found: ([f64; 2], usize, usize),
+    out: &mut InverseOutcome,
+) -> Result<State, InverseError> {
+    let (model, settings) = (ctx.model, ctx.settings);
+    let (f, iterations, integrations) = found;
+    let trial = sim.trial(stepper, s, r.t, settings.substeps, f)?;
+    sim.commit(&trial);
+    let s = trial.state;
+    out.note_rate(model, &s);
+    out.rows.push(row(
+        model,
+        &s,
+        r,
+        f,
+        ctx.trajectory,
+        iterations,
+        integrations,
+    ));
+    if out.rows.last().is_some_and(|r| r.delta >= settings.epsilon) {
+        out.failed_steps += 1;
+    }
+    within_bounds(model, &s, out.rows.last().map_or(0.0, |r| r.tip_error))?;
+    Ok(s)
+}
+
+/// The run's bounds at an accepted state `s` with tip error `err` \[m\]: the error if a nodal
+/// deflection exceeds L2 (diverged) or the tip is farther than the reach L1 + L2 from the path.
+fn within_bounds(model: &Model, s: &State, err: f64) -> Result<(), InverseError> {
+    let n = model.dofs();
+    let wmax = (2..n).step_by(2).map(|k| s.q[k].abs()).fold(0.0, f64::max);
+    if !wmax.is_finite() || wmax > model.geometry.l2 {
+        return Err(InverseError::Diverged {
+            t: s.t,
+            w: wmax,
+            l2: model.geometry.l2,
+        });
+    }
+    let reach = model.geometry.l1 + model.geometry.l2;
+    if !err.is_finite() || err > reach {
+        return Err(InverseError::LostPath {
+            t: s.t,
+            error: err,
+            reach,
+        });
+    }
+    Ok(())
+}
+
 type StepResult =
     Result<(crate::simulate::Trial, [f64; 2], usize, usize, bool), (InverseError, usize)>;
 
-#[allow(clippy::too_many_arguments)]
+/// Steps 1–6 at t_i = `r.t` from the accepted state `s` (`prev` the rigid row at t_{i−1}):
+/// the trial reached, the force found, the bisection iterations, the integrations, and
+/// whether the cap was hit; or the error and the integrations spent.
 fn step(
-    model: &Model,
-    rigid: &Model,
+    ctx: &Context,
     sim: &mut Simulation,
     stepper: &mut dyn Stepper,
     s: &State,
     r: &RigidRow,
     prev: &RigidRow,
-    trajectory: &Trajectory,
-    settings: &Settings,
 ) -> StepResult {
+    let (model, settings) = (ctx.model, ctx.settings);
     let t = r.t;
-    let (chi, chid, _) = trajectory.derivatives(t);
+    let (chi, chid, _) = ctx.trajectory.derivatives(t);
     let mut integrations = 0;
     let mut integrate = |f: [f64; 2], integrations: &mut usize| {
         *integrations += 1;
@@ -251,36 +293,7 @@ fn step(
         return Ok((first, fr, 0, integrations, false));
     }
     // Step 4.
-    let dt = t - prev.t;
-    let dtheta = match settings.step4 {
-        Step4::RigidDelta => {
-            let j = jacobian(rigid, r.state.q);
-            j.try_inverse().map(|ji| ji * Vector2::from(dchi))
-        }
-        Step4::RigidIk => {
-            let a = inverse_kinematics(&rigid.geometry, settings.branch, t, chi);
-            let b = inverse_kinematics(&rigid.geometry, settings.branch, t, tip);
-            match (a, b) {
-                (Ok(a), Ok(b)) => Some(Vector2::new(a[0] - b[0], a[1] - b[1])),
-                _ => None,
-            }
-        }
-    }
-    .unwrap_or_else(Vector2::zeros);
-    let e = rigid.evaluate(&r.state.q, &r.state.qd);
-    let m = Matrix2::new(
-        e.mass[(0, 0)],
-        e.mass[(0, 1)],
-        e.mass[(1, 0)],
-        e.mass[(1, 1)],
-    );
-    let dm = rigid.damping_matrix(&e.mass, &[0.0; 2]);
-    let d = Matrix2::new(dm[(0, 0)], dm[(0, 1)], dm[(1, 0)], dm[(1, 1)]);
-    let df = m * (dtheta * (2.0 / (dt * dt))) + d * (dtheta * (2.0 / dt));
-    let mut fu = [
-        fr[0] + settings.kappa * df[0],
-        fr[1] + settings.kappa * df[1],
-    ];
+    let mut fu = upper_force(ctx, r, t - prev.t, [chi, tip, dchi]);
     // Step 5: the paper's loop.
     let mut last = first;
     let mut last_f = fr;
@@ -311,6 +324,44 @@ fn step(
         }
     }
     Ok((last, last_f, iterations, integrations, true))
+}
+
+/// Step 4: F^U = F^r + κ·ΔF, ΔF = M_r·ΔΘ̈ + D_r·ΔΘ̇ with ΔΘ̈ = 2ΔΘ/Δt², ΔΘ̇ = 2ΔΘ/Δt over the
+/// step `dt` \[s\] (module docs), ΔΘ from `tips` = (χ(t_i), χ^C(t_i), Δχ) by the reading of
+/// step 4 (zero where it cannot be formed).
+fn upper_force(ctx: &Context, r: &RigidRow, dt: f64, tips: [[f64; 2]; 3]) -> [f64; 2] {
+    let (rigid, settings) = (&ctx.rigid, ctx.settings);
+    let [chi, tip, dchi] = tips;
+    let t = r.t;
+    let dtheta = match settings.step4 {
+        Step4::RigidDelta => {
+            let j = jacobian(rigid, r.state.q);
+            j.try_inverse().map(|ji| ji * Vector2::from(dchi))
+        }
+        Step4::RigidIk => {
+            let a = inverse_kinematics(&rigid.geometry, settings.branch, t, chi);
+            let b = inverse_kinematics(&rigid.geometry, settings.branch, t, tip);
+            match (a, b) {
+                (Ok(a), Ok(b)) => Some(Vector2::new(a[0] - b[0], a[1] - b[1])),
+                _ => None,
+            }
+        }
+    }
+    .unwrap_or_else(Vector2::zeros);
+    let e = rigid.evaluate(&r.state.q, &r.state.qd);
+    let m = Matrix2::new(
+        e.mass[(0, 0)],
+        e.mass[(0, 1)],
+        e.mass[(1, 0)],
+        e.mass[(1, 1)],
+    );
+    let dm = rigid.damping_matrix(&e.mass, &[0.0; 2]);
+    let d = Matrix2::new(dm[(0, 0)], dm[(0, 1)], dm[(1, 0)], dm[(1, 1)]);
+    let df = m * (dtheta * (2.0 / (dt * dt))) + d * (dtheta * (2.0 / dt));
+    [
+        r.f[0] + settings.kappa * df[0],
+        r.f[1] + settings.kappa * df[1],
+    ]
 }
 
 /// The rigid tip Jacobian ∂χ/∂q at q (num-dual).

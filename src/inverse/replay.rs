@@ -10,9 +10,9 @@
 //! (`solver.rtol`) is replayed at rtol/[`REFINE`]² (the tolerance is per unit time, so
 //! h² ∝ rtol: the steps halved, the error quartered, as at fixed steps).
 
+use super::bisection::Settings;
+use super::outcome::InverseOutcome;
 use crate::integrate::{Method, State};
-use crate::inverse::InverseOutcome;
-use crate::inverse::bisection::Settings;
 use crate::model::Model;
 use crate::rigid::rigid_trajectory;
 use crate::simulate::{Grid, JointDrive, SimError, Simulation, forces::ForceInput};

@@ -37,41 +37,14 @@ use crate::integrate::State;
 use crate::model::Model;
 use nalgebra::{Complex, DMatrix};
 
+pub use super::error::ZerosError;
+
 /// ε of the windows: the slowest zero's mode decays to 1e-3 across each window.
 pub const WINDOW_DECAY: f64 = 1e-3;
 /// A zero whose |Re z| is below this fraction of |z| counts as marginal (undamped): 1e-6.
 pub const MARGINAL: f64 = 1e-6;
 /// The longest window, in multiples of the scene's duration T: 2.
 pub const MAX_WINDOW_FACTOR: f64 = 2.0;
-
-/// Why the zeros could not be computed.
-#[derive(Debug, thiserror::Error, Clone, PartialEq)]
-pub enum ZerosError {
-    /// The pose has no free coordinates to linearize on (the hub off link 2).
-    #[error(transparent)]
-    Model(crate::model::ModelError),
-    /// The mass matrix on the free coordinates is singular.
-    #[error("the mass matrix is singular at t = {t} s", t = crate::expr::Short(*t))]
-    SingularMass {
-        /// Time \[s\].
-        t: f64,
-    },
-    /// The eigenvalue iteration did not converge.
-    #[error("the zeros' eigenvalue iteration did not converge at t = {t} s", t = crate::expr::Short(*t))]
-    Eigenvalues {
-        /// Time \[s\].
-        t: f64,
-    },
-    /// Γ = C·M⁻¹·E is singular: the tip does not respond to both joint forces directly.
-    #[error(
-        "the tip's response to the joint forces C·M⁻¹·E is singular at t = {t} s (relative degree above 2)",
-        t = crate::expr::Short(*t)
-    )]
-    SingularGain {
-        /// Time \[s\].
-        t: f64,
-    },
-}
 
 /// The zeros of the linearized tip output at `state` (its accelerations consistent with the
 /// held force), on the free coordinates `free` (ascending, 0 and 1 among them), sorted by real
@@ -213,7 +186,7 @@ pub fn path_zeros(
     trajectory: &crate::trajectory::Trajectory,
     branch: crate::scene::Branch,
     t: f64,
-) -> Result<Vec<Complex<f64>>, super::InverseError> {
+) -> Result<Vec<Complex<f64>>, super::error::InverseError> {
     let rigid = model.rigid();
     let st =
         crate::rigid::joint_state(&rigid.geometry, branch, t, trajectory.derivatives(t).into())?;

@@ -131,8 +131,6 @@ pub fn horizon_settings(
         pre_start: h.pre_start,
         max_iterations: h.max_iterations,
         continuation: h.continuation,
-        post_actuation: 0.0,
-        window_weights: [0.0; 2],
     })
 }
 

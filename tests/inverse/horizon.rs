@@ -421,8 +421,6 @@ fn cost_decreases_monotonically() {
         pre_start: flexlink::inverse::horizon::PreStart::Rest,
         max_iterations: 8,
         continuation: 1,
-        post_actuation: 0.0,
-        window_weights: [0.0; 2],
     };
     let h = solve(&m, s.trajectory.as_ref().unwrap(), settings, &mut |_, _| {});
     assert!(h.inverse.failure.is_none());

@@ -1,44 +1,162 @@
-//! Levenberg–Marquardt on the whole-horizon problem ([`super`], "Iteration and stopping
+//! Levenberg–Marquardt on the least-squares problem ([`super`], "Iteration and stopping
 //! rule"): each step the Riccati recursion's policy ([`super::riccati`]) at Marquardt's damping
 //! μ, tried as a closed-loop run on the simulator, accepted only if the cost decreases, μ set
-//! by Nielsen's rule.
+//! by Nielsen's rule. Shared by the whole-horizon and the stable inverse, which differ in their
+//! stopping [`Rule`].
 
-use super::problem::{Problem, Run, norm2};
-use super::riccati::Lq;
-use super::{HorizonOutcome, MU_INITIAL, MU_MAX, MU_MIN, Regularization, Stop};
+use super::outcome::{HorizonOutcome, Stop};
+use super::problem::{Linear, Problem, Run, norm2};
+use super::riccati::{Lq, Policy};
+use super::spec::Regularization;
 use crate::integrate::State;
 use crate::integrate::generalized_alpha::GeneralizedAlpha;
 use crate::simulate::SimError;
 
+/// Initial Marquardt damping μ (relative to diag(JᵀJ + WᵀW)).
+pub const MU_INITIAL: f64 = 1e-4;
+/// Smallest μ kept (below it the step is Gauss–Newton to rounding).
+pub const MU_MIN: f64 = 1e-10;
+/// μ beyond which no descent is left (stalled).
+pub const MU_MAX: f64 = 1e8;
+
+/// What a solve's Levenberg–Marquardt runs share: the stepper of their rollouts (and its
+/// coefficients), ρ∞ for the self-check's stepper, the iteration cap of each run, the outcome
+/// they fill and the progress callback.
+pub(crate) struct Session<'p> {
+    /// The rollouts' generalized-α stepper.
+    pub(crate) stepper: GeneralizedAlpha,
+    /// Its coefficients, for the linearization.
+    pub(crate) coefficients: [f64; 4],
+    /// ρ∞ of generalized-α.
+    pub(crate) rho_inf: f64,
+    /// The iteration cap of each run.
+    pub(crate) cap: usize,
+    /// The outcome so far.
+    pub(crate) out: HorizonOutcome,
+    /// `progress(k, cost)` after each iteration k.
+    pub(crate) progress: &'p mut dyn FnMut(usize, f64),
+}
+
+impl<'p> Session<'p> {
+    /// A session on a new generalized-α stepper of ρ∞ = `rho_inf`, `cap` iterations a run,
+    /// filling `out`.
+    pub(crate) fn new(
+        rho_inf: f64,
+        cap: usize,
+        out: HorizonOutcome,
+        progress: &'p mut dyn FnMut(usize, f64),
+    ) -> Session<'p> {
+        let stepper = GeneralizedAlpha::new(rho_inf);
+        let coefficients = stepper.coefficients();
+        Session {
+            stepper,
+            coefficients,
+            rho_inf,
+            cap,
+            out,
+            progress,
+        }
+    }
+}
+
+/// When an accepted step ends a Levenberg–Marquardt run (besides the cap, and μ beyond
+/// [`MU_MAX`]: stalled).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Rule {
+    /// The whole-horizon solver's: converged when the step lowers the cost by less than this
+    /// fraction.
+    Decrease(f64),
+    /// The stable inverse's.
+    Tracking(Tracking),
+}
+
+/// The stable inverse's stopping rule: converged when the step's run keeps the tip within
+/// `tolerance` \[m\] of the path at the measured grid indices `first..=last`; stalled when it
+/// lowers the cost by less than the fraction `stall` first.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Tracking {
+    /// \[m\].
+    pub(crate) tolerance: f64,
+    /// The first grid index tracked.
+    pub(crate) first: usize,
+    /// The last grid index tracked.
+    pub(crate) last: usize,
+    /// The relative decrease below which the run has stalled.
+    pub(crate) stall: f64,
+}
+
+impl Rule {
+    /// How an accepted step with relative decrease `rel` and run `run` ends the iteration on
+    /// `problem`, if it does.
+    fn stop(self, problem: &Problem, run: &Run, rel: f64) -> Option<Stop> {
+        match self {
+            Rule::Tracking(t) => {
+                if problem.tracking_error(run, t.first, t.last) <= t.tolerance {
+                    Some(Stop::Converged)
+                } else if rel < t.stall {
+                    Some(Stop::Stalled)
+                } else {
+                    None
+                }
+            }
+            Rule::Decrease(tolerance) => (rel < tolerance).then_some(Stop::Converged),
+        }
+    }
+}
+
 /// What one Levenberg–Marquardt solve returns.
-pub(super) struct Lm {
+pub(crate) struct Lm {
     /// The run at the final forces (partial if the first rollout failed).
-    pub(super) run: Run,
+    pub(crate) run: Run,
     /// Iterations (Jacobians formed).
-    pub(super) iterations: usize,
+    pub(crate) iterations: usize,
     /// The failure of the first rollout, if it failed.
-    pub(super) failure: Option<SimError>,
+    pub(crate) failure: Option<SimError>,
+}
+
+/// The iteration's current point: its run, residuals and cost \[m²\], Marquardt's μ and
+/// Nielsen's ν.
+struct Point {
+    run: Run,
+    r: Vec<f64>,
+    cost: f64,
+    mu: f64,
+    nu: f64,
+}
+
+impl Point {
+    /// Moves to an accepted trial (its run, residuals and cost) whose linear model predicted
+    /// the decrease `predicted` \[m²\], shrinking μ by up to 3 as the gain ratio nears 1
+    /// (Nielsen's update); the relative decrease.
+    fn accept(&mut self, trial: (Run, Vec<f64>, f64), predicted: f64) -> f64 {
+        let (tr, rt, ct) = trial;
+        let rel = (self.cost - ct) / self.cost;
+        let gain = if predicted > 0.0 {
+            (self.cost - ct) / predicted
+        } else {
+            0.0
+        };
+        self.run = tr;
+        self.r = rt;
+        self.cost = ct;
+        self.mu = (self.mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
+        self.nu = 2.0;
+        rel
+    }
 }
 
 impl Problem<'_> {
-    /// Levenberg–Marquardt from `forces` (updated in place) at `self.substeps`, ending at a
-    /// relative decrease below `tolerance`, when stalled, or after `cap` iterations; sets
-    /// `out.costs` (the accepted costs), `out.stop`, and counts iterations and rollouts in
-    /// `out`.
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn levenberg_marquardt(
+    /// Levenberg–Marquardt from `forces` (updated in place) at `self.substeps`, ending by
+    /// `rule`, when stalled, or after the session's cap of iterations; sets the outcome's
+    /// `costs` (the accepted costs) and `stop`, and counts iterations and rollouts in it.
+    pub(crate) fn levenberg_marquardt(
         &self,
-        stepper: &mut GeneralizedAlpha,
+        session: &mut Session,
         forces: &mut Vec<[f64; 2]>,
-        tolerance: f64,
-        cap: usize,
-        coefficients: [f64; 4],
-        out: &mut HorizonOutcome,
-        progress: &mut dyn FnMut(usize, f64),
+        rule: Rule,
     ) -> Lm {
-        let k = self.substeps;
-        let (mut run, failure) = self.open_loop(stepper, forces, k, true);
-        out.rollouts += 1;
+        let (run, failure) = self.open_loop(&mut session.stepper, forces, self.substeps, true);
+        session.out.rollouts += 1;
         if failure.is_some() {
             return Lm {
                 run,
@@ -46,105 +164,108 @@ impl Problem<'_> {
                 failure,
             };
         }
-        let mut r = self.residual(&run);
-        let mut cost = norm2(&r);
-        out.costs.clear();
-        out.costs.push(cost);
-        let mut mu = MU_INITIAL;
-        let mut nu = 2.0;
+        let r = self.residual(&run);
+        let cost = norm2(&r);
+        session.out.costs.clear();
+        session.out.costs.push(cost);
+        let mut point = Point {
+            run,
+            r,
+            cost,
+            mu: MU_INITIAL,
+            nu: 2.0,
+        };
         let mut it = 0;
-        out.stop = Stop::IterationCap;
-        'outer: while it < cap {
-            let Some(lin) = self.linearize(&run, &r, coefficients) else {
-                out.stop = Stop::Stalled;
+        session.out.stop = Stop::IterationCap;
+        while it < session.cap {
+            let Some(lin) = self.linearize(&point.run, &point.r, session.coefficients) else {
+                session.out.stop = Stop::Stalled;
                 break;
             };
             it += 1;
-            out.iterations += 1;
-            let lq = Lq {
-                maps: &lin.maps,
-                tips: &lin.tips,
-                weights: self.weights,
-                penalty: &lin.penalty,
-                smooth: self.regularization == Regularization::Smooth,
-            };
-            loop {
-                let policy = lq.solve(mu);
-                let predicted = policy.as_ref().map_or(0.0, |p| p.predicted);
-                let accepted = policy.and_then(|pol| {
-                    // The closed-loop forward run (see `riccati`), stopped as soon as its cost
-                    // exceeds the current one.
-                    let mut control = |j: usize, s: &State, prev: [f64; 2]| {
-                        let z = self.deviation(&lin, &run, j, s, prev);
-                        let kz = &pol.gains[j] * z;
-                        let (fb, ff) = (run.forces[j], pol.feedforward[j]);
-                        [fb[0] + ff[0] + kz[0], fb[1] + ff[1] + kz[1]]
-                    };
-                    let (tr, fail) = self.rollout(stepper, &mut control, k, true, Some(cost));
-                    out.rollouts += 1;
-                    if fail.is_some() {
-                        return None;
-                    }
-                    let rt = self.residual(&tr);
-                    let ct = norm2(&rt);
-                    (ct.is_finite() && ct < cost).then_some((tr, rt, ct))
-                });
-                match accepted {
-                    Some((tr, rt, ct)) => {
-                        let rel = (cost - ct) / cost;
-                        let gain = if predicted > 0.0 {
-                            (cost - ct) / predicted
-                        } else {
-                            0.0
-                        };
-                        run = tr;
-                        r = rt;
-                        cost = ct;
-                        out.costs.push(cost);
-                        // Nielsen's update: shrink μ by up to 3 as the gain ratio nears 1.
-                        mu =
-                            (mu * (1.0 / 3.0f64).max(1.0 - (2.0 * gain - 1.0).powi(3))).max(MU_MIN);
-                        nu = 2.0;
-                        progress(out.iterations, cost);
-                        match self.tracking {
-                            // The stable inverse: converged when the path is tracked to
-                            // the tolerance, stalled when the cost stops falling before.
-                            Some((tol, a, b)) => {
-                                if self.tracking_error(&run, a, b) <= tol {
-                                    out.stop = Stop::Converged;
-                                    break 'outer;
-                                }
-                                if rel < tolerance {
-                                    out.stop = Stop::Stalled;
-                                    break 'outer;
-                                }
-                            }
-                            None => {
-                                if rel < tolerance {
-                                    out.stop = Stop::Converged;
-                                    break 'outer;
-                                }
-                            }
-                        }
-                        break;
-                    }
-                    None => {
-                        mu *= nu;
-                        nu *= 2.0;
-                        if mu > MU_MAX {
-                            out.stop = Stop::Stalled;
-                            progress(out.iterations, cost);
-                            break 'outer;
-                        }
+            session.out.iterations += 1;
+            if let Some(stop) = self.iterate(session, &lin, &mut point, rule) {
+                session.out.stop = stop;
+                break;
+            }
+        }
+        forces.clone_from(&point.run.forces);
+        Lm {
+            run: point.run,
+            iterations: it,
+            failure: None,
+        }
+    }
+
+    /// One iteration about the linearization `lin` of `point`: damped steps, μ raised after
+    /// each rejected one, until one is accepted; how the run ends there, if it does.
+    fn iterate(
+        &self,
+        session: &mut Session,
+        lin: &Linear,
+        point: &mut Point,
+        rule: Rule,
+    ) -> Option<Stop> {
+        let lq = Lq {
+            maps: &lin.maps,
+            tips: &lin.tips,
+            weights: self.weights,
+            penalty: &lin.penalty,
+            smooth: self.regularization == Regularization::Smooth,
+        };
+        loop {
+            let policy = lq.solve(point.mu);
+            let predicted = policy.as_ref().map_or(0.0, |p| p.predicted);
+            let accepted = policy.and_then(|pol| self.trial(session, lin, point, &pol));
+            match accepted {
+                Some(trial) => {
+                    let rel = point.accept(trial, predicted);
+                    session.out.costs.push(point.cost);
+                    (session.progress)(session.out.iterations, point.cost);
+                    return rule.stop(self, &point.run, rel);
+                }
+                None => {
+                    point.mu *= point.nu;
+                    point.nu *= 2.0;
+                    if point.mu > MU_MAX {
+                        (session.progress)(session.out.iterations, point.cost);
+                        return Some(Stop::Stalled);
                     }
                 }
             }
         }
-        forces.clone_from(&run.forces);
-        Lm {
-            run,
-            iterations: it,
-            failure: None,
+    }
+
+    /// The closed-loop forward run of `policy` about `point` (see [`super::riccati`]), stopped
+    /// as soon as its cost exceeds the point's: its run, residuals and cost if it is lower.
+    fn trial(
+        &self,
+        session: &mut Session,
+        lin: &Linear,
+        point: &Point,
+        policy: &Policy,
+    ) -> Option<(Run, Vec<f64>, f64)> {
+        let run = &point.run;
+        let mut control = |j: usize, s: &State, prev: [f64; 2]| {
+            let z = self.deviation(lin, run, j, s, prev);
+            let kz = &policy.gains[j] * z;
+            let (fb, ff) = (run.forces[j], policy.feedforward[j]);
+            [fb[0] + ff[0] + kz[0], fb[1] + ff[1] + kz[1]]
+        };
+        let k = self.substeps;
+        let (tr, fail) = self.rollout(
+            &mut session.stepper,
+            &mut control,
+            k,
+            true,
+            Some(point.cost),
+        );
+        session.out.rollouts += 1;
+        if fail.is_some() {
+            return None;
         }
+        let rt = self.residual(&tr);
+        let ct = norm2(&rt);
+        (ct.is_finite() && ct < point.cost).then_some((tr, rt, ct))
     }
 }

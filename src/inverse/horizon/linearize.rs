@@ -556,3 +556,31 @@ pub fn grid_step_map(
         x.view((0, g), (g, 2)).into_owned(),
     ))
 }
+
+/// The longest time \[s\] over which the linearization reuses one evaluation of the residual
+/// Jacobians R_Q, R_V ([`grid_step_map`]'s `refresh` = [`refresh_substeps`]): 1 ms.
+/// Each evaluation is reused over its block of substeps, an approximation of relative size the
+/// state's change over the block that leaves the Gauss–Newton iteration inexact but the cost
+/// exact — and the iteration is sensitive to it. Max tip error / self-check \[mm\] at K = 40,
+/// 30 + 30 iterations (docs/horizon.md), on C_PR, C_PR undamped and C_PR with n = 8:
+/// 10 ms 32.9 (stops early, "converged" to the inexact model) on C_PR; 5 ms 17.2 on C_PR;
+/// 2 ms 3.4 / 0.11, 25 / 30 (stalled, forces on integration error), 13 / 0.17 (stalled);
+/// 1 ms 2.9 / 0.28, 10.0 / 0.17, 3.2 / 0.41; 0.5 ms 14.5 / 0.08, 9.2 / 0.09, 3.8 / 0.11;
+/// every substep (exact) 2.6 / 0.70, 3.3 / 0.51, 3.0 / 0.10 (the C_PR figures move with the
+/// rounding, docs/horizon.md) — not monotone (a nonconvex
+/// problem, stopped at its cap), 1 ms the cheapest that held all three within 10 mm, at about
+/// 1.6× the cost of 2 ms and half that of the exact linearization. A time, not a count per
+/// grid step, so that a coarser grid (m = 100: 40 ms steps) is linearized as finely.
+pub const LINEARIZATION_INTERVAL: f64 = 1e-3;
+
+/// Substeps per evaluation of R_Q, R_V for `substeps` substeps per grid step of `dt` \[s\]:
+/// the most whose span stays within [`LINEARIZATION_INTERVAL`], at least 1.
+pub fn refresh_substeps(dt: f64, substeps: usize) -> usize {
+    let h = dt / substeps.max(1) as f64;
+    if h.is_nan() || h <= 0.0 {
+        return 1;
+    }
+    ((LINEARIZATION_INTERVAL / h) * (1.0 + 1e-9))
+        .floor()
+        .clamp(1.0, 1e6) as usize
+}

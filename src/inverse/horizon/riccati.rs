@@ -181,7 +181,7 @@ impl Lq<'_> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::inverse::horizon::riccati::*;
 
     /// A small random problem: the dense Jacobian of the tip residuals by chaining the maps,
     /// the dense normal equations, and the recursion's open-loop steps agree at μ = 0.

@@ -1,0 +1,107 @@
+//! The settings of the whole-horizon inverse ([`super`]) and their defaults.
+
+use super::spec::{PreStart, Regularization, Spec};
+use crate::scene::Branch;
+
+/// Default λ \[1\] (see the module docs): 1e-5 — with the default smooth reference, a force
+/// increment of one RMS rigid force over one grid step costs as much as a tip error of
+/// √λ ≈ 3.2e-3 reach (3.2 mm on the 1 m arms of Table 2). Tuned on Table 2 at 40 substeps
+/// with the open-loop trials of earlier revisions: on C_RP 1e-5 gave 0.72 mm max tip error
+/// (1e-3: 1.97 mm); on C_PR (single phase) 1e-5 33 mm, 1e-3 39 mm, 1e-7 47 mm. With the
+/// closed-loop solver C_PR is sensitive to it (1e-6 and 1e-4: 26–35 mm depending on the build,
+/// the fixed-start C_PR solve being chaotic in the rounding; docs/horizon.md).
+pub const DEFAULT_LAMBDA: f64 = 1e-5;
+/// The largest integration substep the default [`default_substeps`] allows \[s\]: 0.25 ms,
+/// 40 substeps on the 10 ms grids of Table 2. From the convergence study on C_PR (docs/integration-step.md):
+/// for the same forces, the tip at K and 2K substeps differs by 8.2, 1.8, 0.68 and 0.30 mm at
+/// K = 10, 20, 40, 80 (1 ms … 0.125 ms), and the forces solved at K = 40 replay at 80 within
+/// 1 mm.
+pub const MAX_SUBSTEP: f64 = 2.5e-4;
+
+/// The default generalized-α substeps per grid step Δt \[s\] of the horizon solver
+/// (`solver.horizon_substeps`): the larger of `automatic` (the forward simulator's choice
+/// from the highest vibration frequency, or the scene's `solver.substeps`) and
+/// ⌈Δt / [`MAX_SUBSTEP`]⌉.
+pub fn default_substeps(automatic: usize, dt: f64) -> usize {
+    substeps_within(automatic, dt, MAX_SUBSTEP)
+}
+
+/// The larger of `automatic` and ⌈Δt / `max_substep`⌉ substeps per grid step of `dt` \[s\]
+/// (1 for a non-positive or non-finite Δt, at most 10⁵).
+pub fn substeps_within(automatic: usize, dt: f64, max_substep: f64) -> usize {
+    let fine = if dt.is_finite() && dt > 0.0 {
+        ((dt / max_substep) * (1.0 - 1e-12)).ceil().clamp(1.0, 1e5) as usize
+    } else {
+        1
+    };
+    automatic.max(fine)
+}
+
+/// The coarse phase integrates with ⌈K / this⌉ substeps (K the solver's, when K ≥ 2·this):
+/// 4: rollouts four times cheaper, iterations about 1.5× cheaper (the linearization evaluates as
+/// many tangents in both phases; module docs), and they do most of the descent.
+pub const COARSEN: usize = 4;
+/// The coarse phase ends when an accepted step lowers its cost by less than this (1e-4
+/// relative); the final phase at the full substeps then corrects the forces for the finer
+/// integration.
+pub const COARSE_TOLERANCE: f64 = 1e-4;
+
+/// Default continuation windows W (`solver.horizon_continuation`): 1, none. On C_PR (K = 40)
+/// W = 4 ended far worse than none (with the open-loop trials of earlier revisions: 60.5 mm
+/// max tip error against 22.3 mm): each prefix's solution leaves the unstable link deformed at
+/// its end, the extension then starts from a
+/// cost of 0.27 … 12 m², and Levenberg–Marquardt settles in a basin with |w_tip| up to 3.6 m.
+pub const DEFAULT_CONTINUATION: usize = 1;
+/// Default iteration cap (per phase): 30.
+pub const DEFAULT_MAX_ITERATIONS: usize = 30;
+/// An accepted step that lowers the cost by less than this fraction (1e-6: the tip errors then
+/// change by less than 5e-7 of themselves) ends the iteration as converged.
+pub const COST_TOLERANCE: f64 = 1e-6;
+/// Settings of the solver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// T \[s\].
+    pub duration: f64,
+    /// m.
+    pub steps: usize,
+    /// IK branch.
+    pub branch: Branch,
+    /// Generalized-α substeps per grid step of the solver's own integration (the written
+    /// forces replay exactly with `flexlink simulate --substeps` equal to it).
+    pub substeps: usize,
+    /// ρ∞ of generalized-α.
+    pub rho_inf: f64,
+    /// λ \[1\].
+    pub lambda: f64,
+    /// The force penalty's reference.
+    pub regularization: Regularization,
+    /// T_pre \[s\], ≥ 0 (rounded up to whole grid steps).
+    pub pre_actuation: f64,
+    /// Where a pre-actuated solve starts.
+    pub pre_start: PreStart,
+    /// Iteration cap (per phase and per continuation window).
+    pub max_iterations: usize,
+    /// W, the continuation windows (`solver.horizon_continuation`, default
+    /// [`DEFAULT_CONTINUATION`]): before the whole horizon, the prefixes
+    /// \[0, j·T/W\], j = 1…W − 1, are solved in turn at the coarse substeps; 1 = none.
+    pub continuation: usize,
+}
+
+impl Settings {
+    /// The problem these settings define: the path alone after T (no post-actuation, the
+    /// windows' tips not measured).
+    pub(crate) fn spec(&self) -> Spec {
+        Spec {
+            duration: self.duration,
+            steps: self.steps,
+            branch: self.branch,
+            substeps: self.substeps,
+            lambda: self.lambda,
+            regularization: self.regularization,
+            pre_actuation: self.pre_actuation,
+            pre_start: self.pre_start,
+            post_actuation: 0.0,
+            window_weights: [0.0; 2],
+        }
+    }
+}

@@ -1,0 +1,102 @@
+//! The settings of the stable inverse ([`super`]) and their defaults.
+
+use crate::inverse::horizon::settings::substeps_within;
+use crate::inverse::horizon::spec::{PreStart, Regularization, Spec};
+use crate::scene::Branch;
+
+/// Default λ of the force-increment penalty (`solver.stable_lambda`): 1e-7. On C_PR
+/// pre-actuated by 2 s at 10 substeps, λ = 1e-5 leaves 0.105 mm of tip error (the penalty's
+/// trade-off at the start), 1e-7 0.008 mm, 1e-9 0.002 mm after a slow tail; on C_RP 1e-9 and
+/// 1e-10 do better (0.082, 0.056 mm against 0.34), on PP far worse (5.0, 33 mm against 1.8)
+/// (docs/stable.md).
+pub const DEFAULT_LAMBDA: f64 = 1e-7;
+/// Converged: the tip within this fraction of the reach L1 + L2 of the path at every row of
+/// \[0, T\] (1e-5: 10 µm on the 1 m arms of Table 2, five times below the self-check's
+/// target, so that what is left is integration error, not the solver's).
+pub const TRACKING_TOLERANCE: f64 = 1e-5;
+/// Stalled (reported, the answer kept): an accepted step lowering the cost by less than this
+/// fraction before the tracking tolerance is met: 1e-3.
+pub const TOLERANCE: f64 = 1e-3;
+/// The self-check's target, a fraction of max(reach, 1 m): 2e-5 (0.02 mm on Table 2). Above
+/// it the solve continues from its forces at twice the substeps, …
+pub const SELF_CHECK_TARGET: f64 = 2e-5;
+/// … up to this many times the initial substeps: 8.
+pub const MAX_SUBSTEP_FACTOR: usize = 8;
+/// The weights of the tip residuals in the windows against the path continued (SPEC §2: the
+/// desired tip there), before 0 and after T: 0 and 1. After T the tip is tracked as on
+/// \[0, T\] (the end is free, so the unstable zero dynamics do not conflict with it). Before 0
+/// it is not: the arm starts undeformed at −T_pre, which no exact tracking of the moving path
+/// continued is (the tracking motion carries the steady deflection of that motion), so
+/// tracking there turns the problem into a large-residual one — on C_PR a weight of 1 leaves
+/// 0.55 mm on \[0, T\] and a self-check of 160 mm, a weight growing as (t/T_pre)⁴ from 0 to 1
+/// stalls at the cap (docs/stable.md).
+pub const WINDOW_WEIGHTS: [f64; 2] = [0.0, 1.0];
+/// The largest substep of the stable solver's own integration \[s\]: 0.5 ms, 20 substeps on
+/// the 10 ms grids of Table 2. On C_PR the self-check (twice the substeps) is 0.087 mm at
+/// 1 ms and 0.019 mm at 0.5 ms (docs/stable.md), against the 0.05 mm asked.
+pub const MAX_SUBSTEP: f64 = 5e-4;
+/// Default iteration cap per substep level (`solver.stable_max_iterations`): 60.
+pub const DEFAULT_MAX_ITERATIONS: usize = 60;
+/// Continuation windows of the stable inverse when the open loop of the rigid forces fails
+/// (its prefixes \[−T_pre, j·T/W\], j = 1…W − 1, solved first).
+pub const CONTINUATION: usize = 4;
+
+/// The default substeps per grid step Δt \[s\]: the larger of `automatic` (the forward
+/// simulator's choice, or the scene's `solver.substeps`) and ⌈Δt / [`MAX_SUBSTEP`]⌉.
+pub fn default_substeps(automatic: usize, dt: f64) -> usize {
+    substeps_within(automatic, dt, MAX_SUBSTEP)
+}
+
+/// The most iterations [`super::solve()`] can make (its progress counts up to this): the cap at the
+/// initial substeps and at each doubling up to [`MAX_SUBSTEP_FACTOR`].
+pub fn iteration_bound(settings: &Settings) -> usize {
+    let doublings = MAX_SUBSTEP_FACTOR.max(1).ilog2() as usize;
+    settings.max_iterations * (1 + doublings)
+}
+
+/// Settings of the stable inverse.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// T \[s\].
+    pub duration: f64,
+    /// m.
+    pub steps: usize,
+    /// IK branch.
+    pub branch: Branch,
+    /// Generalized-α substeps per grid step (the written forces replay exactly with
+    /// `flexlink simulate --substeps` equal to it).
+    pub substeps: usize,
+    /// ρ∞ of generalized-α.
+    pub rho_inf: f64,
+    /// λ \[1\].
+    pub lambda: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+    /// T_pre \[s\]; `None`: from the zeros ([`super::windows()`]).
+    pub pre_actuation: Option<f64>,
+    /// T_post \[s\]; `None`: from the zeros.
+    pub post_actuation: Option<f64>,
+    /// The relative cost decrease below which the iteration has stalled ([`TOLERANCE`]).
+    pub tolerance: f64,
+    /// The tip residuals' weights in the windows ([`WINDOW_WEIGHTS`]).
+    pub window_weights: [f64; 2],
+}
+
+impl Settings {
+    /// The problem these settings define with the windows `actuation` = \[T_pre, T_post\]
+    /// \[s\]: the smooth reference, the arm started on the path continued back.
+    pub(crate) fn spec(&self, actuation: [f64; 2]) -> Spec {
+        Spec {
+            duration: self.duration,
+            steps: self.steps,
+            branch: self.branch,
+            substeps: self.substeps,
+            lambda: self.lambda,
+            regularization: Regularization::Smooth,
+            pre_actuation: actuation[0],
+            pre_start: PreStart::Path,
+            post_actuation: actuation[1],
+            window_weights: self.window_weights,
+        }
+    }
+}

@@ -1,0 +1,219 @@
+//! The stable inverse's loop ([`solve`], module docs of [`super`], "Method"): one phase of the
+//! shared Levenberg–Marquardt iteration at the solver's substeps under the tracking rule, then
+//! the self-check, and the solve again at twice the substeps while it exceeds its target.
+
+use super::settings::{
+    CONTINUATION, MAX_SUBSTEP_FACTOR, SELF_CHECK_TARGET, Settings, TRACKING_TOLERANCE,
+};
+use super::windows::{Windows, fitted};
+use crate::integrate::generalized_alpha::GeneralizedAlpha;
+use crate::inverse::error::InverseError;
+use crate::inverse::horizon::continuation::{continuation_windows, solve_prefixes};
+use crate::inverse::horizon::levenberg_marquardt::{Rule, Session, Tracking};
+use crate::inverse::horizon::outcome::{HorizonOutcome, Stop};
+use crate::inverse::horizon::problem::{Problem, Run};
+use crate::inverse::horizon::settings::COARSE_TOLERANCE;
+use crate::inverse::horizon::setup::Setup;
+use crate::inverse::horizon::spec::Spec;
+use crate::model::Model;
+use crate::trajectory::Trajectory;
+
+/// The result of a stable solve.
+#[derive(Clone, Debug)]
+pub struct StableOutcome {
+    /// The solve: rows on the whole extended grid (t_0 = −n_pre·Δt), its figures.
+    pub horizon: HorizonOutcome,
+    /// The windows and the zeros.
+    pub windows: Windows,
+    /// T_pre and T_post as used: whole grid steps n_pre·Δt, n_post·Δt \[s\].
+    pub actuation: [f64; 2],
+    /// The solve's wall time over the wall time of one replay of its own forces at its
+    /// substeps (measured after the solve, in the same process).
+    pub replays: f64,
+}
+
+/// Solves the stable inverse on `model` along `trajectory`; `progress(k, cost)` after each
+/// iteration k. The windows' error (the zeros at t = 0 not computable) is the outcome's
+/// failure.
+pub fn solve(
+    model: &Model,
+    trajectory: &Trajectory,
+    settings: Settings,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Result<StableOutcome, InverseError> {
+    let clock = std::time::Instant::now();
+    let w = fitted(model, trajectory, settings)?;
+    let spec = settings.spec([w.pre, w.post]);
+    let out = solve_problem(model, trajectory, &settings, &spec, progress);
+    let solve_wall = clock.elapsed().as_secs_f64();
+    let first = out.inverse.rows.first().map_or(0.0, |r| r.t);
+    let last = out.inverse.rows.last().map_or(0.0, |r| r.t);
+    // Whole grid steps, n·Δt (the rows' own times carry the rounding of T + n·Δt).
+    let dt = settings.duration / settings.steps.max(1) as f64;
+    let actuation = [
+        ((-first).max(0.0) / dt).round() * dt,
+        ((last - settings.duration).max(0.0) / dt).round() * dt,
+    ];
+    // One replay of the forces found at the solver's substeps, timed (its cost unit).
+    let forces: Vec<[f64; 2]> = out.inverse.rows.iter().skip(1).map(|r| r.f).collect();
+    let replays = match replay_wall(model, trajectory, &spec, settings.rho_inf, &forces) {
+        Some(r) if r > 0.0 => solve_wall / r,
+        _ => f64::NAN,
+    };
+    Ok(StableOutcome {
+        horizon: out,
+        windows: w,
+        actuation,
+        replays,
+    })
+}
+
+/// The solve of the problem `spec` (the windows fixed): rows on the whole extended grid.
+fn solve_problem(
+    model: &Model,
+    trajectory: &Trajectory,
+    settings: &Settings,
+    spec: &Spec,
+    progress: &mut dyn FnMut(usize, f64),
+) -> HorizonOutcome {
+    let mut out = HorizonOutcome::new(settings.substeps);
+    let Setup {
+        mut problem,
+        rigid,
+        back,
+        ahead,
+        n_pre,
+    } = match Problem::set_up(model, trajectory, spec) {
+        Ok(s) => s,
+        Err(e) => {
+            out.inverse.failure = Some(e);
+            return out;
+        }
+    };
+    let first = n_pre - back.len();
+    let mut rows = back;
+    rows.extend(rigid);
+    rows.extend(ahead);
+    let reach = model.geometry.l1 + model.geometry.l2;
+    let tracking = Tracking {
+        tolerance: TRACKING_TOLERANCE * reach,
+        first: n_pre,
+        last: n_pre + settings.steps,
+        stall: settings.tolerance,
+    };
+    let mut session = Session::new(settings.rho_inf, settings.max_iterations, out, progress);
+    let mut forces = problem.reference.clone();
+    let prefixes: Vec<usize> = continuation_windows(
+        settings.steps,
+        continuation(&problem, &mut session, &forces),
+    )
+    .into_iter()
+    .map(|w| n_pre + w)
+    .collect();
+    let coarse = Rule::Tracking(Tracking {
+        stall: COARSE_TOLERANCE,
+        ..tracking
+    });
+    let k = problem.substeps;
+    solve_prefixes(&problem, &mut session, &mut forces, &prefixes, k, coarse);
+    let lm = problem.levenberg_marquardt(&mut session, &mut forces, Rule::Tracking(tracking));
+    let mut run = lm.run;
+    if let Some(e) = lm.failure {
+        session.out.stop = Stop::Failed;
+        session.out.inverse.failure = Some(e.into());
+    } else {
+        let targets = Targets {
+            tracking,
+            self_check: SELF_CHECK_TARGET * reach.max(1.0),
+            max_substeps: MAX_SUBSTEP_FACTOR * settings.substeps,
+        };
+        let grid = first..first + rows.len();
+        run = refine(&mut problem, &mut session, &mut forces, run, grid, &targets);
+        session.out.substeps = problem.substeps;
+    }
+    let mut out = session.out;
+    out.finish(&problem, trajectory, &rows, &run, &forces, first);
+    out
+}
+
+/// The continuation windows of the solve: none (1) if the open loop of the reference
+/// `forces` integrates, else [`CONTINUATION`].
+///
+/// The open loop of the rigid forces over the whole extended grid can fail where nothing
+/// restores a drift (PP, both joints free translations, with the aligned hub's
+/// configurational force: d2 passes L2 in the post-window): then the growing prefixes are
+/// solved first, each from the last, as the horizon's continuation.
+fn continuation(problem: &Problem, session: &mut Session, forces: &[[f64; 2]]) -> usize {
+    let mut probe = GeneralizedAlpha::new(session.rho_inf);
+    let (_, fail) = problem.open_loop(&mut probe, forces, problem.substeps, false);
+    session.out.rollouts += 1;
+    if fail.is_some() { CONTINUATION } else { 1 }
+}
+
+/// What the self-check holds the solve to: the tracking rule, the self-check's target \[m\]
+/// and the most substeps.
+struct Targets {
+    tracking: Tracking,
+    self_check: f64,
+    max_substeps: usize,
+}
+
+/// The self-check of `run` (at the grid indices `grid`), and while it exceeds its target, the
+/// solve again at twice the substeps from the forces found, up to the most substeps; the last
+/// run. A run far from the path (beyond 100 tracking tolerances) is not refined: finer
+/// substeps cannot make it an answer, and each doubling costs as much as all before.
+fn refine(
+    problem: &mut Problem,
+    session: &mut Session,
+    forces: &mut Vec<[f64; 2]>,
+    mut run: Run,
+    grid: std::ops::Range<usize>,
+    targets: &Targets,
+) -> Run {
+    let t = targets.tracking;
+    let mut k = problem.substeps;
+    loop {
+        let d = problem.refined_difference(session.rho_inf, &run, forces, k, grid.clone());
+        session.out.refined_difference = d;
+        session.out.rollouts += 1;
+        let within = d.is_some_and(|d| d <= targets.self_check);
+        let useful = problem.tracking_error(&run, t.first, t.last) <= 100.0 * t.tolerance;
+        if within || !useful || 2 * k > targets.max_substeps {
+            break;
+        }
+        k *= 2;
+        problem.substeps = k;
+        let lm = problem.levenberg_marquardt(session, forces, Rule::Tracking(t));
+        run = lm.run;
+        if let Some(e) = lm.failure {
+            session.out.stop = Stop::Failed;
+            session.out.inverse.failure = Some(e.into());
+            break;
+        }
+    }
+    run
+}
+
+/// The wall time \[s\] of one open-loop run of `forces` (all the held forces of the problem
+/// `spec`, windows included) at its substeps on generalized-α of ρ∞ = `rho_inf`, the set-up
+/// not counted: the cost unit of a solve. `None` if the problem cannot be set up or the run
+/// fails.
+fn replay_wall(
+    model: &Model,
+    trajectory: &Trajectory,
+    spec: &Spec,
+    rho_inf: f64,
+    forces: &[[f64; 2]],
+) -> Option<f64> {
+    let setup = Problem::set_up(model, trajectory, spec).ok()?;
+    if forces.len() != setup.problem.unknowns() {
+        return None;
+    }
+    let mut stepper = GeneralizedAlpha::new(rho_inf);
+    let clock = std::time::Instant::now();
+    let (_, fail) = setup
+        .problem
+        .open_loop(&mut stepper, forces, setup.problem.substeps, false);
+    let wall = clock.elapsed().as_secs_f64();
+    fail.is_none().then_some(wall)
+}
