@@ -114,19 +114,6 @@ pub fn solve(
         trajectory,
         settings: &settings,
     };
-    let rows = match rigid_trajectory(
-        &ctx.rigid,
-        trajectory,
-        settings.branch,
-        settings.duration,
-        settings.steps,
-    ) {
-        Ok(r) => r,
-        Err(e) => {
-            out.failure = Some(e.into());
-            return out;
-        }
-    };
     let drive = JointDrive::Forces(ForceInput::Zero);
     let mut sim = Simulation::new(model, &drive);
     sim.set_control(
@@ -134,10 +121,10 @@ pub fn solve(
         accepted.as_ref(),
         settings.duration / settings.steps.max(1) as f64,
     );
-    let mut s = match start(model, &mut sim, &rows[0]) {
-        Ok(s) => s,
+    let (rows, mut s) = match start(&ctx, &mut sim) {
+        Ok(b) => b,
         Err(e) => {
-            out.failure = Some(e.into());
+            out.failure = Some(e);
             return out;
         }
     };
@@ -145,25 +132,15 @@ pub fn solve(
         .push(row(model, &s, &rows[0], rows[0].f, trajectory, 0, 0));
     out.note_rate(model, &s);
     for i in 1..=settings.steps {
-        let next = match step(&ctx, &mut sim, trials.as_mut(), &s, &rows[i], &rows[i - 1]) {
-            Ok((_, f, iterations, integrations, _)) => {
-                out.forward_integrations += integrations + 1;
-                let found = (f, iterations, integrations + 1);
-                accept(
-                    &ctx,
-                    &mut sim,
-                    accepted.as_mut(),
-                    &s,
-                    &rows[i],
-                    found,
-                    &mut out,
-                )
-            }
-            Err((e, integrations)) => {
-                out.forward_integrations += integrations;
-                Err(e)
-            }
-        };
+        let steppers: [&mut dyn Stepper; 2] = [trials.as_mut(), accepted.as_mut()];
+        let next = advance(
+            &ctx,
+            &mut sim,
+            steppers,
+            &s,
+            [&rows[i - 1], &rows[i]],
+            &mut out,
+        );
         match next {
             Ok(n) => s = n,
             Err(e) => {
@@ -186,18 +163,58 @@ struct Context<'a> {
     settings: &'a Settings,
 }
 
-/// The fixed start at t = 0 (SPEC §1): the rigid IK of `r0`, elastic coordinates at rest at
-/// zero, its accelerations consistent under the rigid force F^r(0).
-fn start(
-    model: &Model,
-    sim: &mut Simulation,
-    r0: &RigidRow,
-) -> Result<State, crate::simulate::SimError> {
-    let mut s = State::zeros(model.dofs());
+/// The rigid motion at the grid points (the error if the path leaves the workspace) and the
+/// fixed start at t = 0 (SPEC §1): the rigid IK of χ(0), χ̇(0), elastic coordinates at rest
+/// at zero, its accelerations consistent under the rigid force F^r(0).
+fn start(ctx: &Context, sim: &mut Simulation) -> Result<(Vec<RigidRow>, State), InverseError> {
+    let settings = ctx.settings;
+    let rows = rigid_trajectory(
+        &ctx.rigid,
+        ctx.trajectory,
+        settings.branch,
+        settings.duration,
+        settings.steps,
+    )?;
+    let r0 = &rows[0];
+    let mut s = State::zeros(ctx.model.dofs());
     s.q[..2].copy_from_slice(&r0.state.q);
     s.v[..2].copy_from_slice(&r0.state.qd);
     sim.start(&mut s, r0.f)?;
-    Ok(s)
+    Ok((rows, s))
+}
+
+/// One step of the run from the accepted state `s` at t_{i−1} to t_i (`rows`: the rigid
+/// rows at both): steps 1–6 on the trial stepper, then the force found replayed on the
+/// accepted one (`steppers`: trial, accepted) and its row written; the state reached, or why
+/// the run stops there.
+fn advance(
+    ctx: &Context,
+    sim: &mut Simulation,
+    steppers: [&mut dyn Stepper; 2],
+    s: &State,
+    rows: [&RigidRow; 2],
+    out: &mut InverseOutcome,
+) -> Result<State, InverseError> {
+    let [trials, accepted] = steppers;
+    let [prev, r] = rows;
+    match step(ctx, sim, trials, s, r, prev) {
+        Ok((_, f, iterations, integrations, _)) => {
+            out.forward_integrations += integrations + 1;
+            accept(
+                ctx,
+                sim,
+                accepted,
+                s,
+                r,
+                (f, iterations, integrations + 1),
+                out,
+            )
+        }
+        Err((e, integrations)) => {
+            out.forward_integrations += integrations;
+            Err(e)
+        }
+    }
 }
 
 /// Integrates the step's accepted force from `s` to t_i = `r.t` on the replay `stepper`,
@@ -295,8 +312,7 @@ fn step(
     // Step 4.
     let mut fu = upper_force(ctx, r, t - prev.t, [chi, tip, dchi]);
     // Step 5: the paper's loop.
-    let mut last = first;
-    let mut last_f = fr;
+    let (mut last, mut last_f) = (first, fr);
     let mut fm;
     let mut iterations = 0;
     while iterations < settings.max_iterations {

@@ -62,29 +62,8 @@ pub fn tip_zeros(
     let (m, rq, rv) = (pick(&tan.mass), pick(&tan.rq), pick(&tan.rv));
     let space = super::horizon::linearize::Space::new(free.to_vec(), model.dofs());
     let c = super::horizon::linearize::tip_jacobian(model, &state.q, &space);
-    let lu = m.lu();
-    let mut rhs = DMatrix::zeros(u, 2 * u + 2);
-    rhs.view_mut((0, 0), (u, u)).copy_from(&rq);
-    rhs.view_mut((0, u), (u, u)).copy_from(&rv);
-    for k in 0..2 {
-        if let Some(r) = free.iter().position(|&i| i == k) {
-            rhs[(r, 2 * u + k)] = 1.0;
-        }
-    }
-    let sol = lu.solve(&rhs).ok_or(ZerosError::SingularMass { t })?;
-    // A = [0 I; −M⁻¹R_Q −M⁻¹R_V], B = [0; M⁻¹E].
+    let (a, b) = state_space([m, rq, rv], free, t)?;
     let n = 2 * u;
-    let mut a = DMatrix::zeros(n, n);
-    let mut b = DMatrix::zeros(n, 2);
-    for i in 0..u {
-        a[(i, u + i)] = 1.0;
-        for j in 0..n {
-            a[(u + i, j)] = -sol[(i, j)];
-        }
-        for k in 0..2 {
-            b[(u + i, k)] = sol[(i, n + k)];
-        }
-    }
     // ÿ = C_a·x + Γ·δF: C_a = C·(rows u.. of A), Γ = C·(rows u.. of B).
     let ca = &c * a.view((u, 0), (u, n));
     let gamma = &c * b.view((u, 0), (u, 2));
@@ -115,6 +94,42 @@ pub fn tip_zeros(
     let mut z = eigenvalues(az).ok_or(ZerosError::Eigenvalues { t })?;
     z.sort_by(|p, q| p.re.total_cmp(&q.re).then(p.im.total_cmp(&q.im)));
     Ok(z)
+}
+
+/// A = \[0 I; −M⁻¹R_Q −M⁻¹R_V\], B = \[0; M⁻¹E\] of ẋ = A·x + B·δF from `mrq` = (M, R_Q,
+/// R_V) on the free coordinates `free` at time `t` \[s\] (module docs); the error if M is
+/// singular.
+fn state_space(
+    mrq: [DMatrix<f64>; 3],
+    free: &[usize],
+    t: f64,
+) -> Result<(DMatrix<f64>, DMatrix<f64>), ZerosError> {
+    let [m, rq, rv] = mrq;
+    let u = free.len();
+    let lu = m.lu();
+    let mut rhs = DMatrix::zeros(u, 2 * u + 2);
+    rhs.view_mut((0, 0), (u, u)).copy_from(&rq);
+    rhs.view_mut((0, u), (u, u)).copy_from(&rv);
+    for k in 0..2 {
+        if let Some(r) = free.iter().position(|&i| i == k) {
+            rhs[(r, 2 * u + k)] = 1.0;
+        }
+    }
+    let sol = lu.solve(&rhs).ok_or(ZerosError::SingularMass { t })?;
+    // A = [0 I; −M⁻¹R_Q −M⁻¹R_V], B = [0; M⁻¹E].
+    let n = 2 * u;
+    let mut a = DMatrix::zeros(n, n);
+    let mut b = DMatrix::zeros(n, 2);
+    for i in 0..u {
+        a[(i, u + i)] = 1.0;
+        for j in 0..n {
+            a[(u + i, j)] = -sol[(i, j)];
+        }
+        for k in 0..2 {
+            b[(u + i, k)] = sol[(i, n + k)];
+        }
+    }
+    Ok((a, b))
 }
 
 /// The eigenvalues of a real square matrix from its real Schur form T (nalgebra's

@@ -501,20 +501,8 @@ pub fn grid_step_map(
     let (d, g) = (space.dim(), space.grid_dim());
     let mut x = DMatrix::<f64>::zeros(d, g + 2);
     x.view_mut((0, 0), (g, g)).fill_with_identity();
-    // The restart from `pre` (free set `pre_free`) to `post`: the event time's term if it is a
-    // hub event, then the restart's map.
-    let restart = |x: &mut DMatrix<f64>,
-                   pre: &State,
-                   pre_free: Option<&[usize]>,
-                   post: &State,
-                   post_free: &[usize]|
-     -> Option<()> {
-        if is_hub_event(pre, pre_free, post, post_free) {
-            event_time_correction(space, pre, post, post_free, x);
-        }
-        let (a, b) = event_map(model, post, post_free, space)?;
-        affine(x, &a, &b);
-        Some(())
+    let restart = |x: &mut DMatrix<f64>, pre, pre_free, post: &State, post_free: &[usize]| {
+        restart(model, space, x, (pre, pre_free), (post, post_free))
     };
     let mut current = x0;
     let mut current_free: Option<&[usize]> = None;
@@ -555,6 +543,25 @@ pub fn grid_step_map(
         x.view((0, 0), (g, g)).into_owned(),
         x.view((0, g), (g, 2)).into_owned(),
     ))
+}
+
+/// Applies to `x` the restart from `pre` = (state, free set) to `post` = (state, free set):
+/// the event time's term if it is a hub event, then the restart's map. `None` if the
+/// restart's matrix is singular.
+fn restart(
+    model: &Model,
+    space: &Space,
+    x: &mut DMatrix<f64>,
+    pre: (&State, Option<&[usize]>),
+    post: (&State, &[usize]),
+) -> Option<()> {
+    let ((pre, pre_free), (post, post_free)) = (pre, post);
+    if is_hub_event(pre, pre_free, post, post_free) {
+        event_time_correction(space, pre, post, post_free, x);
+    }
+    let (a, b) = event_map(model, post, post_free, space)?;
+    affine(x, &a, &b);
+    Some(())
 }
 
 /// The longest time \[s\] over which the linearization reuses one evaluation of the residual

@@ -90,60 +90,89 @@ impl Lq<'_> {
         let d = self.dim();
         let nz = d + 2;
         let np = self.maps.len();
-        let w2 = [self.weights[0].powi(2), self.weights[1].powi(2)];
         let mut pm = DMatrix::<f64>::zeros(nz, nz);
         let mut pv = DVector::<f64>::zeros(nz);
         self.add_measured(np, &mut pm, &mut pv);
         let mut feedforward = vec![[0.0; 2]; np];
         let mut gains = vec![DMatrix::zeros(2, nz); np];
         for j in (1..=np).rev() {
-            let (a, b) = &self.maps[j - 1];
-            // P·B̂ and P·Â through the blocks (Â's last two columns and rows are zero).
-            let pxx = pm.view((0, 0), (d, d));
-            let pxf = pm.view((0, d), (d, 2));
-            let pff = pm.view((d, d), (2, 2));
-            let btp = b.tr_mul(&pxx);
-            // B̂ᵀPB̂ = BᵀPxx·B + BᵀPxf + PfxB + Pff.
-            let mut quu = &btp * b + b.tr_mul(&pxf) + pxf.tr_mul(b) + pff;
-            // B̂ᵀPÂ on the x columns: (BᵀPxx + Pfx)·A.
-            let bpa = (&btp + pxf.transpose()) * a;
-            let mut quz = DMatrix::<f64>::zeros(2, nz);
-            quz.columns_mut(0, d).copy_from(&bpa);
-            let mut qzz = DMatrix::<f64>::zeros(nz, nz);
-            qzz.view_mut((0, 0), (d, d))
-                .copy_from(&(a.tr_mul(&pxx) * a));
-            let px = pv.rows(0, d);
-            let pf = pv.rows(d, 2);
-            let rho = self.penalty[j - 1];
-            let mut qu = b.tr_mul(&px) + pf;
-            let mut qz = DVector::<f64>::zeros(nz);
-            qz.rows_mut(0, d).copy_from(&a.tr_mul(&px));
-            let s = self.smooth && j >= 2;
-            for k in 0..2 {
-                quu[(k, k)] += w2[k];
-                qu[k] += self.weights[k] * rho[k];
-                if s {
-                    quz[(k, d + k)] -= w2[k];
-                    qzz[(d + k, d + k)] += w2[k];
-                    qz[d + k] -= self.weights[k] * rho[k];
-                }
-            }
-            let dmax = quu[(0, 0)].max(quu[(1, 1)]).max(f64::MIN_POSITIVE);
-            for k in 0..2 {
-                quu[(k, k)] += mu * (quu[(k, k)] + 1e-12 * dmax);
-            }
-            let ch = quu.cholesky()?;
-            let kff = -ch.solve(&qu);
-            let kfb = -ch.solve(&quz);
-            pm = &qzz + quz.tr_mul(&kfb);
-            pm = (&pm + pm.transpose()) * 0.5;
-            pv = &qz + quz.tr_mul(&kff);
+            let (kff, kfb) = self.stage(j, mu, &mut pm, &mut pv)?;
             self.add_measured(j - 1, &mut pm, &mut pv);
             feedforward[j - 1] = [kff[0], kff[1]];
             gains[j - 1] = kfb;
         }
-        // The linear model forward from z_0 = 0: the open-loop steps and the predicted cost.
-        let mut z = DVector::<f64>::zeros(nz);
+        let (steps, predicted) = self.predict(&feedforward, &gains);
+        Some(Policy {
+            feedforward,
+            gains,
+            predicted,
+            steps,
+        })
+    }
+
+    /// Stage j of the recursion at damping μ (module docs): from the value (P_j, p_j) in
+    /// `pm`, `pv`, the feedforward k_j and gain K_j, and (P_{j−1}, p_{j−1}) in their place
+    /// before the measured cost at j − 1; `None` if Q_uu is not positive definite.
+    fn stage(
+        &self,
+        j: usize,
+        mu: f64,
+        pm: &mut DMatrix<f64>,
+        pv: &mut DVector<f64>,
+    ) -> Option<(DVector<f64>, DMatrix<f64>)> {
+        let d = self.dim();
+        let nz = d + 2;
+        let w2 = [self.weights[0].powi(2), self.weights[1].powi(2)];
+        let (a, b) = &self.maps[j - 1];
+        // P·B̂ and P·Â through the blocks (Â's last two columns and rows are zero).
+        let pxx = pm.view((0, 0), (d, d));
+        let pxf = pm.view((0, d), (d, 2));
+        let pff = pm.view((d, d), (2, 2));
+        let btp = b.tr_mul(&pxx);
+        // B̂ᵀPB̂ = BᵀPxx·B + BᵀPxf + PfxB + Pff.
+        let mut quu = &btp * b + b.tr_mul(&pxf) + pxf.tr_mul(b) + pff;
+        // B̂ᵀPÂ on the x columns: (BᵀPxx + Pfx)·A.
+        let bpa = (&btp + pxf.transpose()) * a;
+        let mut quz = DMatrix::<f64>::zeros(2, nz);
+        quz.columns_mut(0, d).copy_from(&bpa);
+        let mut qzz = DMatrix::<f64>::zeros(nz, nz);
+        qzz.view_mut((0, 0), (d, d))
+            .copy_from(&(a.tr_mul(&pxx) * a));
+        let px = pv.rows(0, d);
+        let pf = pv.rows(d, 2);
+        let rho = self.penalty[j - 1];
+        let mut qu = b.tr_mul(&px) + pf;
+        let mut qz = DVector::<f64>::zeros(nz);
+        qz.rows_mut(0, d).copy_from(&a.tr_mul(&px));
+        let s = self.smooth && j >= 2;
+        for k in 0..2 {
+            quu[(k, k)] += w2[k];
+            qu[k] += self.weights[k] * rho[k];
+            if s {
+                quz[(k, d + k)] -= w2[k];
+                qzz[(d + k, d + k)] += w2[k];
+                qz[d + k] -= self.weights[k] * rho[k];
+            }
+        }
+        let dmax = quu[(0, 0)].max(quu[(1, 1)]).max(f64::MIN_POSITIVE);
+        for k in 0..2 {
+            quu[(k, k)] += mu * (quu[(k, k)] + 1e-12 * dmax);
+        }
+        let ch = quu.cholesky()?;
+        let kff = -ch.solve(&qu);
+        let kfb = -ch.solve(&quz);
+        let p = &qzz + quz.tr_mul(&kfb);
+        *pm = (&p + p.transpose()) * 0.5;
+        *pv = &qz + quz.tr_mul(&kff);
+        Some((kff, kfb))
+    }
+
+    /// The linear model forward from z_0 = 0 under the policy (`feedforward`, `gains`): the
+    /// open-loop steps and the predicted decrease of the undamped linear cost \[m²\].
+    fn predict(&self, feedforward: &[[f64; 2]], gains: &[DMatrix<f64>]) -> (Vec<[f64; 2]>, f64) {
+        let d = self.dim();
+        let np = self.maps.len();
+        let mut z = DVector::<f64>::zeros(d + 2);
         let mut steps = Vec::with_capacity(np);
         let mut base = 0.0;
         let mut lin = 0.0;
@@ -170,12 +199,7 @@ impl Lq<'_> {
                 }
             }
         }
-        Some(Policy {
-            feedforward,
-            gains,
-            predicted: base - lin,
-            steps,
-        })
+        (steps, base - lin)
     }
 }
 
@@ -218,7 +242,37 @@ mod tests {
             smooth,
         };
         let pol = lq.solve(0.0).unwrap();
-        // Dense: residual r(δ) = r0 + G·δ over (tips; penalties), δ = (dF_1 … dF_P).
+        let (g, r0) = dense(&lq);
+        let n = g.tr_mul(&g);
+        let delta = n.cholesky().unwrap().solve(&(-(g.tr_mul(&r0))));
+        let scale = delta.amax();
+        for j in 0..np {
+            for k in 0..2 {
+                let diff = (pol.steps[j][k] - delta[2 * j + k]).abs();
+                assert!(diff < 1e-10 * scale, "step {j} {k}: {diff:e}");
+            }
+        }
+        let after = r0.clone() + &g * &delta;
+        let predicted = r0.norm_squared() - after.norm_squared();
+        assert!(
+            (pol.predicted - predicted).abs() < 1e-10 * predicted.abs(),
+            "{} {}",
+            pol.predicted,
+            predicted
+        );
+        // Damping shrinks the step and its predicted decrease, which stays positive.
+        let damped = lq.solve(10.0).unwrap();
+        assert!(damped.predicted > 0.0 && damped.predicted < pol.predicted);
+        let norm = |s: &[[f64; 2]]| s.iter().map(|u| u[0] * u[0] + u[1] * u[1]).sum::<f64>();
+        assert!(norm(&damped.steps) < norm(&pol.steps));
+    }
+
+    /// The dense form of `lq`: the residual r(δ) = r0 + G·δ over (tips; penalties),
+    /// δ = (dF_1 … dF_P); (G, r0).
+    fn dense(lq: &Lq) -> (DMatrix<f64>, DVector<f64>) {
+        let (maps, tips, penalty, weights, smooth) =
+            (lq.maps, lq.tips, lq.penalty, lq.weights, lq.smooth);
+        let (d, np) = (lq.dim(), maps.len());
         let nv = 2 * np;
         let measured: Vec<usize> = (0..=np).filter(|&i| tips[i].is_some()).collect();
         let nr = 2 * measured.len() + nv;
@@ -249,28 +303,7 @@ mod tests {
                 }
             }
         }
-        let n = g.tr_mul(&g);
-        let delta = n.cholesky().unwrap().solve(&(-(g.tr_mul(&r0))));
-        let scale = delta.amax();
-        for j in 0..np {
-            for k in 0..2 {
-                let diff = (pol.steps[j][k] - delta[2 * j + k]).abs();
-                assert!(diff < 1e-10 * scale, "step {j} {k}: {diff:e}");
-            }
-        }
-        let after = r0.clone() + &g * &delta;
-        let predicted = r0.norm_squared() - after.norm_squared();
-        assert!(
-            (pol.predicted - predicted).abs() < 1e-10 * predicted.abs(),
-            "{} {}",
-            pol.predicted,
-            predicted
-        );
-        // Damping shrinks the step and its predicted decrease, which stays positive.
-        let damped = lq.solve(10.0).unwrap();
-        assert!(damped.predicted > 0.0 && damped.predicted < pol.predicted);
-        let norm = |s: &[[f64; 2]]| s.iter().map(|u| u[0] * u[0] + u[1] * u[1]).sum::<f64>();
-        assert!(norm(&damped.steps) < norm(&pol.steps));
+        (g, r0)
     }
 
     #[test]

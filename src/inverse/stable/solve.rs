@@ -102,20 +102,7 @@ fn solve_problem(
         stall: settings.tolerance,
     };
     let mut session = Session::new(settings.rho_inf, settings.max_iterations, out, progress);
-    let mut forces = problem.reference.clone();
-    let prefixes: Vec<usize> = continuation_windows(
-        settings.steps,
-        continuation(&problem, &mut session, &forces),
-    )
-    .into_iter()
-    .map(|w| n_pre + w)
-    .collect();
-    let coarse = Rule::Tracking(Tracking {
-        stall: COARSE_TOLERANCE,
-        ..tracking
-    });
-    let k = problem.substeps;
-    solve_prefixes(&problem, &mut session, &mut forces, &prefixes, k, coarse);
+    let mut forces = start_forces(&problem, &mut session, n_pre, settings.steps, tracking);
     let lm = problem.levenberg_marquardt(&mut session, &mut forces, Rule::Tracking(tracking));
     let mut run = lm.run;
     if let Some(e) = lm.failure {
@@ -134,6 +121,32 @@ fn solve_problem(
     let mut out = session.out;
     out.finish(&problem, trajectory, &rows, &run, &forces, first);
     out
+}
+
+/// The forces the solve's phase starts from: the rigid reference, or where its open loop
+/// fails, the continuation's from it ([`continuation`]; the prefixes of the `steps` m-step
+/// path after the n_pre grid steps of the window before it, at the solver's substeps, each
+/// ending by the `tracking` rule with the coarse phase's stall).
+fn start_forces(
+    problem: &Problem,
+    session: &mut Session,
+    n_pre: usize,
+    steps: usize,
+    tracking: Tracking,
+) -> Vec<[f64; 2]> {
+    let mut forces = problem.reference.clone();
+    let windows = continuation(problem, session, &forces);
+    let prefixes: Vec<usize> = continuation_windows(steps, windows)
+        .into_iter()
+        .map(|w| n_pre + w)
+        .collect();
+    let coarse = Rule::Tracking(Tracking {
+        stall: COARSE_TOLERANCE,
+        ..tracking
+    });
+    let k = problem.substeps;
+    solve_prefixes(problem, session, &mut forces, &prefixes, k, coarse);
+    forces
 }
 
 /// The continuation windows of the solve: none (1) if the open loop of the reference
