@@ -568,16 +568,13 @@ fn restart(
 /// Jacobians R_Q, R_V ([`grid_step_map`]'s `refresh` = [`refresh_substeps`]): 1 ms.
 /// Each evaluation is reused over its block of substeps, an approximation of relative size the
 /// state's change over the block that leaves the Gauss–Newton iteration inexact but the cost
-/// exact — and the iteration is sensitive to it. Max tip error / self-check \[mm\] at K = 40,
-/// 30 + 30 iterations (docs/horizon.md), on C_PR, C_PR undamped and C_PR with n = 8:
-/// 10 ms 32.9 (stops early, "converged" to the inexact model) on C_PR; 5 ms 17.2 on C_PR;
-/// 2 ms 3.4 / 0.11, 25 / 30 (stalled, forces on integration error), 13 / 0.17 (stalled);
-/// 1 ms 2.9 / 0.28, 10.0 / 0.17, 3.2 / 0.41; 0.5 ms 14.5 / 0.08, 9.2 / 0.09, 3.8 / 0.11;
-/// every substep (exact) 2.6 / 0.70, 3.3 / 0.51, 3.0 / 0.10 (the C_PR figures move with the
-/// rounding, docs/horizon.md) — not monotone (a nonconvex
-/// problem, stopped at its cap), 1 ms the cheapest that held all three within 10 mm, at about
-/// 1.6× the cost of 2 ms and half that of the exact linearization. A time, not a count per
-/// grid step, so that a coarser grid (m = 100: 40 ms steps) is linearized as finely.
+/// exact — and the iteration is sensitive to it. Chosen by the max tip error and self-check on
+/// C_PR, C_PR undamped and C_PR with n = 8 at K = 40: the cheapest interval that held all three
+/// within 10 mm (longer ones stop early on the inexact model or stall on integration error;
+/// the exact linearization costs more), the figures not monotone in the
+/// interval (a nonconvex problem stopped at its cap) and moving with the rounding on C_PR
+/// (measured in docs/horizon.md). A time, not a count per grid step, so that a coarser grid
+/// (m = 100: 40 ms steps) is linearized as finely.
 pub const LINEARIZATION_INTERVAL: f64 = 1e-3;
 
 /// Substeps per evaluation of R_Q, R_V for `substeps` substeps per grid step of `dt` \[s\]:

@@ -68,10 +68,10 @@
 //! Two phases when the substeps K ≥ 2·[`COARSEN`]: Levenberg–Marquardt first runs on the same
 //! problem integrated with ⌈K/[`COARSEN`]⌉ substeps (its rollouts are four times cheaper, but
 //! its linearization evaluates the tangent every [`LINEARIZATION_INTERVAL`] as the final
-//! phase's does, so an iteration costs about 2/3 of a final one: 0.24 s against 0.37 s on C_PR
-//! at K = 40; it ends at a relative decrease below [`COARSE_TOLERANCE`], when stalled, or at
-//! the cap), then from its forces at the full K (the stopping rule above). The cap applies to
-//! each phase.
+//! phase's does, so an iteration costs well over a quarter of a final one (measured in
+//! docs/horizon.md); it ends at a relative decrease below [`COARSE_TOLERANCE`], when stalled,
+//! or at the cap), then from its forces at the full K (the stopping rule above). The cap
+//! applies to each phase.
 //!
 //! # Continuation (optional)
 //! With W = `solver.horizon_continuation` > 1 ([`Settings::continuation`]), the prefixes

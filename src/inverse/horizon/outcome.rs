@@ -56,9 +56,10 @@ pub struct HorizonOutcome {
     /// Forward runs of the whole horizon (the last is the self-check).
     pub rollouts: usize,
     /// With a coarse phase: its final cost at its own substeps and the cost of the same forces
-    /// at the solver's \[m²\] (the final phase's start). On C_PR every run that missed the
-    /// targets had a factor of 7–250 between them, but so had held-out runs that met them
-    /// easily (RR, n = 8: 52 at a cost of 7e-6 m²), so it is reported, not judged (docs/horizon.md).
+    /// at the solver's \[m²\] (the final phase's start). A large factor between them marks the
+    /// C_PR runs that missed the targets, but held-out runs that met them easily had large
+    /// factors too, so it is reported, not judged (docs/horizon.md, "Sensitivity to λ from the
+    /// fixed start").
     pub coarse_transfer: Option<(f64, f64)>,
     /// The substeps per grid step of the forces' final run (the settings' unless the stable
     /// inverse raised them for its self-check): the value `flexlink simulate --substeps` needs.

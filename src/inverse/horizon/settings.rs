@@ -5,17 +5,15 @@ use crate::scene::Branch;
 
 /// Default λ \[1\] (see the module docs): 1e-5 — with the default smooth reference, a force
 /// increment of one RMS rigid force over one grid step costs as much as a tip error of
-/// √λ ≈ 3.2e-3 reach (3.2 mm on the 1 m arms of Table 2). Tuned on Table 2 at 40 substeps
-/// with the open-loop trials of earlier revisions: on C_RP 1e-5 gave 0.72 mm max tip error
-/// (1e-3: 1.97 mm); on C_PR (single phase) 1e-5 33 mm, 1e-3 39 mm, 1e-7 47 mm. With the
-/// closed-loop solver C_PR is sensitive to it (1e-6 and 1e-4: 26–35 mm depending on the build,
-/// the fixed-start C_PR solve being chaotic in the rounding; docs/horizon.md).
+/// √λ ≈ 3.2e-3 reach (3.2 mm on the 1 m arms of Table 2). Chosen by the max tip error on
+/// Table 2's scenes at 40 substeps; the fixed-start C_PR solve is sensitive to it and chaotic
+/// in the rounding (measured in docs/horizon.md, "Sensitivity to λ from the fixed start").
 pub const DEFAULT_LAMBDA: f64 = 1e-5;
 /// The largest integration substep the default [`default_substeps`] allows \[s\]: 0.25 ms,
-/// 40 substeps on the 10 ms grids of Table 2. From the convergence study on C_PR (docs/integration-step.md):
-/// for the same forces, the tip at K and 2K substeps differs by 8.2, 1.8, 0.68 and 0.30 mm at
-/// K = 10, 20, 40, 80 (1 ms … 0.125 ms), and the forces solved at K = 40 replay at 80 within
-/// 1 mm.
+/// 40 substeps on the 10 ms grids of Table 2. Chosen from the convergence of the tip in the
+/// substeps under the same forces on C_PR: the coarsest substep whose solved forces replay at
+/// twice the substeps within the self-check's 1 mm ([`super::SELF_CHECK_WARNING`]; measured in
+/// docs/integration-step.md).
 pub const MAX_SUBSTEP: f64 = 2.5e-4;
 
 /// The default generalized-α substeps per grid step Δt \[s\] of the horizon solver
@@ -38,19 +36,18 @@ pub fn substeps_within(automatic: usize, dt: f64, max_substep: f64) -> usize {
 }
 
 /// The coarse phase integrates with ⌈K / this⌉ substeps (K the solver's, when K ≥ 2·this):
-/// 4: rollouts four times cheaper, iterations about 1.5× cheaper (the linearization evaluates as
-/// many tangents in both phases; module docs), and they do most of the descent.
+/// 4: rollouts four times cheaper, iterations less so (the linearization evaluates as many
+/// tangents in both phases; module docs), and they do most of the descent.
 pub const COARSEN: usize = 4;
 /// The coarse phase ends when an accepted step lowers its cost by less than this (1e-4
 /// relative); the final phase at the full substeps then corrects the forces for the finer
 /// integration.
 pub const COARSE_TOLERANCE: f64 = 1e-4;
 
-/// Default continuation windows W (`solver.horizon_continuation`): 1, none. On C_PR (K = 40)
-/// W = 4 ended far worse than none (with the open-loop trials of earlier revisions: 60.5 mm
-/// max tip error against 22.3 mm): each prefix's solution leaves the unstable link deformed at
-/// its end, the extension then starts from a
-/// cost of 0.27 … 12 m², and Levenberg–Marquardt settles in a basin with |w_tip| up to 3.6 m.
+/// Default continuation windows W (`solver.horizon_continuation`): 1, none. On C_PR W = 4 ends
+/// far worse than none: each prefix's solution leaves the unstable link deformed at its end,
+/// the extension then starts from a large cost, and Levenberg–Marquardt settles in a basin of
+/// large deflections (docs/horizon.md, "What does not help, measured").
 pub const DEFAULT_CONTINUATION: usize = 1;
 /// Default iteration cap (per phase): 30.
 pub const DEFAULT_MAX_ITERATIONS: usize = 30;

@@ -19,8 +19,8 @@ impl Regularization {
     /// The default reference (`solver.horizon_regularization` absent): [`Regularization::Smooth`]
     /// — a penalty on the increments keeps the held forces from chattering at the grid
     /// frequency, which excites link 2's high modes where the integration is least accurate
-    /// (measured with the open-loop trials of earlier revisions: on C_PR the rigid reference's
-    /// solution replays 23 mm off at doubled substeps, the smooth one's 0.56 mm).
+    /// (docs/integration-step.md, "Why the optimizer needs a finer step"): the rigid
+    /// reference's solution on C_PR replays far off at doubled substeps.
     pub const DEFAULT: Regularization = Regularization::Smooth;
     /// Every reference with its name in `solver.horizon_regularization`.
     pub const NAMED: &'static [(&'static str, Regularization)] = &[
@@ -42,9 +42,8 @@ pub enum PreStart {
 
 impl PreStart {
     /// The default (`solver.pre_actuation_start` absent): [`PreStart::Path`] — on C_PR
-    /// (K = 40) T_pre = 2 s from the path gives 0.105 mm max tip error, while from rest (with
-    /// the open-loop trials of earlier revisions) the arm swings wildly before t = 0
-    /// (T_pre = 1 s at K = 10: 160 mm, |w_tip| 4.8 m; docs/horizon.md).
+    /// pre-actuation from the path meets the tracking target, while from rest the arm swings
+    /// wildly before t = 0 (docs/horizon.md, "Pre-actuation").
     pub const DEFAULT: PreStart = PreStart::Path;
     /// Every start with its name in `solver.pre_actuation_start`.
     pub const NAMED: &'static [(&'static str, PreStart)] =

@@ -24,7 +24,7 @@
 //! [`super::zeros::WINDOW_DECAY`] across the window — and λ = [`DEFAULT_LAMBDA`] only keeps the
 //! forces from chattering at the grid frequency (the zero near −1 of a zero-order-hold-sampled
 //! output of relative degree 2). The iteration then reaches the tracking tolerance where the
-//! fixed-start problem stops at its cap (C_PR: 24 iterations to 10 µm; docs/stable.md).
+//! fixed-start problem stops at its cap (measured in docs/stable.md).
 //!
 //! # Method
 //! The iteration of [`super::horizon`] with the stable inverse's own loop and stopping rule

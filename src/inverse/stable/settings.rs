@@ -4,11 +4,10 @@ use crate::inverse::horizon::settings::substeps_within;
 use crate::inverse::horizon::spec::{PreStart, Regularization, Spec};
 use crate::scene::Branch;
 
-/// Default λ of the force-increment penalty (`solver.stable_lambda`): 1e-7. On C_PR
-/// pre-actuated by 2 s at 10 substeps, λ = 1e-5 leaves 0.105 mm of tip error (the penalty's
-/// trade-off at the start), 1e-7 0.008 mm, 1e-9 0.002 mm after a slow tail; on C_RP 1e-9 and
-/// 1e-10 do better (0.082, 0.056 mm against 0.34), on PP far worse (5.0, 33 mm against 1.8)
-/// (docs/stable.md).
+/// Default λ of the force-increment penalty (`solver.stable_lambda`): 1e-7, small enough that
+/// the penalty's trade-off leaves the tip near the tracking tolerance, large enough to keep
+/// the forces from chattering at the grid frequency. Smaller values help some scenes (C_RP)
+/// and hurt others (PP); no smaller λ helps both (measured in docs/stable.md, "Why λ = 1e-7").
 pub const DEFAULT_LAMBDA: f64 = 1e-7;
 /// Converged: the tip within this fraction of the reach L1 + L2 of the path at every row of
 /// \[0, T\] (1e-5: 10 µm on the 1 m arms of Table 2, five times below the self-check's
@@ -27,13 +26,12 @@ pub const MAX_SUBSTEP_FACTOR: usize = 8;
 /// \[0, T\] (the end is free, so the unstable zero dynamics do not conflict with it). Before 0
 /// it is not: the arm starts undeformed at −T_pre, which no exact tracking of the moving path
 /// continued is (the tracking motion carries the steady deflection of that motion), so
-/// tracking there turns the problem into a large-residual one — on C_PR a weight of 1 leaves
-/// 0.55 mm on \[0, T\] and a self-check of 160 mm, a weight growing as (t/T_pre)⁴ from 0 to 1
-/// stalls at the cap (docs/stable.md).
+/// tracking there turns the problem into a large-residual one that stalls far from the
+/// tracking tolerance on C_PR (measured in docs/stable.md, "Why the tip is free before 0").
 pub const WINDOW_WEIGHTS: [f64; 2] = [0.0, 1.0];
 /// The largest substep of the stable solver's own integration \[s\]: 0.5 ms, 20 substeps on
-/// the 10 ms grids of Table 2. On C_PR the self-check (twice the substeps) is 0.087 mm at
-/// 1 ms and 0.019 mm at 0.5 ms (docs/stable.md), against the 0.05 mm asked.
+/// the 10 ms grids of Table 2. On C_PR the self-check (twice the substeps) exceeds the
+/// 0.05 mm asked at 1 ms and stays below it at 0.5 ms (measured in docs/stable.md).
 pub const MAX_SUBSTEP: f64 = 5e-4;
 /// Default iteration cap per substep level (`solver.stable_max_iterations`): 60.
 pub const DEFAULT_MAX_ITERATIONS: usize = 60;

@@ -58,9 +58,9 @@ pub struct Windows {
 /// one, and the window ln(1/[`zeros::WINDOW_DECAY`])/σ*, bounded by [`zeros::MAX_WINDOW_FACTOR`]·T:
 /// the time over which the slow zero mode of a quarter of the path decays to 1e-3. Not the
 /// minimum: frozen-time zeros of the time-varying arm are indicative only, and at single poses
-/// a zero pair nears the imaginary axis (C_PR at t = 0: 0.024 ± 2.33i 1/s; undamped it is
-/// marginal there and drops out), which would set an unbounded window or, left out, a far too
-/// short one (docs/stable.md). No such zero at any sample: no window.
+/// a zero pair nears the imaginary axis (C_PR at t = 0; undamped it is marginal there and
+/// drops out), which would set an unbounded window or, left out, a far too short one
+/// (measured in docs/stable.md, "Windows"). No such zero at any sample: no window.
 pub fn windows(
     model: &Model,
     trajectory: &Trajectory,
