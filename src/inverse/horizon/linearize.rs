@@ -501,20 +501,8 @@ pub fn grid_step_map(
     let (d, g) = (space.dim(), space.grid_dim());
     let mut x = DMatrix::<f64>::zeros(d, g + 2);
     x.view_mut((0, 0), (g, g)).fill_with_identity();
-    // The restart from `pre` (free set `pre_free`) to `post`: the event time's term if it is a
-    // hub event, then the restart's map.
-    let restart = |x: &mut DMatrix<f64>,
-                   pre: &State,
-                   pre_free: Option<&[usize]>,
-                   post: &State,
-                   post_free: &[usize]|
-     -> Option<()> {
-        if is_hub_event(pre, pre_free, post, post_free) {
-            event_time_correction(space, pre, post, post_free, x);
-        }
-        let (a, b) = event_map(model, post, post_free, space)?;
-        affine(x, &a, &b);
-        Some(())
+    let restart = |x: &mut DMatrix<f64>, pre, pre_free, post: &State, post_free: &[usize]| {
+        restart(model, space, x, (pre, pre_free), (post, post_free))
     };
     let mut current = x0;
     let mut current_free: Option<&[usize]> = None;
@@ -555,4 +543,48 @@ pub fn grid_step_map(
         x.view((0, 0), (g, g)).into_owned(),
         x.view((0, g), (g, 2)).into_owned(),
     ))
+}
+
+/// Applies to `x` the restart from `pre` = (state, free set) to `post` = (state, free set):
+/// the event time's term if it is a hub event, then the restart's map. `None` if the
+/// restart's matrix is singular.
+fn restart(
+    model: &Model,
+    space: &Space,
+    x: &mut DMatrix<f64>,
+    pre: (&State, Option<&[usize]>),
+    post: (&State, &[usize]),
+) -> Option<()> {
+    let ((pre, pre_free), (post, post_free)) = (pre, post);
+    if is_hub_event(pre, pre_free, post, post_free) {
+        event_time_correction(space, pre, post, post_free, x);
+    }
+    let (a, b) = event_map(model, post, post_free, space)?;
+    affine(x, &a, &b);
+    Some(())
+}
+
+/// The longest time \[s\] over which the linearization reuses one evaluation of the residual
+/// Jacobians R_Q, R_V ([`grid_step_map`]'s `refresh` = [`refresh_substeps`]): 1 ms.
+/// Each evaluation is reused over its block of substeps, an approximation of relative size the
+/// state's change over the block that leaves the Gauss–Newton iteration inexact but the cost
+/// exact — and the iteration is sensitive to it. Chosen by the max tip error and self-check on
+/// C_PR, C_PR undamped and C_PR with n = 8 at K = 40: the cheapest interval that held all three
+/// within 10 mm (longer ones stop early on the inexact model or stall on integration error;
+/// the exact linearization costs more), the figures not monotone in the
+/// interval (a nonconvex problem stopped at its cap) and moving with the rounding on C_PR
+/// (measured in docs/horizon.md). A time, not a count per grid step, so that a coarser grid
+/// (m = 100: 40 ms steps) is linearized as finely.
+pub const LINEARIZATION_INTERVAL: f64 = 1e-3;
+
+/// Substeps per evaluation of R_Q, R_V for `substeps` substeps per grid step of `dt` \[s\]:
+/// the most whose span stays within [`LINEARIZATION_INTERVAL`], at least 1.
+pub fn refresh_substeps(dt: f64, substeps: usize) -> usize {
+    let h = dt / substeps.max(1) as f64;
+    if h.is_nan() || h <= 0.0 {
+        return 1;
+    }
+    ((LINEARIZATION_INTERVAL / h) * (1.0 + 1e-9))
+        .floor()
+        .clamp(1.0, 1e6) as usize
 }
