@@ -27,5 +27,6 @@ pub mod scene;
 pub mod simulate;
 pub mod suite;
 pub mod sweep;
+pub mod time_grid;
 pub mod trajectory;
 pub mod validate;

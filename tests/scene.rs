@@ -199,7 +199,7 @@ fn optional_keys_take_their_documented_defaults() {
     );
     assert_eq!(solver.horizon.pre_start, horizon::PreStart::Path);
     assert_eq!(solver.dt(), 0.2);
-    let times: Vec<f64> = solver.times().collect();
+    let times: Vec<f64> = solver.grid().times().collect();
     assert_eq!(times.len(), 11);
     assert_eq!(times[10], 2.0);
     let phase = match s.trajectory {

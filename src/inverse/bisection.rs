@@ -34,6 +34,7 @@ use crate::rigid::{RigidRow, inverse_kinematics, rigid_trajectory};
 use crate::robot::Branch;
 use crate::simulate::{JointDrive, Simulation, forces::ForceInput};
 use crate::trajectory::Trajectory;
+use crate::validate::{Invalid, require};
 use nalgebra::{Matrix2, Vector2};
 
 /// The reading of the paper's step 4 (`solver.step4`).
@@ -53,6 +54,58 @@ impl Step4 {
         ("rigid-ik", Step4::RigidIk),
     ];
 }
+
+/// `solver.epsilon`, `kappa`, `max_iterations`, `step4`: the paper's algorithm's settings as a
+/// scene gives them (SPEC §2), each with its default.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Params {
+    /// ε: tolerance on the tip error δ \[m\], > 0; default 1e-6
+    pub epsilon: f64,
+    /// κ: gain of the force update F^U = F^r + κ·ΔF \[1\], > 0; default 3
+    pub kappa: f64,
+    /// Cap on the bisection iterations per step, 1 ≤ cap ≤ 10⁵; default 60
+    pub max_iterations: usize,
+    /// The reading of the paper's step 4; default `"rigid-delta"`
+    pub step4: Step4,
+}
+
+impl Params {
+    /// Default ε \[m\]: 1e-6, the paper's.
+    pub const DEFAULT_EPSILON: f64 = 1e-6;
+    /// Default κ: 3, the paper's.
+    pub const DEFAULT_KAPPA: f64 = 3.0;
+    /// Default iteration cap per step.
+    pub const DEFAULT_MAX_ITERATIONS: usize = 60;
+
+    /// Checks every field against the range its key allows.
+    ///
+    /// # Errors
+    /// [`Invalid`] naming the first key out of range.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        let finite_positive = |x: f64| x > 0.0 && x.is_finite();
+        require(finite_positive(self.epsilon), "solver.epsilon", "> 0")?;
+        require(finite_positive(self.kappa), "solver.kappa", "> 0")?;
+        require(
+            (1..=MAX_ITERATIONS).contains(&self.max_iterations),
+            "solver.max_iterations",
+            "an integer in [1, 100000]",
+        )
+    }
+}
+
+impl Default for Params {
+    fn default() -> Params {
+        Params {
+            epsilon: Params::DEFAULT_EPSILON,
+            kappa: Params::DEFAULT_KAPPA,
+            max_iterations: Params::DEFAULT_MAX_ITERATIONS,
+            step4: Step4::RigidDelta,
+        }
+    }
+}
+
+/// The largest iteration cap a scene may set.
+pub const MAX_ITERATIONS: usize = 100_000;
 
 /// Settings of the algorithm.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -119,7 +172,7 @@ pub fn solve(
     sim.set_control(
         settings.control,
         accepted.as_ref(),
-        settings.duration / settings.steps.max(1) as f64,
+        crate::time_grid::TimeGrid::new(settings.duration, settings.steps).dt(),
     );
     let (rows, mut s) = match start(&ctx, &mut sim) {
         Ok(b) => b,

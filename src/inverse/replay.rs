@@ -56,7 +56,7 @@ pub fn refined_difference(
     if written == 0 {
         return Ok(0.0);
     }
-    let dt = duration / steps as f64;
+    let dt = crate::time_grid::TimeGrid::new(duration, steps).dt();
     let start = rigid_trajectory(&model.rigid(), trajectory, settings.branch, dt, 1)
         .map_err(|e| ReplayError::Start(e.to_string()))?;
     let table = ForceInput::Table {

@@ -177,7 +177,7 @@ fn check_coverage(
         return Ok([0, 0]);
     };
     let slack = 1e-9 * duration.max(1.0);
-    let dt = duration / steps as f64;
+    let dt = crate::time_grid::TimeGrid::new(duration, steps).dt();
     let (first, last) = (t[0], t[t.len() - 1]);
     let mut windows = [0, 0];
     if first < -slack {

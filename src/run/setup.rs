@@ -12,6 +12,7 @@ use crate::model::Model;
 use crate::rigid::{path_state, rigid_trajectory};
 use crate::scene::{Scene, Solver};
 use crate::simulate::{Grid, JointDrive, Outcome, Simulation, forces::ForceInput};
+use crate::time_grid::TimeGrid;
 use crate::trajectory::{Drive, Trajectory};
 use std::time::Instant;
 
@@ -65,7 +66,7 @@ pub fn substeps(scene: &Scene, model: &Model, sv: &Solver, steps: usize) -> usiz
         (None, Integrator::GeneralizedAlpha) => auto_substeps(
             model,
             substep_pose(scene, model),
-            sv.duration / steps as f64,
+            TimeGrid::new(sv.duration, steps).dt(),
         ),
         (None, Integrator::Dopri5) => 1,
     }
@@ -123,9 +124,9 @@ pub fn horizon_settings(
         duration: sv.duration,
         steps,
         branch: scene.robot.joints.branch,
-        substeps: h
-            .substeps
-            .unwrap_or_else(|| horizon::default_substeps(automatic, sv.duration / steps as f64)),
+        substeps: h.substeps.unwrap_or_else(|| {
+            horizon::default_substeps(automatic, TimeGrid::new(sv.duration, steps).dt())
+        }),
         rho_inf: sv.integration.rho_inf,
         lambda: h.lambda,
         regularization: h.regularization,
@@ -164,9 +165,9 @@ pub fn stable_settings(
         duration: sv.duration,
         steps,
         branch: scene.robot.joints.branch,
-        substeps: st
-            .substeps
-            .unwrap_or_else(|| stable::default_substeps(automatic, sv.duration / steps as f64)),
+        substeps: st.substeps.unwrap_or_else(|| {
+            stable::default_substeps(automatic, TimeGrid::new(sv.duration, steps).dt())
+        }),
         rho_inf: sv.integration.rho_inf,
         lambda: st.lambda,
         max_iterations: st.max_iterations,

@@ -40,8 +40,8 @@
 //! | `initial.qd` | [0, 0] |
 //!
 //! `solver.duration` and `solver.steps` are required whenever `[solver]` is present. The
-//! settings are grouped as they are used — [`Integration`](crate::integrate::settings::Integration), [`Bisection`], [`Horizon`],
-//! [`Stable`] —
+//! settings are grouped as they are used — [`Integration`](crate::integrate::settings::Integration), [`crate::inverse::bisection::Params`], [`crate::inverse::horizon::Params`],
+//! [`crate::inverse::stable::Params`] —
 //! and every name is resolved to its enum when the scene is read.
 
 mod error;
@@ -52,7 +52,7 @@ mod sections;
 use std::path::Path;
 
 pub use error::SceneError;
-pub use resolved::{Bisection, Horizon, Initial, Scene, Solver, Stable};
+pub use resolved::{Initial, Scene, Solver};
 
 impl Scene {
     /// Reads and checks the scene file at `path`; errors name the path as given.

@@ -2,7 +2,9 @@
 //! the solvers' settings, the start of a forward run, and the scene itself.
 
 use crate::integrate::settings::Integration;
+use crate::inverse::{bisection, horizon, stable};
 use crate::robot::Robot;
+use crate::time_grid::TimeGrid;
 use crate::trajectory::{Drive, Trajectory};
 
 /// `[solver]`: the time grid and, each apart, the settings of the integrator, of the paper's
@@ -19,121 +21,43 @@ pub struct Solver {
     /// The forward integrator and its substeps.
     pub integration: Integration,
     /// The paper's algorithm (`inverse --solver bisection`).
-    pub bisection: Bisection,
+    pub bisection: bisection::Params,
     /// The whole-horizon inverse (`inverse --solver horizon`).
-    pub horizon: Horizon,
+    pub horizon: horizon::Params,
     /// The stable inverse (`inverse --solver stable`).
-    pub stable: Stable,
-}
-
-/// `solver.epsilon`, `kappa`, `max_iterations`, `step4`: the paper's algorithm (SPEC §2).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct Bisection {
-    /// ε: tolerance on the tip error δ \[m\], > 0; default 1e-6
-    pub epsilon: f64,
-    /// κ: gain of the force update F^U = F^r + κ·ΔF \[1\], > 0; default 3
-    pub kappa: f64,
-    /// Cap on the bisection iterations per step, 1 ≤ cap ≤ 10⁵; default 60
-    pub max_iterations: usize,
-    /// The reading of the paper's step 4; default `"rigid-delta"`
-    pub step4: crate::inverse::bisection::Step4,
-}
-
-/// `solver.horizon_*`, `pre_actuation`, `pre_actuation_start`: the whole-horizon inverse
-/// (`crate::inverse::horizon`). Each absent key takes the solver's default.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct Horizon {
-    /// λ: weight of the force penalty \[1\], ≥ 0; default `horizon::DEFAULT_LAMBDA`
-    pub lambda: f64,
-    /// Levenberg–Marquardt iteration cap per phase, 1 ≤ cap ≤ 10⁵; default
-    /// `horizon::DEFAULT_MAX_ITERATIONS`
-    pub max_iterations: usize,
-    /// Continuation windows W, 1 ≤ W ≤ 1000; default `horizon::DEFAULT_CONTINUATION`
-    pub continuation: usize,
-    /// Reference of the force penalty; default `Regularization::DEFAULT`
-    pub regularization: crate::inverse::horizon::Regularization,
-    /// Generalized-α substeps per grid step of the solver's own integration, 1 ≤ substeps ≤
-    /// 10⁵; absent: `horizon::default_substeps` of the forward run's choice
-    pub substeps: Option<usize>,
-    /// T_pre: time before t = 0 over which the joints are pre-actuated \[s\], ≥ 0; default 0
-    pub pre_actuation: f64,
-    /// Where a pre-actuated solve starts; default `PreStart::DEFAULT`
-    pub pre_start: crate::inverse::horizon::PreStart,
-}
-
-/// `solver.pre_actuation`, `post_actuation`, `stable_*`: the stable inverse
-/// (`crate::inverse::stable`). Each absent key takes the solver's default.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct Stable {
-    /// T_pre \[s\], ≥ 0; absent: from the zeros
-    pub pre_actuation: Option<f64>,
-    /// T_post \[s\], ≥ 0; absent: from the zeros
-    pub post_actuation: Option<f64>,
-    /// Generalized-α substeps per grid step, 1 ≤ substeps ≤ 10⁵; absent:
-    /// `stable::default_substeps` of the forward run's choice
-    pub substeps: Option<usize>,
-    /// λ of the force-increment penalty \[1\], ≥ 0; default `stable::DEFAULT_LAMBDA`
-    pub lambda: f64,
-    /// Iteration cap, 1 ≤ cap ≤ 10⁵; default `stable::DEFAULT_MAX_ITERATIONS`
-    pub max_iterations: usize,
+    pub stable: stable::Params,
 }
 
 impl Solver {
     /// Default ε \[m\].
-    pub const DEFAULT_EPSILON: f64 = 1e-6;
+    pub const DEFAULT_EPSILON: f64 = bisection::Params::DEFAULT_EPSILON;
     /// Default κ.
-    pub const DEFAULT_KAPPA: f64 = 3.0;
+    pub const DEFAULT_KAPPA: f64 = bisection::Params::DEFAULT_KAPPA;
     /// Default iteration cap.
-    pub const DEFAULT_MAX_ITERATIONS: usize = 60;
+    pub const DEFAULT_MAX_ITERATIONS: usize = bisection::Params::DEFAULT_MAX_ITERATIONS;
     /// Default ρ∞.
     pub const DEFAULT_RHO_INF: f64 = Integration::DEFAULT_RHO_INF;
 
     /// A solver over `duration` \[s\] in `steps` steps with every other setting at its default.
     pub fn new(duration: f64, steps: usize) -> Solver {
-        use crate::inverse::horizon;
         Solver {
             duration,
             steps,
             integration: Integration::default(),
-            bisection: Bisection {
-                epsilon: Solver::DEFAULT_EPSILON,
-                kappa: Solver::DEFAULT_KAPPA,
-                max_iterations: Solver::DEFAULT_MAX_ITERATIONS,
-                step4: crate::inverse::bisection::Step4::RigidDelta,
-            },
-            horizon: Horizon {
-                lambda: horizon::DEFAULT_LAMBDA,
-                max_iterations: horizon::DEFAULT_MAX_ITERATIONS,
-                continuation: horizon::DEFAULT_CONTINUATION,
-                regularization: horizon::Regularization::DEFAULT,
-                substeps: None,
-                pre_actuation: 0.0,
-                pre_start: horizon::PreStart::DEFAULT,
-            },
-            stable: Stable {
-                pre_actuation: None,
-                post_actuation: None,
-                substeps: None,
-                lambda: crate::inverse::stable::DEFAULT_LAMBDA,
-                max_iterations: crate::inverse::stable::DEFAULT_MAX_ITERATIONS,
-            },
+            bisection: bisection::Params::default(),
+            horizon: horizon::Params::default(),
+            stable: stable::Params::default(),
         }
+    }
+
+    /// The time grid t_i = i·T/m.
+    pub fn grid(&self) -> TimeGrid {
+        TimeGrid::new(self.duration, self.steps)
     }
 
     /// Δt = T/m: the time step \[s\].
     pub fn dt(&self) -> f64 {
-        self.duration / self.steps as f64
-    }
-
-    /// t_i = i·Δt \[s\] for i = 0..=m (m + 1 values, the last exactly T).
-    pub fn times(&self) -> impl Iterator<Item = f64> + '_ {
-        (0..=self.steps).map(move |i| {
-            if i == self.steps {
-                self.duration
-            } else {
-                i as f64 * self.dt()
-            }
-        })
+        self.grid().dt()
     }
 }
 

@@ -7,9 +7,10 @@ use toml::Table;
 use super::error::SceneError;
 use super::reader::{Bound, Section, printable};
 use super::resolved::{Initial, Scene, Solver};
-use crate::integrate::settings::Integrator;
+use crate::integrate::settings::{Integration, Integrator};
 use crate::inverse::bisection::Step4;
 use crate::inverse::horizon::{PreStart, Regularization};
+use crate::inverse::{bisection, horizon};
 use crate::robot::{
     Branch, Configuration, Damping, Hub, JointKind, Joints, Link1, Link2, Payload, Robot,
 };
@@ -296,7 +297,37 @@ fn solver(s: &Section) -> Result<Solver> {
         s.real_req("duration", Bound::Positive)?,
         s.count_req("steps", 1, MAX_STEPS)?,
     );
-    let b = &mut solver.bisection;
+    bisection_keys(s, &mut solver.bisection)?;
+    integration_keys(s, &mut solver.integration)?;
+    horizon_keys(s, &mut solver.horizon)?;
+    let pre = window(s, "pre_actuation", solver.dt())?;
+    let post = window(s, "post_actuation", solver.dt())?;
+    if let Some(v) = pre {
+        solver.horizon.pre_actuation = v;
+    }
+    let st = &mut solver.stable;
+    st.pre_actuation = pre;
+    st.post_actuation = post;
+    st.substeps = s.count("stable_substeps", 1, MAX_ITERATIONS)?;
+    if let Some(v) = s.real("stable_lambda", Bound::NonNegative)? {
+        st.lambda = v;
+    }
+    if let Some(v) = s.count("stable_max_iterations", 1, MAX_ITERATIONS)? {
+        st.max_iterations = v;
+    }
+    if let Some(v) = named(
+        s,
+        "pre_actuation_start",
+        "pre-actuation start",
+        PreStart::NAMED,
+    )? {
+        solver.horizon.pre_start = v;
+    }
+    Ok(solver)
+}
+
+/// `solver.epsilon`, `kappa`, `max_iterations`, `step4` into the paper's algorithm's settings.
+fn bisection_keys(s: &Section, b: &mut bisection::Params) -> Result<()> {
     if let Some(v) = s.real("epsilon", Bound::Positive)? {
         b.epsilon = v;
     }
@@ -309,7 +340,11 @@ fn solver(s: &Section) -> Result<Solver> {
     if let Some(v) = named(s, "step4", "step-4 reading", Step4::NAMED)? {
         b.step4 = v;
     }
-    let i = &mut solver.integration;
+    Ok(())
+}
+
+/// `solver.integrator`, `substeps`, `rho_inf`, `rtol`, `atol` into the integrator's settings.
+fn integration_keys(s: &Section, i: &mut Integration) -> Result<()> {
     if let Some(v) = named(s, "integrator", "integrator", Integrator::NAMED)? {
         i.method = v;
     }
@@ -324,7 +359,12 @@ fn solver(s: &Section) -> Result<Solver> {
     if let Some(v) = s.real("atol", Bound::Positive)? {
         i.atol = v;
     }
-    let h = &mut solver.horizon;
+    Ok(())
+}
+
+/// `solver.horizon_lambda`, `_max_iterations`, `_continuation`, `_regularization`,
+/// `_substeps` into the whole-horizon inverse's settings.
+fn horizon_keys(s: &Section, h: &mut horizon::Params) -> Result<()> {
     if let Some(v) = s.real("horizon_lambda", Bound::NonNegative)? {
         h.lambda = v;
     }
@@ -343,45 +383,23 @@ fn solver(s: &Section) -> Result<Solver> {
         h.regularization = v;
     }
     h.substeps = s.count("horizon_substeps", 1, MAX_ITERATIONS)?;
-    let window = |key: &str| -> Result<Option<f64>> {
-        let v = s.real(key, Bound::NonNegative)?;
-        if let Some(v) = v {
-            // A window of more grid steps than a scene may have would not fit in memory.
-            if v / solver.dt() > MAX_STEPS as f64 {
-                return Err(s.non_physical(
-                    s.key(key),
-                    format!("must be at most {MAX_STEPS} grid steps"),
-                    v,
-                ));
-            }
+    Ok(())
+}
+
+/// A window length `key` \[s\] (T_pre or T_post), ≥ 0 and at most [`MAX_STEPS`] grid steps of
+/// `dt` \[s\] (more would not fit in memory).
+fn window(s: &Section, key: &str, dt: f64) -> Result<Option<f64>> {
+    let v = s.real(key, Bound::NonNegative)?;
+    if let Some(v) = v {
+        if v / dt > MAX_STEPS as f64 {
+            return Err(s.non_physical(
+                s.key(key),
+                format!("must be at most {MAX_STEPS} grid steps"),
+                v,
+            ));
         }
-        Ok(v)
-    };
-    let pre = window("pre_actuation")?;
-    let post = window("post_actuation")?;
-    if let Some(v) = pre {
-        solver.horizon.pre_actuation = v;
     }
-    let st = &mut solver.stable;
-    st.pre_actuation = pre;
-    st.post_actuation = post;
-    st.substeps = s.count("stable_substeps", 1, MAX_ITERATIONS)?;
-    if let Some(v) = s.real("stable_lambda", Bound::NonNegative)? {
-        st.lambda = v;
-    }
-    if let Some(v) = s.count("stable_max_iterations", 1, MAX_ITERATIONS)? {
-        st.max_iterations = v;
-    }
-    let h = &mut solver.horizon;
-    if let Some(v) = named(
-        s,
-        "pre_actuation_start",
-        "pre-actuation start",
-        PreStart::NAMED,
-    )? {
-        h.pre_start = v;
-    }
-    Ok(solver)
+    Ok(v)
 }
 
 /// The value of a key that names one of `named`'s entries (an unknown name is the

@@ -41,7 +41,7 @@ impl Grid {
     /// the last exactly T), T + (i′ − m)·Δt after it — the times of the stable inverse's
     /// rows, to the bit.
     pub fn time(&self, i: usize) -> f64 {
-        let dt = self.duration / self.steps as f64;
+        let dt = crate::time_grid::TimeGrid::new(self.duration, self.steps).dt();
         if i < self.before {
             return -((self.before - i) as f64) * dt;
         }

@@ -123,7 +123,7 @@ impl Simulation<'_> {
         self.restart(s, force_at(t0))?;
         let f0 = self.joint_forces(s, force_at(t0));
         out.rows.push(self.row(s, f0));
-        let dt = grid.duration / grid.steps.max(1) as f64;
+        let dt = crate::time_grid::TimeGrid::new(grid.duration, grid.steps).dt();
         self.set_control(grid.control, &*stepper, dt);
         if let Some(c) = self.controller.as_mut() {
             c.observe(s);

@@ -113,7 +113,7 @@ pub use linearize::{LINEARIZATION_INTERVAL, refresh_substeps};
 pub use outcome::{HorizonOutcome, Stop};
 pub use settings::{
     COARSE_TOLERANCE, COARSEN, COST_TOLERANCE, DEFAULT_CONTINUATION, DEFAULT_LAMBDA,
-    DEFAULT_MAX_ITERATIONS, MAX_SUBSTEP, Settings, default_substeps, substeps_within,
+    DEFAULT_MAX_ITERATIONS, MAX_SUBSTEP, Params, Settings, default_substeps, substeps_within,
 };
 pub use solve::{iteration_bound, phase_substeps, solve};
 pub use spec::{PreStart, Regularization};

@@ -2,6 +2,7 @@
 
 use super::spec::{PreStart, Regularization, Spec};
 use crate::robot::Branch;
+use crate::validate::{Invalid, require};
 
 /// Default λ \[1\] (see the module docs): 1e-5 — with the default smooth reference, a force
 /// increment of one RMS rigid force over one grid step costs as much as a tip error of
@@ -100,5 +101,76 @@ impl Settings {
             post_actuation: 0.0,
             window_weights: [0.0; 2],
         }
+    }
+}
+
+/// `solver.horizon_*`, `pre_actuation`, `pre_actuation_start`: the whole-horizon inverse's
+/// settings as a scene gives them, each absent key at its default.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Params {
+    /// λ: weight of the force penalty \[1\], ≥ 0; default [`DEFAULT_LAMBDA`]
+    pub lambda: f64,
+    /// Levenberg–Marquardt iteration cap per phase, 1 ≤ cap ≤ 10⁵; default
+    /// [`DEFAULT_MAX_ITERATIONS`]
+    pub max_iterations: usize,
+    /// Continuation windows W, 1 ≤ W ≤ 1000; default [`DEFAULT_CONTINUATION`]
+    pub continuation: usize,
+    /// Reference of the force penalty; default [`Regularization::DEFAULT`]
+    pub regularization: Regularization,
+    /// Generalized-α substeps per grid step of the solver's own integration, 1 ≤ substeps ≤
+    /// 10⁵; absent: [`default_substeps`] of the forward run's choice
+    pub substeps: Option<usize>,
+    /// T_pre: time before t = 0 over which the joints are pre-actuated \[s\], ≥ 0; default 0
+    pub pre_actuation: f64,
+    /// Where a pre-actuated solve starts; default [`PreStart::DEFAULT`]
+    pub pre_start: PreStart,
+}
+
+impl Default for Params {
+    fn default() -> Params {
+        Params {
+            lambda: DEFAULT_LAMBDA,
+            max_iterations: DEFAULT_MAX_ITERATIONS,
+            continuation: DEFAULT_CONTINUATION,
+            regularization: Regularization::DEFAULT,
+            substeps: None,
+            pre_actuation: 0.0,
+            pre_start: PreStart::DEFAULT,
+        }
+    }
+}
+
+impl Params {
+    /// Checks every field against the range its key allows.
+    ///
+    /// # Errors
+    /// [`Invalid`] naming the first key out of range.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        let cap = 1..=100_000;
+        require(
+            self.lambda >= 0.0 && self.lambda.is_finite(),
+            "solver.horizon_lambda",
+            "≥ 0",
+        )?;
+        require(
+            cap.contains(&self.max_iterations),
+            "solver.horizon_max_iterations",
+            "an integer in [1, 100000]",
+        )?;
+        require(
+            (1..=1000).contains(&self.continuation),
+            "solver.horizon_continuation",
+            "an integer in [1, 1000]",
+        )?;
+        require(
+            self.substeps.is_none_or(|k| cap.contains(&k)),
+            "solver.horizon_substeps",
+            "an integer in [1, 100000]",
+        )?;
+        require(
+            self.pre_actuation >= 0.0 && self.pre_actuation.is_finite(),
+            "solver.pre_actuation",
+            "≥ 0",
+        )
     }
 }

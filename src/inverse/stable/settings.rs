@@ -3,6 +3,7 @@
 use crate::inverse::horizon::settings::substeps_within;
 use crate::inverse::horizon::spec::{PreStart, Regularization, Spec};
 use crate::robot::Branch;
+use crate::validate::{Invalid, require};
 
 /// Default λ of the force-increment penalty (`solver.stable_lambda`): 1e-7, small enough that
 /// the penalty's trade-off leaves the tip near the tracking tolerance, large enough to keep
@@ -96,5 +97,62 @@ impl Settings {
             post_actuation: actuation[1],
             window_weights: self.window_weights,
         }
+    }
+}
+
+/// `solver.pre_actuation`, `post_actuation`, `stable_*`: the stable inverse's settings as a scene
+/// gives them, each absent key at its default.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Params {
+    /// T_pre \[s\], ≥ 0; absent: from the zeros
+    pub pre_actuation: Option<f64>,
+    /// T_post \[s\], ≥ 0; absent: from the zeros
+    pub post_actuation: Option<f64>,
+    /// Generalized-α substeps per grid step, 1 ≤ substeps ≤ 10⁵; absent: [`default_substeps`]
+    /// of the forward run's choice
+    pub substeps: Option<usize>,
+    /// λ of the force-increment penalty \[1\], ≥ 0; default [`DEFAULT_LAMBDA`]
+    pub lambda: f64,
+    /// Iteration cap, 1 ≤ cap ≤ 10⁵; default [`DEFAULT_MAX_ITERATIONS`]
+    pub max_iterations: usize,
+}
+
+impl Default for Params {
+    fn default() -> Params {
+        Params {
+            pre_actuation: None,
+            post_actuation: None,
+            substeps: None,
+            lambda: DEFAULT_LAMBDA,
+            max_iterations: DEFAULT_MAX_ITERATIONS,
+        }
+    }
+}
+
+impl Params {
+    /// Checks every field against the range its key allows.
+    ///
+    /// # Errors
+    /// [`Invalid`] naming the first key out of range.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        let cap = 1..=100_000;
+        let window = |t: Option<f64>| t.is_none_or(|t| t >= 0.0 && t.is_finite());
+        require(window(self.pre_actuation), "solver.pre_actuation", "≥ 0")?;
+        require(window(self.post_actuation), "solver.post_actuation", "≥ 0")?;
+        require(
+            self.substeps.is_none_or(|k| cap.contains(&k)),
+            "solver.stable_substeps",
+            "an integer in [1, 100000]",
+        )?;
+        require(
+            self.lambda >= 0.0 && self.lambda.is_finite(),
+            "solver.stable_lambda",
+            "≥ 0",
+        )?;
+        require(
+            cap.contains(&self.max_iterations),
+            "solver.stable_max_iterations",
+            "an integer in [1, 100000]",
+        )
     }
 }

@@ -49,7 +49,7 @@ pub fn solve(
     let first = out.inverse.rows.first().map_or(0.0, |r| r.t);
     let last = out.inverse.rows.last().map_or(0.0, |r| r.t);
     // Whole grid steps, n·Δt (the rows' own times carry the rounding of T + n·Δt).
-    let dt = settings.duration / settings.steps.max(1) as f64;
+    let dt = crate::time_grid::TimeGrid::new(settings.duration, settings.steps).dt();
     let actuation = [
         ((-first).max(0.0) / dt).round() * dt,
         ((last - settings.duration).max(0.0) / dt).round() * dt,

@@ -130,7 +130,7 @@ fn reachable_steps(
     side: usize,
     n: usize,
 ) -> usize {
-    let dt = settings.duration / settings.steps.max(1) as f64;
+    let dt = crate::time_grid::TimeGrid::new(settings.duration, settings.steps).dt();
     let l2 = model.geometry.l2;
     (1..=n)
         .take_while(|&k| {
@@ -173,7 +173,7 @@ pub(crate) fn fitted(
         w.post = p;
         w.sizing[1] = Sizing::Scene;
     }
-    let dt = settings.duration / settings.steps.max(1) as f64;
+    let dt = crate::time_grid::TimeGrid::new(settings.duration, settings.steps).dt();
     for side in 0..2 {
         if w.sizing[side] == Sizing::Scene {
             continue;
