@@ -16,7 +16,9 @@ fn with_solver_key(line: &str) -> Result<Scene, SceneError> {
         .lines()
         .filter(|l| key.is_empty() || l.split('=').next().map(str::trim) != Some(key))
         .collect();
-    let text = kept.join("\n").replacen("[solver]\n", &format!("[solver]\n{line}\n"), 1);
+    let text = kept
+        .join("\n")
+        .replacen("[solver]\n", &format!("[solver]\n{line}\n"), 1);
     assert!(text.contains(line), "cpr.toml has no [solver] line");
     Scene::from_str(&text, "cpr.toml")
 }

@@ -3,9 +3,11 @@
 
 A file A imports a file B when A names an item of B's module by path: `use crate::x::y`,
 `crate::x::y::f(..)` in code, `super::..`, `self::..`, or a bare `child::..` of a submodule it
-declares. Paths resolve to the deepest module file that exists (`crate::model::aligned::f` →
-src/model/aligned.rs, `crate::model::Model` → src/model/mod.rs). A `mod child;` declaration alone is
-containment, not an import. Comments and string literals are ignored.
+declares. Paths resolve to the deepest module file that exists
+(`crate::model::aligned::domain::f` → src/model/aligned/domain.rs, `crate::model::Model` →
+src/model/mod.rs, which re-exports it). A `mod child;` declaration alone is containment, not an
+import; `super::` inside an inline `mod tests { … }` is the file's own module. Comments and
+string literals are ignored.
 
     python3 tools/imports.py            # loops (strongly connected components) and scene users
     python3 tools/imports.py --edges    # every edge
@@ -85,14 +87,6 @@ def file_of(modpath, files):
             if cand in files:
                 return cand
     return SRC / "lib.rs"
-
-
-def use_trees(code):
-    """Expand every `use` declaration into full paths (lists of segments)."""
-    paths = []
-    for m in re.finditer(r"\buse\s+([^;]+);", code):
-        paths.extend(expand(m.group(1).replace("\n", " ").strip()))
-    return paths
 
 
 def expand(tree):
@@ -253,7 +247,6 @@ def main():
         if len(comp) > 1:
             bad += 1
             print(f"loop through {len(comp)} files: " + ", ".join(sorted(rel(c) for c in comp)))
-    scene = SRC / "scene" / "mod.rs"
     for f in sorted(edges):
         r = rel(f)
         names_scene = any(t.is_relative_to(SRC / "scene") for t in edges[f])
@@ -262,7 +255,6 @@ def main():
             print(f"{r} names the scene module")
     print(f"{len(edges)} files, {sum(len(e) for e in edges.values())} imports, "
           f"{sum(len(c) > 1 for c in comps)} loops")
-    _ = scene
     return 1 if bad else 0
 
 

@@ -13,6 +13,8 @@ cargo fmt --all -- --check
 echo "== cargo clippy --all-targets -- -D warnings"
 cargo clippy --release --all-targets -- -D warnings
 cargo clippy --release --lib --features python -- -D warnings
+echo "== no import loop in src/, nothing below the scene layer naming it (tools/imports.py)"
+python3 tools/imports.py
 echo "== cargo doc (warnings are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps
 echo "== cargo test --release (PROPTEST_CASES=$PROPTEST_CASES)"

@@ -7,6 +7,7 @@
 //! residual itself column by column, the independent route to its Jacobians); the Newton
 //! matrix and the whole-horizon linearization use the one-pass tangent of [`tangent`].
 
+pub mod link2;
 pub mod tangent;
 
 use crate::ad::Real;
