@@ -173,22 +173,17 @@ fn solve_horizon(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SolverRun, RunError> {
     let settings = setup::horizon_settings(scene, model, sv.steps)?;
-    let mut warnings = vec![];
-    warnings.extend(fixed_steps_warning(
+    let mut warnings: Vec<String> = fixed_steps_warning(
         scene,
         model,
         sv.dt(),
         settings.substeps,
         "solver.horizon_substeps",
-    ));
-    let total = horizon::iteration_bound(&settings);
-    let h = horizon::solve(model, traj, settings, &mut |k, cost| {
-        progress(Progress::Iteration {
-            done: k,
-            total,
-            cost,
-        })
-    });
+    )
+    .into_iter()
+    .collect();
+    let mut counted = iterations(horizon::iteration_bound(&settings), progress);
+    let h = horizon::solve(model, traj, settings, &mut counted);
     let check = self_check(
         h.refined_difference.ok_or_else(String::new),
         reach(model),
@@ -255,23 +250,18 @@ fn solve_stable(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SolverRun, RunError> {
     let settings = setup::stable_settings(scene, model, sv.steps)?;
-    let mut warnings = vec![];
-    warnings.extend(fixed_steps_warning(
+    let mut warnings: Vec<String> = fixed_steps_warning(
         scene,
         model,
         sv.dt(),
         settings.substeps,
         "solver.stable_substeps",
-    ));
-    let total = stable::iteration_bound(&settings);
-    let o = stable::solve(model, traj, settings, &mut |k, cost| {
-        progress(Progress::Iteration {
-            done: k,
-            total,
-            cost,
-        })
-    })
-    .map_err(|e| RunError::Request(format!("{}: {e}", scene.source)))?;
+    )
+    .into_iter()
+    .collect();
+    let mut counted = iterations(stable::iteration_bound(&settings), progress);
+    let o = stable::solve(model, traj, settings, &mut counted)
+        .map_err(|e| RunError::Request(format!("{}: {e}", scene.source)))?;
     let h = &o.horizon;
     let check = if h.inverse.rows.is_empty() {
         None
@@ -397,6 +387,11 @@ impl SolverRun {
             stable: self.stable.clone(),
         }
     }
+}
+
+/// The solvers' progress `(k, cost)` as [`Progress::Iteration`] of at most `total`.
+fn iterations(total: usize, progress: &mut dyn FnMut(Progress)) -> impl FnMut(usize, f64) + '_ {
+    move |done, cost| progress(Progress::Iteration { done, total, cost })
 }
 
 /// The warning of an inverse solver whose fixed steps, `substeps` per grid step of `dt` \[s\],
