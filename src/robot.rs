@@ -119,11 +119,12 @@ impl Branch {
 #[serde(rename_all = "lowercase")]
 pub enum Hub {
     /// The paper's clamp: n material elements over the whole link, every node inside the hub
-    /// clamped (captured and released as d2 changes).
+    /// clamped (captured and released as d2 changes). The only model of an R joint 2, whose
+    /// link 2 is clamped at the joint.
     #[default]
     Nodes,
     /// The n elements cover the free part from the hub to the tip and move with it: the clamp is
-    /// exactly at the hub (`crate::model::aligned`).
+    /// exactly at the hub (`crate::model::aligned`). The scene reader's default for a P joint 2.
     Aligned,
 }
 
@@ -162,7 +163,8 @@ pub struct Link2 {
     /// whether to add the geometric (centrifugal) stiffening of the beam; default `false`,
     /// the paper's linear beam
     pub geometric_stiffening: bool,
-    /// the hub model of a P joint 2; default [`Hub::Nodes`], the paper's (a P joint 2 only)
+    /// the hub model of a P joint 2; default [`Hub::Aligned`] (SPEC §1; `"nodes"` is the
+    /// paper's); [`Hub::Nodes`] for an R joint 2
     pub hub: Hub,
 }
 

@@ -472,13 +472,17 @@ fn unknown_keys_at_every_level() {
     );
 }
 
-/// `link2.hub` (SPEC §1): `"nodes"` (default) or `"aligned"`, for a P joint 2 only.
+/// `link2.hub` (SPEC §1): `"aligned"` (default) or `"nodes"`, for a P joint 2 only; an R joint 2
+/// has the node clamp at the joint and refuses the key.
 #[test]
 fn hub_model_key() {
     let rp = MINIMAL.replace("\"RR\"", "\"RP\"");
-    assert_eq!(ok(&rp).robot.link2.hub, flexlink::robot::Hub::Nodes);
+    assert_eq!(ok(&rp).robot.link2.hub, flexlink::robot::Hub::Aligned);
+    let nodes = rp.replace("elements = 0", "elements = 0\nhub = \"nodes\"");
+    assert_eq!(ok(&nodes).robot.link2.hub, flexlink::robot::Hub::Nodes);
     let aligned = rp.replace("elements = 0", "elements = 0\nhub = \"aligned\"");
     assert_eq!(ok(&aligned).robot.link2.hub, flexlink::robot::Hub::Aligned);
+    assert_eq!(ok(MINIMAL).robot.link2.hub, flexlink::robot::Hub::Nodes);
     assert_eq!(
         err(&MINIMAL.replace("elements = 0", "elements = 0\nhub = \"aligned\"")).to_string(),
         "bad.toml: key `link2.hub` is not used by configuration RR"

@@ -282,6 +282,7 @@ fn solve_stable(
             ));
         }
     }
+    warnings.extend(capture_warning(model, &o));
     let part = stable_summary(&o, sv.duration);
     let zeros = Some(o.windows.zeros.iter().map(|z| [z.re, z.im]).collect());
     let steps_total = sv.steps + ((o.actuation[0] + o.actuation[1]) / sv.dt()).round() as usize;
@@ -296,6 +297,55 @@ fn solve_stable(
     run.zeros = zeros;
     run.stable = Some(part);
     Ok(run)
+}
+
+/// With the paper's node clamp on a P joint 2 and a stable solve that did not converge: the
+/// warning naming the hub events as what keeps it from exact tracking — the grid times at which
+/// the count of clamped nodes changes along the flexible d2 of its rows (a release frees a node
+/// at rest, a capture zeroes its motion at once: a jump in the boundary condition that held
+/// forces cannot follow exactly).
+fn capture_warning(model: &Model, o: &stable::StableOutcome) -> Option<String> {
+    let h = &o.horizon;
+    let n = model.elements;
+    if model.is_revolute(1) || n == 0 || model.hub_aligned() || h.stop == horizon::Stop::Converged {
+        return None;
+    }
+    let clamped = |q2: f64| model.clamp(q2).clamped_nodes(n);
+    let (mut releases, mut captures) = (vec![], vec![]);
+    for w in h.inverse.rows.windows(2) {
+        let (before, after) = (clamped(w[0].q[1]), clamped(w[1].q[1]));
+        if after < before {
+            releases.push(w[1].t);
+        } else if after > before {
+            captures.push(w[1].t);
+        }
+    }
+    if releases.is_empty() && captures.is_empty() {
+        return None;
+    }
+    Some(format!(
+        "link2.hub = \"nodes\": the node clamp releases nodes at t = {} s and captures them at t = {} s (grid rows), jumps in the boundary condition that held forces cannot follow exactly, so the stable inverse returns its best least-squares answer ({}); link2.hub = \"aligned\" (the default) has none",
+        times_list(&releases),
+        times_list(&captures),
+        h.stop.name()
+    ))
+}
+
+/// Up to six times \[s\], comma-separated, then the count; "none" for no time.
+fn times_list(times: &[f64]) -> String {
+    const SHOWN: usize = 6;
+    if times.is_empty() {
+        return "none".to_string();
+    }
+    let mut shown: Vec<String> = times
+        .iter()
+        .take(SHOWN)
+        .map(|&t| Short(t).to_string())
+        .collect();
+    if times.len() > SHOWN {
+        shown.push(format!("… ({} in all)", times.len()));
+    }
+    shown.join(", ")
 }
 
 /// The stable inverse's own figures of the summary, on a path of `duration` T \[s\].

@@ -12,7 +12,7 @@
 //! | key | default when absent |
 //! |---|---|
 //! | `link2.geometric_stiffening` | `false` (the paper's linear beam) |
-//! | `link2.hub` | `"nodes"` (the paper's node clamp; `"aligned"`: elements over the free part, P joint 2 only) |
+//! | `link2.hub` | `"aligned"` (elements over the free part, moving with it; P joint 2 only; `"nodes"`: the paper's node clamp) |
 //! | `joints` (section), `joints.alpha0`, `joints.beta0` | 0 rad |
 //! | `joints.branch` | `"positive"` |
 //! | `damping.alpha`, `damping.beta` | 0 (when `[damping]` is present; absent section: no damping) |

@@ -170,9 +170,12 @@ fn link2(root: &Section, configuration: Configuration) -> Result<Link2> {
     if configuration.joint2() != JointKind::Prismatic && s.has("hub") {
         return Err(s.not_used("hub", configuration));
     }
+    // SPEC §1: the hub-aligned link 2 is the default for a P joint 2; an R joint 2 has no hub.
     let hub = match s.choice("hub", "hub model", &["nodes", "aligned"])? {
         Some("aligned") => Hub::Aligned,
-        _ => Hub::Nodes,
+        Some(_) => Hub::Nodes,
+        None if configuration.joint2() == JointKind::Prismatic => Hub::Aligned,
+        None => Hub::Nodes,
     };
     let geometric_stiffening = s.flag("geometric_stiffening")?.unwrap_or(false);
     if geometric_stiffening && configuration.joint2() == JointKind::Prismatic {

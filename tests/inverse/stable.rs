@@ -316,15 +316,19 @@ fn assert_converged_to_a_tenth_of_a_millimetre(path: &std::path::Path, name: &st
 
 /// PP with the hub-aligned link 2: the rigid forces' open loop drifts out of the link (both
 /// joints free translations, the configurational force of the aligned hub), so the prefixes are
-/// solved first (`horizon::STABLE_CONTINUATION`); converged, tracked to 0.1 mm in a refined
+/// solved first (`stable::CONTINUATION`); converged, tracked to 0.1 mm in a refined
 /// replay.
 #[test]
 #[ignore = "about 30 s; tools/test.sh stage 2"]
 fn pp_aligned_is_tracked_after_the_prefixes() {
     let d = temp_dir();
+    // pp.toml names the paper's node clamp; without the key the hub is aligned (SPEC §1).
     let text = std::fs::read_to_string(golden("pp.toml"))
         .unwrap()
-        .replace("elements = 5", "elements = 5\nhub = \"aligned\"");
+        .lines()
+        .filter(|l| !l.starts_with("hub ="))
+        .collect::<Vec<_>>()
+        .join("\n");
     let path = d.join("pp_aligned.toml");
     std::fs::write(&path, text).unwrap();
     let scene = Scene::from_file(&path).unwrap();
@@ -364,4 +368,62 @@ fn a_window_from_the_zeros_ends_where_the_path_continued_leaves_the_workspace() 
     let summary = summary_json(&String::from_utf8(o.stdout).unwrap());
     assert_eq!(summary["stable"]["windows"][0], "truncated", "{summary}");
     assert_eq!(summary["pre_actuation"].as_f64().unwrap(), 0.05);
+}
+
+/// SPEC §1: a P joint 2 is hub-aligned by default, and `hub = "nodes"` (the paper's clamp) is
+/// one key away. With it, C_RP's stable solve stalls at the node releases and captures, and the
+/// warning names them: the grid rows at which d2 of the written rows crosses a node's threshold
+/// L2 − k·L2/n (computed here from the rows, not by the model's clamp), falling for a capture
+/// and rising for a release.
+#[test]
+fn the_node_clamp_warns_with_its_hub_events_and_aligned_is_the_default() {
+    let nodes = Scene::from_file(&golden("crp.toml")).unwrap();
+    assert_eq!(nodes.robot.link2.hub, flexlink::robot::Hub::Nodes);
+    let text = std::fs::read_to_string(golden("crp.toml")).unwrap();
+    let unnamed: String = text
+        .lines()
+        .filter(|l| !l.starts_with("hub ="))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let default = Scene::from_str(&unnamed, "crp_default.toml").unwrap();
+    assert_eq!(default.robot.link2.hub, flexlink::robot::Hub::Aligned);
+
+    let out = temp_file("crp_nodes_inverse.csv");
+    let o = bin()
+        .args(["inverse"])
+        .arg(golden("crp.toml"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let (header, rows) = read_csv(&out);
+    let (t, d2) = (col(&header, "t"), col(&header, "q2"));
+    let (l2, n) = (nodes.robot.link2.length, nodes.robot.link2.elements);
+    let inside = |d2: f64| (0..=n).filter(|&k| k as f64 * l2 / n as f64 <= l2 - d2).count();
+    let (mut releases, mut captures) = (vec![], vec![]);
+    for w in rows.windows(2) {
+        match inside(w[1][d2]).cmp(&inside(w[0][d2])) {
+            std::cmp::Ordering::Less => releases.push(w[1][t]),
+            std::cmp::Ordering::Greater => captures.push(w[1][t]),
+            std::cmp::Ordering::Equal => {}
+        }
+    }
+    assert!(!releases.is_empty() && !captures.is_empty(), "C_RP's path crosses nodes");
+    let list = |ts: &[f64]| {
+        ts.iter()
+            .map(|&x| flexlink::expr::Short(x).to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let line = stderr
+        .lines()
+        .find(|l| l.contains("link2.hub = \"nodes\""))
+        .unwrap_or_else(|| panic!("no node-clamp warning in {stderr}"));
+    assert!(
+        line.contains(&format!("releases nodes at t = {} s", list(&releases)))
+            && line.contains(&format!("captures them at t = {} s", list(&captures))),
+        "{line}"
+    );
 }
