@@ -401,7 +401,11 @@ fn the_node_clamp_warns_with_its_hub_events_and_aligned_is_the_default() {
     let (header, rows) = read_csv(&out);
     let (t, d2) = (col(&header, "t"), col(&header, "q2"));
     let (l2, n) = (nodes.robot.link2.length, nodes.robot.link2.elements);
-    let inside = |d2: f64| (0..=n).filter(|&k| k as f64 * l2 / n as f64 <= l2 - d2).count();
+    let inside = |d2: f64| {
+        (0..=n)
+            .filter(|&k| k as f64 * l2 / n as f64 <= l2 - d2)
+            .count()
+    };
     let (mut releases, mut captures) = (vec![], vec![]);
     for w in rows.windows(2) {
         match inside(w[1][d2]).cmp(&inside(w[0][d2])) {
@@ -410,7 +414,10 @@ fn the_node_clamp_warns_with_its_hub_events_and_aligned_is_the_default() {
             std::cmp::Ordering::Equal => {}
         }
     }
-    assert!(!releases.is_empty() && !captures.is_empty(), "C_RP's path crosses nodes");
+    assert!(
+        !releases.is_empty() && !captures.is_empty(),
+        "C_RP's path crosses nodes"
+    );
     let list = |ts: &[f64]| {
         ts.iter()
             .map(|&x| flexlink::expr::Short(x).to_string())
