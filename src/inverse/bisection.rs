@@ -33,6 +33,7 @@ use crate::model::Model;
 use crate::rigid::{RigidRow, inverse_kinematics, rigid_trajectory};
 use crate::robot::Branch;
 use crate::simulate::{JointDrive, Simulation, forces::ForceInput};
+use crate::time_grid::TimeGrid;
 use crate::trajectory::Trajectory;
 use crate::validate::{Invalid, require};
 use nalgebra::{Matrix2, Vector2};
@@ -129,6 +130,30 @@ pub struct Settings {
     /// Steps chosen by accuracy inside each trial at this setting (`solver.rtol`), for a method
     /// that estimates its error; `None`: `substeps` fixed steps.
     pub control: Option<crate::integrate::control::Control>,
+}
+
+impl Settings {
+    /// The algorithm's settings on `grid` for IK branch `branch` and the scene's `params`, at
+    /// `substeps` fixed integrator steps per grid step or the step control `control`.
+    pub fn new(
+        grid: TimeGrid,
+        branch: Branch,
+        params: &Params,
+        substeps: usize,
+        control: Option<crate::integrate::control::Control>,
+    ) -> Settings {
+        Settings {
+            duration: grid.duration,
+            steps: grid.steps,
+            epsilon: params.epsilon,
+            kappa: params.kappa,
+            max_iterations: params.max_iterations,
+            step4: params.step4,
+            branch,
+            substeps,
+            control,
+        }
+    }
 }
 
 /// δ of eq. 21.

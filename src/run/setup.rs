@@ -92,17 +92,17 @@ pub fn bisection_settings(
     epsilon: f64,
 ) -> Result<bisection::Settings, RunError> {
     let sv = solver(scene, "an inverse run")?;
-    Ok(bisection::Settings {
-        duration: sv.duration,
-        steps,
+    let params = bisection::Params {
         epsilon,
-        kappa: sv.bisection.kappa,
-        max_iterations: sv.bisection.max_iterations,
-        step4: sv.bisection.step4,
-        branch: scene.robot.joints.branch,
-        substeps: substeps(scene, model, sv, steps),
-        control: control(sv),
-    })
+        ..sv.bisection
+    };
+    Ok(bisection::Settings::new(
+        TimeGrid::new(sv.duration, steps),
+        scene.robot.joints.branch,
+        &params,
+        substeps(scene, model, sv, steps),
+        control(sv),
+    ))
 }
 
 /// The whole-horizon solver's settings from the scene with `steps` m: substeps
@@ -117,24 +117,14 @@ pub fn horizon_settings(
     steps: usize,
 ) -> Result<horizon::Settings, RunError> {
     let sv = linearized_solver(scene)?;
-    let h = &sv.horizon;
     let steps = steps.max(1);
-    let automatic = substeps(scene, model, sv, steps);
-    Ok(horizon::Settings {
-        duration: sv.duration,
-        steps,
-        branch: scene.robot.joints.branch,
-        substeps: h.substeps.unwrap_or_else(|| {
-            horizon::default_substeps(automatic, TimeGrid::new(sv.duration, steps).dt())
-        }),
-        rho_inf: sv.integration.rho_inf,
-        lambda: h.lambda,
-        regularization: h.regularization,
-        pre_actuation: h.pre_actuation,
-        pre_start: h.pre_start,
-        max_iterations: h.max_iterations,
-        continuation: h.continuation,
-    })
+    Ok(horizon::Settings::new(
+        TimeGrid::new(sv.duration, steps),
+        scene.robot.joints.branch,
+        sv.integration.rho_inf,
+        substeps(scene, model, sv, steps),
+        &sv.horizon,
+    ))
 }
 
 /// The scene's `[solver]` for a solver that linearizes the generalized-α step (the horizon
@@ -158,24 +148,14 @@ pub fn stable_settings(
     steps: usize,
 ) -> Result<stable::Settings, RunError> {
     let sv = linearized_solver(scene)?;
-    let st = &sv.stable;
     let steps = steps.max(1);
-    let automatic = substeps(scene, model, sv, steps);
-    Ok(stable::Settings {
-        duration: sv.duration,
-        steps,
-        branch: scene.robot.joints.branch,
-        substeps: st.substeps.unwrap_or_else(|| {
-            stable::default_substeps(automatic, TimeGrid::new(sv.duration, steps).dt())
-        }),
-        rho_inf: sv.integration.rho_inf,
-        lambda: st.lambda,
-        max_iterations: st.max_iterations,
-        pre_actuation: st.pre_actuation,
-        post_actuation: st.post_actuation,
-        tolerance: stable::TOLERANCE,
-        window_weights: stable::WINDOW_WEIGHTS,
-    })
+    Ok(stable::Settings::new(
+        TimeGrid::new(sv.duration, steps),
+        scene.robot.joints.branch,
+        sv.integration.rho_inf,
+        substeps(scene, model, sv, steps),
+        &sv.stable,
+    ))
 }
 
 /// An inverse run of `solver` on the scene with `steps` m and `epsilon` ε \[m\] (the rest of

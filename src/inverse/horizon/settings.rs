@@ -2,6 +2,7 @@
 
 use super::spec::{PreStart, Regularization, Spec};
 use crate::robot::Branch;
+use crate::time_grid::TimeGrid;
 use crate::validate::{Invalid, require};
 
 /// Default λ \[1\] (see the module docs): 1e-5 — with the default smooth reference, a force
@@ -172,5 +173,34 @@ impl Params {
             "solver.pre_actuation",
             "≥ 0",
         )
+    }
+}
+
+impl Settings {
+    /// The solver's settings on `grid` for IK branch `branch`, generalized-α's ρ∞ `rho_inf`
+    /// and the scene's `params`: the substeps `params.substeps`, else [`default_substeps`] of
+    /// the forward simulator's choice `automatic`.
+    pub fn new(
+        grid: TimeGrid,
+        branch: Branch,
+        rho_inf: f64,
+        automatic: usize,
+        params: &Params,
+    ) -> Settings {
+        Settings {
+            duration: grid.duration,
+            steps: grid.steps,
+            branch,
+            substeps: params
+                .substeps
+                .unwrap_or_else(|| default_substeps(automatic, grid.dt())),
+            rho_inf,
+            lambda: params.lambda,
+            regularization: params.regularization,
+            pre_actuation: params.pre_actuation,
+            pre_start: params.pre_start,
+            max_iterations: params.max_iterations,
+            continuation: params.continuation,
+        }
     }
 }

@@ -3,6 +3,7 @@
 use crate::inverse::horizon::settings::substeps_within;
 use crate::inverse::horizon::spec::{PreStart, Regularization, Spec};
 use crate::robot::Branch;
+use crate::time_grid::TimeGrid;
 use crate::validate::{Invalid, require};
 
 /// Default λ of the force-increment penalty (`solver.stable_lambda`): 1e-7, small enough that
@@ -154,5 +155,35 @@ impl Params {
             "solver.stable_max_iterations",
             "an integer in [1, 100000]",
         )
+    }
+}
+
+impl Settings {
+    /// The stable inverse's settings on `grid` for IK branch `branch`, generalized-α's ρ∞
+    /// `rho_inf` and the scene's `params`: the substeps `params.substeps`, else
+    /// [`default_substeps`] of the forward simulator's choice `automatic`; the stall
+    /// tolerance [`TOLERANCE`] and the windows' weights [`WINDOW_WEIGHTS`].
+    pub fn new(
+        grid: TimeGrid,
+        branch: Branch,
+        rho_inf: f64,
+        automatic: usize,
+        params: &Params,
+    ) -> Settings {
+        Settings {
+            duration: grid.duration,
+            steps: grid.steps,
+            branch,
+            substeps: params
+                .substeps
+                .unwrap_or_else(|| default_substeps(automatic, grid.dt())),
+            rho_inf,
+            lambda: params.lambda,
+            max_iterations: params.max_iterations,
+            pre_actuation: params.pre_actuation,
+            post_actuation: params.post_actuation,
+            tolerance: TOLERANCE,
+            window_weights: WINDOW_WEIGHTS,
+        }
     }
 }
