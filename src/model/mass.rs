@@ -727,23 +727,8 @@ impl Model {
 
     /// [`Model::kinetic_energies`] for the node-clamped link 2.
     pub(crate) fn clamped_kinetic_energies(&self, q: &[f64], qd: &[f64]) -> (f64, f64) {
-        type D2 = DualSVec<f64, 2>;
         let geo = &self.geometry;
-        let (mut t, mut te) = (0.0, 0.0);
-        if self.m1 > 0.0 {
-            // link 1: velocities along the two rate vectors (Q̇, and Q̇ without the joints)
-            let e = SVector::<f64, 2>::new(qd[0], 0.0);
-            let q1 = D2::new(q[0], num_dual::Derivative::some(e));
-            for &(sigma, w) in &self.quad1 {
-                let r = geo.link1_point(q1, sigma);
-                let mu = self.m1 / geo.l1 * w;
-                for c in &r {
-                    let d = c.eps.0.as_ref().map_or([0.0; 2], |v| [v[0], v[1]]);
-                    t += 0.5 * mu * d[0] * d[0];
-                    te += 0.5 * mu * d[1] * d[1];
-                }
-            }
-        }
+        let (mut t, mut te) = self.link1_kinetic_energies(q, qd);
         // Link 2: a point at frame coordinates (x, w) moves at
         // ṙ = ȯ + ẋ·e₁ + x·ė₁ + ẇ·e₂ + w·ė₂ (see `Frames`); without the joint rates
         // ȯ = ė = 0 and ẋ keeps only its elastic part (the foreshortening's).
@@ -790,19 +775,7 @@ impl Model {
                     }
                 }
                 Some(fs) => {
-                    // ½uᵀHu and its rate u̇ᵀH·u (H symmetric)
-                    let quad = |h: &super::stiffening::Hmat| {
-                        let (mut v, mut r) = (0.0, 0.0);
-                        for a in 0..4 {
-                            let mut hu = 0.0;
-                            for b in 0..4 {
-                                hu += h[a][b] * u[b];
-                            }
-                            v += u[a] * hu;
-                            r += ud[a] * hu;
-                        }
-                        (0.5 * v, r)
-                    };
+                    let quad = |h: &super::stiffening::Hmat| half_quadratic(h, &u, &ud);
                     for (x, w, nn, h) in &fs.points {
                         let (v, r) = quad(h);
                         let (wv, wd) = (deflection(nn, &u), deflection(nn, &ud));
@@ -814,6 +787,28 @@ impl Model {
                     if let (Some(mt), true) = (self.payload, j == n) {
                         add(abscissa(geo.l2) - g, u[2], -gd, ud[2], mt);
                     }
+                }
+            }
+        }
+        (t, te)
+    }
+
+    /// Link 1's share of (T, T_e) \[J\] of [`Model::kinetic_energies`]: its points' velocities
+    /// along the two rate vectors (Q̇, and Q̇ without the joints), from a dual vector.
+    fn link1_kinetic_energies(&self, q: &[f64], qd: &[f64]) -> (f64, f64) {
+        type D2 = DualSVec<f64, 2>;
+        let geo = &self.geometry;
+        let (mut t, mut te) = (0.0, 0.0);
+        if self.m1 > 0.0 {
+            let e = SVector::<f64, 2>::new(qd[0], 0.0);
+            let q1 = D2::new(q[0], num_dual::Derivative::some(e));
+            for &(sigma, w) in &self.quad1 {
+                let r = geo.link1_point(q1, sigma);
+                let mu = self.m1 / geo.l1 * w;
+                for c in &r {
+                    let d = c.eps.0.as_ref().map_or([0.0; 2], |v| [v[0], v[1]]);
+                    t += 0.5 * mu * d[0] * d[0];
+                    te += 0.5 * mu * d[1] * d[1];
                 }
             }
         }
@@ -866,4 +861,19 @@ impl Model {
     pub fn mass_matrix<T: Real>(&self, q: &[T]) -> DMatrix<T> {
         self.evaluate(q, &vec![T::from(0.0); q.len()]).mass
     }
+}
+
+/// (½uᵀHu, u̇ᵀH·u) for the symmetric 4×4 `h` (a foreshortening integrand) and element values
+/// `u` with rates `ud`: the foreshortening and its rate.
+fn half_quadratic(h: &super::stiffening::Hmat, u: &[f64; 4], ud: &[f64; 4]) -> (f64, f64) {
+    let (mut v, mut r) = (0.0, 0.0);
+    for a in 0..4 {
+        let mut hu = 0.0;
+        for b in 0..4 {
+            hu += h[a][b] * u[b];
+        }
+        v += u[a] * hu;
+        r += ud[a] * hu;
+    }
+    (0.5 * v, r)
 }

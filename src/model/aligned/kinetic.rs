@@ -97,31 +97,8 @@ impl Model {
             );
             n + 1
         ];
-        let u_j = |j: usize| -> ([DualSVec<T, 6>; 4], [Dual2<T>; 4]) {
-            if j == 0 {
-                let z = (constant6(zero), Dual2::from_re(zero));
-                return ([z.0; 4], [z.1; 4]);
-            }
-            let o = 2 * j;
-            (
-                std::array::from_fn(|k| {
-                    if at_hub(j, k) {
-                        constant6(zero)
-                    } else {
-                        seed::<6, _>(q[o + k], 2 + k)
-                    }
-                }),
-                std::array::from_fn(|k| {
-                    if at_hub(j, k) {
-                        Dual2::from_re(zero)
-                    } else {
-                        Dual2::new(q[o + k], qd[o + k], zero)
-                    }
-                }),
-            )
-        };
         self.for_each_aligned_point(q[1], |j, s, mu| {
-            let (uj, ua) = u_j(j);
+            let (uj, ua) = aligned_nodal_duals(q, qd, j);
             let (rj, ra) = if j == 0 {
                 (
                     frame_j.to_base(q2j + constant6(s - geo.l2), constant6(zero)),
@@ -145,28 +122,69 @@ impl Model {
                 g6[c] += xc * gv[0] + yc * gv[1];
             }
         });
-        for (j, (m6, c6, g6)) in blocks.iter().enumerate() {
-            let (idx, k) = if j == 0 {
-                ([0, 1, 0, 0, 0, 0], 2)
-            } else {
-                let o = 2 * j;
-                ([0, 1, o, o + 1, o + 2, o + 3], 6)
-            };
-            for c in 0..k {
-                for b in c..k {
-                    let v = m6[(b, c)];
-                    out.mass[(idx[b], idx[c])] += v;
-                    if b != c {
-                        out.mass[(idx[c], idx[b])] += v;
-                    }
-                }
-                out.coriolis[idx[c]] += c6[c];
-                out.gravity[idx[c]] += g6[c];
-            }
-        }
+        scatter_blocks(&blocks, out);
         let (m, c, g) = self.link1_terms(q[0], q1a);
         out.mass[(0, 0)] += m;
         out.coriolis[0] += c;
         out.gravity[0] += g;
+    }
+}
+
+/// Element j's nodal values as first-order duals seeded over its six local coordinates (for J)
+/// and as second-order duals along Q̇ (for a_c); node 0's (the hub's), and all of j = 0 (the
+/// rigid part inside the hub), zero.
+fn aligned_nodal_duals<T: Real>(
+    q: &[T],
+    qd: &[T],
+    j: usize,
+) -> ([DualSVec<T, 6>; 4], [Dual2<T>; 4]) {
+    let zero = T::from(0.0);
+    if j == 0 {
+        let z = (constant6(zero), Dual2::from_re(zero));
+        return ([z.0; 4], [z.1; 4]);
+    }
+    let o = 2 * j;
+    (
+        std::array::from_fn(|k| {
+            if at_hub(j, k) {
+                constant6(zero)
+            } else {
+                seed::<6, _>(q[o + k], 2 + k)
+            }
+        }),
+        std::array::from_fn(|k| {
+            if at_hub(j, k) {
+                Dual2::from_re(zero)
+            } else {
+                Dual2::new(q[o + k], qd[o + k], zero)
+            }
+        }),
+    )
+}
+
+/// Adds each element's (M_j lower triangle, (C·Q̇)_j, G_j) block into `out` at its global
+/// indices (q1, q2, u_{2j−1} … u_{2j+2}; j = 0: q1, q2 alone), M symmetrically.
+fn scatter_blocks<T: Real>(
+    blocks: &[(SMatrix<T, 6, 6>, SVector<T, 6>, SVector<T, 6>)],
+    out: &mut Evaluation<T>,
+) {
+    for (j, (m6, c6, g6)) in blocks.iter().enumerate() {
+        let (idx, k) = if j == 0 {
+            ([0, 1, 0, 0, 0, 0], 2)
+        } else {
+            let o = 2 * j;
+            ([0, 1, o, o + 1, o + 2, o + 3], 6)
+        };
+        for c in 0..k {
+            for b in c..k {
+                let v = m6[(b, c)];
+                out.mass[(idx[b], idx[c])] += v;
+                if b != c {
+                    out.mass[(idx[c], idx[b])] += v;
+                }
+            }
+            out.coriolis[idx[c]] += c6[c];
+            out.gravity[idx[c]] += g6[c];
+        }
     }
 }
