@@ -1,7 +1,7 @@
 //! The continuation ([`super`], "Continuation"): the growing prefixes of the horizon solved
 //! in turn, each from the forces of the one before.
 
-use super::levenberg_marquardt::{Rule, Session};
+use super::levenberg_marquardt::{LmContext, Rule};
 use super::problem::Problem;
 
 /// The prefixes of the continuation, in grid steps of the m-step horizon: j·m/W for
@@ -24,7 +24,7 @@ pub fn continuation_windows(m: usize, windows: usize) -> Vec<usize> {
 /// forces that it can are kept). Its iterations count as the coarse phase's.
 pub(crate) fn solve_prefixes(
     problem: &Problem,
-    session: &mut Session,
+    ctx: &mut LmContext,
     forces: &mut [[f64; 2]],
     unknowns: &[usize],
     substeps: usize,
@@ -33,8 +33,8 @@ pub(crate) fn solve_prefixes(
     for &p in unknowns {
         let sub = problem.prefix(p, substeps);
         let mut head = forces[..sub.unknowns()].to_vec();
-        let lm = sub.levenberg_marquardt(session, &mut head, rule);
-        session.out.coarse_iterations += lm.iterations;
+        let lm = sub.levenberg_marquardt(ctx, &mut head, rule);
+        ctx.out.coarse_iterations += lm.iterations;
         if lm.failure.is_some() {
             continue;
         }

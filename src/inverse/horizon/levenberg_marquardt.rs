@@ -22,7 +22,7 @@ pub const MU_MAX: f64 = 1e8;
 /// What a solve's Levenberg–Marquardt runs share: the stepper of their rollouts (and its
 /// coefficients), ρ∞ for the self-check's stepper, the iteration cap of each run, the outcome
 /// they fill and the progress callback.
-pub(crate) struct Session<'p> {
+pub(crate) struct LmContext<'p> {
     /// The rollouts' generalized-α stepper.
     pub(crate) stepper: GeneralizedAlpha,
     /// Its coefficients, for the linearization.
@@ -37,18 +37,18 @@ pub(crate) struct Session<'p> {
     pub(crate) progress: &'p mut dyn FnMut(usize, f64),
 }
 
-impl<'p> Session<'p> {
-    /// A session on a new generalized-α stepper of ρ∞ = `rho_inf`, `cap` iterations a run,
+impl<'p> LmContext<'p> {
+    /// A context on a new generalized-α stepper of ρ∞ = `rho_inf`, `cap` iterations a run,
     /// filling `out`.
     pub(crate) fn new(
         rho_inf: f64,
         cap: usize,
         out: HorizonOutcome,
         progress: &'p mut dyn FnMut(usize, f64),
-    ) -> Session<'p> {
+    ) -> LmContext<'p> {
         let stepper = GeneralizedAlpha::new(rho_inf);
         let coefficients = stepper.coefficients();
-        Session {
+        LmContext {
             stepper,
             coefficients,
             rho_inf,
@@ -147,16 +147,16 @@ impl Point {
 
 impl Problem<'_> {
     /// Levenberg–Marquardt from `forces` (updated in place) at `self.substeps`, ending by
-    /// `rule`, when stalled, or after the session's cap of iterations; sets the outcome's
+    /// `rule`, when stalled, or after the context's cap of iterations; sets the outcome's
     /// `costs` (the accepted costs) and `stop`, and counts iterations and rollouts in it.
     pub(crate) fn levenberg_marquardt(
         &self,
-        session: &mut Session,
+        ctx: &mut LmContext,
         forces: &mut Vec<[f64; 2]>,
         rule: Rule,
     ) -> Lm {
-        let (run, failure) = self.open_loop(&mut session.stepper, forces, self.substeps, true);
-        session.out.rollouts += 1;
+        let (run, failure) = self.open_loop(&mut ctx.stepper, forces, self.substeps, true);
+        ctx.out.rollouts += 1;
         if failure.is_some() {
             return Lm {
                 run,
@@ -166,8 +166,8 @@ impl Problem<'_> {
         }
         let r = self.residual(&run);
         let cost = norm2(&r);
-        session.out.costs.clear();
-        session.out.costs.push(cost);
+        ctx.out.costs.clear();
+        ctx.out.costs.push(cost);
         let mut point = Point {
             run,
             r,
@@ -176,16 +176,16 @@ impl Problem<'_> {
             nu: 2.0,
         };
         let mut it = 0;
-        session.out.stop = Stop::IterationCap;
-        while it < session.cap {
-            let Some(lin) = self.linearize(&point.run, &point.r, session.coefficients) else {
-                session.out.stop = Stop::Stalled;
+        ctx.out.stop = Stop::IterationCap;
+        while it < ctx.cap {
+            let Some(lin) = self.linearize(&point.run, &point.r, ctx.coefficients) else {
+                ctx.out.stop = Stop::Stalled;
                 break;
             };
             it += 1;
-            session.out.iterations += 1;
-            if let Some(stop) = self.iterate(session, &lin, &mut point, rule) {
-                session.out.stop = stop;
+            ctx.out.iterations += 1;
+            if let Some(stop) = self.iterate(ctx, &lin, &mut point, rule) {
+                ctx.out.stop = stop;
                 break;
             }
         }
@@ -201,7 +201,7 @@ impl Problem<'_> {
     /// each rejected one, until one is accepted; how the run ends there, if it does.
     fn iterate(
         &self,
-        session: &mut Session,
+        ctx: &mut LmContext,
         lin: &Linear,
         point: &mut Point,
         rule: Rule,
@@ -216,19 +216,19 @@ impl Problem<'_> {
         loop {
             let policy = lq.solve(point.mu);
             let predicted = policy.as_ref().map_or(0.0, |p| p.predicted);
-            let accepted = policy.and_then(|pol| self.trial(session, lin, point, &pol));
+            let accepted = policy.and_then(|pol| self.trial(ctx, lin, point, &pol));
             match accepted {
                 Some(trial) => {
                     let rel = point.accept(trial, predicted);
-                    session.out.costs.push(point.cost);
-                    (session.progress)(session.out.iterations, point.cost);
+                    ctx.out.costs.push(point.cost);
+                    (ctx.progress)(ctx.out.iterations, point.cost);
                     return rule.stop(self, &point.run, rel);
                 }
                 None => {
                     point.mu *= point.nu;
                     point.nu *= 2.0;
                     if point.mu > MU_MAX {
-                        (session.progress)(session.out.iterations, point.cost);
+                        (ctx.progress)(ctx.out.iterations, point.cost);
                         return Some(Stop::Stalled);
                     }
                 }
@@ -240,7 +240,7 @@ impl Problem<'_> {
     /// as soon as its cost exceeds the point's: its run, residuals and cost if it is lower.
     fn trial(
         &self,
-        session: &mut Session,
+        ctx: &mut LmContext,
         lin: &Linear,
         point: &Point,
         policy: &Policy,
@@ -253,14 +253,8 @@ impl Problem<'_> {
             [fb[0] + ff[0] + kz[0], fb[1] + ff[1] + kz[1]]
         };
         let k = self.substeps;
-        let (tr, fail) = self.rollout(
-            &mut session.stepper,
-            &mut control,
-            k,
-            true,
-            Some(point.cost),
-        );
-        session.out.rollouts += 1;
+        let (tr, fail) = self.rollout(&mut ctx.stepper, &mut control, k, true, Some(point.cost));
+        ctx.out.rollouts += 1;
         if fail.is_some() {
             return None;
         }

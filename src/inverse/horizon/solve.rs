@@ -2,7 +2,7 @@
 //! phase, the self-check (module docs of [`super`]).
 
 use super::continuation::{continuation_windows, solve_prefixes};
-use super::levenberg_marquardt::{Rule, Session};
+use super::levenberg_marquardt::{LmContext, Rule};
 use super::outcome::{HorizonOutcome, Stop};
 use super::problem::{Problem, Run};
 use super::settings::{COARSE_TOLERANCE, COARSEN, COST_TOLERANCE, Settings};
@@ -49,7 +49,7 @@ pub fn solve(
             return out;
         }
     };
-    let mut session = Session::new(settings.rho_inf, settings.max_iterations, out, progress);
+    let mut ctx = LmContext::new(settings.rho_inf, settings.max_iterations, out, progress);
     let mut forces = problem.reference.clone();
     let phases = phase_substeps(problem.substeps);
     // Continuation: the growing prefixes of the horizon at the coarse substeps, each started
@@ -61,14 +61,14 @@ pub fn solve(
     let coarse = Rule::Decrease(COARSE_TOLERANCE);
     solve_prefixes(
         &problem,
-        &mut session,
+        &mut ctx,
         &mut forces,
         &prefixes,
         phases[0],
         coarse,
     );
-    let (run, failed) = run_phases(&mut problem, &mut session, &mut forces, &phases);
-    let mut out = session.out;
+    let (run, failed) = run_phases(&mut problem, &mut ctx, &mut forces, &phases);
+    let mut out = ctx.out;
     if !failed {
         // Self-check: the same forces with the substeps refined.
         let rows = n_pre..n_pre + rigid.len();
@@ -89,7 +89,7 @@ pub fn solve(
 /// run, and whether a phase's first run failed (the outcome's failure then set).
 fn run_phases(
     problem: &mut Problem,
-    session: &mut Session,
+    ctx: &mut LmContext,
     forces: &mut Vec<[f64; 2]>,
     phases: &[usize],
 ) -> (Run, bool) {
@@ -103,8 +103,8 @@ fn run_phases(
         } else {
             COARSE_TOLERANCE
         };
-        let lm = problem.levenberg_marquardt(session, forces, Rule::Decrease(tolerance));
-        let out = &mut session.out;
+        let lm = problem.levenberg_marquardt(ctx, forces, Rule::Decrease(tolerance));
+        let out = &mut ctx.out;
         if last {
             if let Some(c) = coarse_end {
                 out.coarse_transfer = out.costs.first().map(|&f| (c, f));

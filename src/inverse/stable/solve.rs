@@ -9,7 +9,7 @@ use super::windows::{Windows, fitted};
 use crate::integrate::generalized_alpha::GeneralizedAlpha;
 use crate::inverse::error::InverseError;
 use crate::inverse::horizon::continuation::{continuation_windows, solve_prefixes};
-use crate::inverse::horizon::levenberg_marquardt::{Rule, Session, Tracking};
+use crate::inverse::horizon::levenberg_marquardt::{LmContext, Rule, Tracking};
 use crate::inverse::horizon::outcome::{HorizonOutcome, Stop};
 use crate::inverse::horizon::problem::{Problem, Run};
 use crate::inverse::horizon::settings::COARSE_TOLERANCE;
@@ -101,13 +101,13 @@ fn solve_problem(
         last: n_pre + settings.steps,
         stall: settings.tolerance,
     };
-    let mut session = Session::new(settings.rho_inf, settings.max_iterations, out, progress);
-    let mut forces = start_forces(&problem, &mut session, n_pre, settings.steps, tracking);
-    let lm = problem.levenberg_marquardt(&mut session, &mut forces, Rule::Tracking(tracking));
+    let mut ctx = LmContext::new(settings.rho_inf, settings.max_iterations, out, progress);
+    let mut forces = start_forces(&problem, &mut ctx, n_pre, settings.steps, tracking);
+    let lm = problem.levenberg_marquardt(&mut ctx, &mut forces, Rule::Tracking(tracking));
     let mut run = lm.run;
     if let Some(e) = lm.failure {
-        session.out.stop = Stop::Failed;
-        session.out.inverse.failure = Some(e.into());
+        ctx.out.stop = Stop::Failed;
+        ctx.out.inverse.failure = Some(e.into());
     } else {
         let targets = Targets {
             tracking,
@@ -115,10 +115,10 @@ fn solve_problem(
             max_substeps: MAX_SUBSTEP_FACTOR * settings.substeps,
         };
         let grid = first..first + rows.len();
-        run = refine(&mut problem, &mut session, &mut forces, run, grid, &targets);
-        session.out.substeps = problem.substeps;
+        run = refine(&mut problem, &mut ctx, &mut forces, run, grid, &targets);
+        ctx.out.substeps = problem.substeps;
     }
-    let mut out = session.out;
+    let mut out = ctx.out;
     out.finish(&problem, trajectory, &rows, &run, &forces, first);
     out
 }
@@ -129,13 +129,13 @@ fn solve_problem(
 /// ending by the `tracking` rule with the coarse phase's stall).
 fn start_forces(
     problem: &Problem,
-    session: &mut Session,
+    ctx: &mut LmContext,
     n_pre: usize,
     steps: usize,
     tracking: Tracking,
 ) -> Vec<[f64; 2]> {
     let mut forces = problem.reference.clone();
-    let windows = continuation(problem, session, &forces);
+    let windows = continuation(problem, ctx, &forces);
     let prefixes: Vec<usize> = continuation_windows(steps, windows)
         .into_iter()
         .map(|w| n_pre + w)
@@ -145,7 +145,7 @@ fn start_forces(
         ..tracking
     });
     let k = problem.substeps;
-    solve_prefixes(problem, session, &mut forces, &prefixes, k, coarse);
+    solve_prefixes(problem, ctx, &mut forces, &prefixes, k, coarse);
     forces
 }
 
@@ -156,10 +156,10 @@ fn start_forces(
 /// restores a drift (PP, both joints free translations, with the aligned hub's
 /// configurational force: d2 passes L2 in the post-window): then the growing prefixes are
 /// solved first, each from the last, as the horizon's continuation.
-fn continuation(problem: &Problem, session: &mut Session, forces: &[[f64; 2]]) -> usize {
-    let mut probe = GeneralizedAlpha::new(session.rho_inf);
+fn continuation(problem: &Problem, ctx: &mut LmContext, forces: &[[f64; 2]]) -> usize {
+    let mut probe = GeneralizedAlpha::new(ctx.rho_inf);
     let (_, fail) = problem.open_loop(&mut probe, forces, problem.substeps, false);
-    session.out.rollouts += 1;
+    ctx.out.rollouts += 1;
     if fail.is_some() { CONTINUATION } else { 1 }
 }
 
@@ -177,7 +177,7 @@ struct Targets {
 /// substeps cannot make it an answer, and each doubling costs as much as all before.
 fn refine(
     problem: &mut Problem,
-    session: &mut Session,
+    ctx: &mut LmContext,
     forces: &mut Vec<[f64; 2]>,
     mut run: Run,
     grid: std::ops::Range<usize>,
@@ -186,9 +186,9 @@ fn refine(
     let t = targets.tracking;
     let mut k = problem.substeps;
     loop {
-        let d = problem.refined_difference(session.rho_inf, &run, forces, k, grid.clone());
-        session.out.refined_difference = d;
-        session.out.rollouts += 1;
+        let d = problem.refined_difference(ctx.rho_inf, &run, forces, k, grid.clone());
+        ctx.out.refined_difference = d;
+        ctx.out.rollouts += 1;
         let within = d.is_some_and(|d| d <= targets.self_check);
         let useful = problem.tracking_error(&run, t.first, t.last) <= 100.0 * t.tolerance;
         if within || !useful || 2 * k > targets.max_substeps {
@@ -196,11 +196,11 @@ fn refine(
         }
         k *= 2;
         problem.substeps = k;
-        let lm = problem.levenberg_marquardt(session, forces, Rule::Tracking(t));
+        let lm = problem.levenberg_marquardt(ctx, forces, Rule::Tracking(t));
         run = lm.run;
         if let Some(e) = lm.failure {
-            session.out.stop = Stop::Failed;
-            session.out.inverse.failure = Some(e.into());
+            ctx.out.stop = Stop::Failed;
+            ctx.out.inverse.failure = Some(e.into());
             break;
         }
     }
