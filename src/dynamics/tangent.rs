@@ -34,6 +34,7 @@
 //! by column instead ([`Model::residual_jacobian_by_columns`]).
 
 use crate::beam::shape::deflection;
+use crate::kinematics::Frame;
 use crate::model::Model;
 use crate::model::mass::{Evaluation, IOTA, for_each_in_pattern, mass_damping, spread_weights};
 use nalgebra::{DMatrix, SMatrix, SVector};
@@ -72,6 +73,16 @@ struct Blocks {
     m: SMatrix<f64, 6, 6>,
     rq: SMatrix<f64, 6, 6>,
     rv: SMatrix<f64, 6, 6>,
+}
+
+impl Blocks {
+    fn zeros() -> Blocks {
+        Blocks {
+            m: SMatrix::zeros(),
+            rq: SMatrix::zeros(),
+            rv: SMatrix::zeros(),
+        }
+    }
 }
 
 /// The local state of an element: x = Q̈ + α·Q̇ for the joint rows (0) and the elastic rows
@@ -250,11 +261,6 @@ impl Model {
                 k,
             }
         };
-        let zero_blocks = || Blocks {
-            m: SMatrix::zeros(),
-            rq: SMatrix::zeros(),
-            rv: SMatrix::zeros(),
-        };
         let mut emit = |b: &Blocks, idx: &[usize; 6], k: usize| {
             for r in 0..k {
                 for c in 0..k {
@@ -271,44 +277,15 @@ impl Model {
         for j in 1..=self.elements.max(1) {
             let o = 2 * j;
             let idx = [0, 1, o, o + 1, o + 2, o + 3];
-            // The local elastic coordinates and rates (zero on a rigid link 2).
-            let (uq, uv): ([f64; 4], [f64; 4]) = if elastic {
-                (
-                    std::array::from_fn(|c| q[o + c]),
-                    std::array::from_fn(|c| v[o + c]),
-                )
-            } else {
-                ([0.0; 4], [0.0; 4])
-            };
             let ls = local_state(&idx, k);
-            let mut b = zero_blocks();
-            self.for_each_mass_point(j, |s, nn, mu| {
-                let (w, wd) = (deflection(nn, &uq), deflection(nn, &uv));
-                let rh = geo.link2_point(&fh, q2h, s, h_seed(w, 2));
-                let rt = geo.link2_point(&ft, q2t, s, t_seed(w, wd, 2));
-                add_point(&PointDerivatives::new(&rh, &rt, nn), mu, g, &ls, &mut b);
-            });
+            let b = self.element_tangent(j, (q, v), (&fh, &ft, q2h, q2t), g, &ls);
             emit(&b, &idx, k);
         }
         // Link 1, on q1 alone.
         if self.m1 > 0.0 {
             let idx = [0; 6];
             let ls = local_state(&idx, 1);
-            let mut b = zero_blocks();
-            let (q1h, q1t) = (h_seed(q[0], 0), t_seed(q[0], v[0], 0));
-            for &(sigma, w) in &self.quad1 {
-                let mu = self.m1 / geo.l1 * w;
-                let rh = geo.link1_point(q1h, sigma);
-                let rt = geo.link1_point(q1t, sigma);
-                add_point(
-                    &PointDerivatives::new(&rh, &rt, &[0.0; 4]),
-                    mu,
-                    g,
-                    &ls,
-                    &mut b,
-                );
-            }
-            emit(&b, &idx, 1);
+            emit(&self.link1_tangent(q[0], v[0], g, &ls), &idx, 1);
         }
         // The linear terms K·Q + β·K·Q̇.
         let stiffness = &self.stiffness;
@@ -318,5 +295,57 @@ impl Model {
                 f(i, c, 0.0, kic, beta * kic);
             }
         });
+    }
+
+    /// Element j's (M, R_Q, R_V) blocks over its six local coordinates at (`q`, `v`), from the
+    /// frame of link 2 seeded as hyper-duals (`fh`, `q2h`) and as duals along Q̇ (`ft`, `q2t`),
+    /// gravity `g` \[m/s²\] and the element's local state `ls`.
+    fn element_tangent(
+        &self,
+        j: usize,
+        (q, v): (&[f64], &[f64]),
+        (fh, ft, q2h, q2t): (&Frame<H3>, &Frame<T3>, H3, T3),
+        g: [f64; 2],
+        ls: &LocalState,
+    ) -> Blocks {
+        let geo = &self.geometry;
+        let o = 2 * j;
+        // The local elastic coordinates and rates (zero on a rigid link 2).
+        let (uq, uv): ([f64; 4], [f64; 4]) = if self.elements > 0 {
+            (
+                std::array::from_fn(|c| q[o + c]),
+                std::array::from_fn(|c| v[o + c]),
+            )
+        } else {
+            ([0.0; 4], [0.0; 4])
+        };
+        let mut b = Blocks::zeros();
+        self.for_each_mass_point(j, |s, nn, mu| {
+            let (w, wd) = (deflection(nn, &uq), deflection(nn, &uv));
+            let rh = geo.link2_point(fh, q2h, s, h_seed(w, 2));
+            let rt = geo.link2_point(ft, q2t, s, t_seed(w, wd, 2));
+            add_point(&PointDerivatives::new(&rh, &rt, nn), mu, g, ls, &mut b);
+        });
+        b
+    }
+
+    /// Link 1's (M, R_Q, R_V) block on q1 alone at (`q1`, `v1`), gravity `g` \[m/s²\].
+    fn link1_tangent(&self, q1: f64, v1: f64, g: [f64; 2], ls: &LocalState) -> Blocks {
+        let geo = &self.geometry;
+        let mut b = Blocks::zeros();
+        let (q1h, q1t) = (h_seed(q1, 0), t_seed(q1, v1, 0));
+        for &(sigma, w) in &self.quad1 {
+            let mu = self.m1 / geo.l1 * w;
+            let rh = geo.link1_point(q1h, sigma);
+            let rt = geo.link1_point(q1t, sigma);
+            add_point(
+                &PointDerivatives::new(&rh, &rt, &[0.0; 4]),
+                mu,
+                g,
+                ls,
+                &mut b,
+            );
+        }
+        b
     }
 }

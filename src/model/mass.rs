@@ -87,6 +87,30 @@ pub(crate) struct Frames<T: Real> {
 /// [`Model::element_blocks`] takes them.
 pub(crate) type Local<T> = ([T; 4], [T; 4]);
 
+/// An element's (M_j, lower triangle; (C·Q̇)_j; G_j) over its six local coordinates.
+pub(crate) type ElementBlock<T> = (SMatrix<T, 6, 6>, SVector<T, 6>, SVector<T, 6>);
+
+/// Adds `block` into `out` at the global indices `idx` of its first `k` local coordinates (M
+/// from its lower triangle, symmetrically).
+pub(crate) fn add_element_block<T: Real>(
+    out: &mut Evaluation<T>,
+    idx: &[usize; 6],
+    k: usize,
+    (m6, c6, g6): &ElementBlock<T>,
+) {
+    for c in 0..k {
+        for b in c..k {
+            let v = m6[(b, c)];
+            out.mass[(idx[b], idx[c])] += v;
+            if b != c {
+                out.mass[(idx[c], idx[b])] += v;
+            }
+        }
+        out.coriolis[idx[c]] += c6[c];
+        out.gravity[idx[c]] += g6[c];
+    }
+}
+
 /// The position of local coordinate m of Q_jg = (q1, q2, u_{2j−1}, …, u_{2j+2}) in a point's
 /// kinematic variables y = (q1, q2, w): ι(m).
 pub(crate) const IOTA: [usize; 6] = [0, 1, 2, 2, 2, 2];
@@ -370,33 +394,7 @@ impl Model {
             if let (Some(mt), true) = (self.payload, j == n) {
                 point(le, &[0.0, 0.0, 1.0, 0.0], &fs.element_h, mt);
             }
-            for c in 0..7 {
-                for b in 0..c {
-                    m7[(b, c)] = m7[(c, b)];
-                }
-            }
-            // Local block.
-            for a in 0..6 {
-                for b in 0..6 {
-                    out.mass[(idx[a], idx[b])] += m7[(a, b)];
-                }
-                out.coriolis[idx[a]] += c7[a];
-                out.gravity[idx[a]] += g7[a];
-            }
-            // The G column spread over the earlier coordinates 2..grad_end.
-            for p in 2..grad_end {
-                let gp = grad[p];
-                for a in 0..6 {
-                    let v = m7[(a, 6)] * gp;
-                    out.mass[(idx[a], p)] += v;
-                    out.mass[(p, idx[a])] += v;
-                }
-                for p2 in 2..grad_end {
-                    out.mass[(p, p2)] += m7[(6, 6)] * gp * grad[p2];
-                }
-                out.coriolis[p] += c7[6] * gp;
-                out.gravity[p] += g7[6] * gp;
-            }
+            add_stiffened_block(out, &idx, (&mut m7, &c7, &g7), &grad[..grad_end]);
             // Add element j to G: value, gradient H(le)·u_j, dual along Q̇.
             let uf: [T; 4] = std::array::from_fn(|k| q[o + k]);
             g_val += super::stiffening::half_quadratic(&fs.element_h, &uf);
@@ -538,20 +536,9 @@ impl Model {
                     std::array::from_fn(|k| qd[o + k]),
                 )
             });
-            let (m6, c6, g6) = self.element_blocks(j, &frames, local);
+            let block = self.element_blocks(j, &frames, local);
             let idx = [0, 1, 2 * j, 2 * j + 1, 2 * j + 2, 2 * j + 3];
-            let k = if elastic { 6 } else { 2 };
-            for c in 0..k {
-                for b in c..k {
-                    let v = m6[(b, c)];
-                    out.mass[(idx[b], idx[c])] += v;
-                    if b != c {
-                        out.mass[(idx[c], idx[b])] += v;
-                    }
-                }
-                out.coriolis[idx[c]] += c6[c];
-                out.gravity[idx[c]] += g6[c];
-            }
+            add_element_block(out, &idx, if elastic { 6 } else { 2 }, &block);
         }
         let (m, c, g) = self.link1_terms(q[0], Dual2::new(q[0], qd[0], zero));
         out.mass[(0, 0)] += m;
@@ -675,7 +662,7 @@ impl Model {
         j: usize,
         fr: &Frames<T>,
         local: Option<Local<T>>,
-    ) -> (SMatrix<T, 6, 6>, SVector<T, 6>, SVector<T, 6>) {
+    ) -> ElementBlock<T> {
         let zero = T::from(0.0);
         let gv = self.gravity.unwrap_or([0.0, 0.0]);
         let mut m6 = SMatrix::<T, 6, 6>::from_element(zero);
@@ -775,7 +762,9 @@ impl Model {
                     }
                 }
                 Some(fs) => {
-                    let quad = |h: &super::stiffening::Hmat| half_quadratic(h, &u, &ud);
+                    let quad = |h: &super::stiffening::Hmat| {
+                        super::stiffening::half_quadratic_and_rate(h, &u, &ud)
+                    };
                     for (x, w, nn, h) in &fs.points {
                         let (v, r) = quad(h);
                         let (wv, wd) = (deflection(nn, &u), deflection(nn, &ud));
@@ -863,17 +852,41 @@ impl Model {
     }
 }
 
-/// (½uᵀHu, u̇ᵀH·u) for the symmetric 4×4 `h` (a foreshortening integrand) and element values
-/// `u` with rates `ud`: the foreshortening and its rate.
-fn half_quadratic(h: &super::stiffening::Hmat, u: &[f64; 4], ud: &[f64; 4]) -> (f64, f64) {
-    let (mut v, mut r) = (0.0, 0.0);
-    for a in 0..4 {
-        let mut hu = 0.0;
-        for b in 0..4 {
-            hu += h[a][b] * u[b];
+/// Adds element j's 7×7 block of the stiffened model (its six local coordinates and the
+/// foreshortening G_{j−1} of the elements before it, lower triangle filled here) into `out` at
+/// `idx`, the G column spread over the earlier coordinates by ∂G_{j−1}/∂Q (`grad`, zero past
+/// its length).
+fn add_stiffened_block<T: Real>(
+    out: &mut Evaluation<T>,
+    idx: &[usize; 6],
+    (m7, c7, g7): (&mut SMatrix<T, 7, 7>, &SVector<T, 7>, &SVector<T, 7>),
+    grad: &[T],
+) {
+    for c in 0..7 {
+        for b in 0..c {
+            m7[(b, c)] = m7[(c, b)];
         }
-        v += u[a] * hu;
-        r += ud[a] * hu;
     }
-    (0.5 * v, r)
+    // Local block.
+    for a in 0..6 {
+        for b in 0..6 {
+            out.mass[(idx[a], idx[b])] += m7[(a, b)];
+        }
+        out.coriolis[idx[a]] += c7[a];
+        out.gravity[idx[a]] += g7[a];
+    }
+    // The G column spread over the earlier coordinates 2..grad.len().
+    for p in 2..grad.len() {
+        let gp = grad[p];
+        for a in 0..6 {
+            let v = m7[(a, 6)] * gp;
+            out.mass[(idx[a], p)] += v;
+            out.mass[(p, idx[a])] += v;
+        }
+        for p2 in 2..grad.len() {
+            out.mass[(p, p2)] += m7[(6, 6)] * gp * grad[p2];
+        }
+        out.coriolis[p] += c7[6] * gp;
+        out.gravity[p] += g7[6] * gp;
+    }
 }

@@ -75,6 +75,21 @@ pub fn half_quadratic<D: crate::ad::Real>(h: &Hmat, u: &[D; 4]) -> D {
     acc * 0.5
 }
 
+/// ([`half_quadratic`] ½uᵀHu, u̇ᵀH·u) for the symmetric `h` and element values `u` with rates
+/// `ud`: the foreshortening and its rate, in one pass over H·u.
+pub fn half_quadratic_and_rate(h: &Hmat, u: &[f64; 4], ud: &[f64; 4]) -> (f64, f64) {
+    let (mut v, mut r) = (0.0, 0.0);
+    for a in 0..4 {
+        let mut hu = 0.0;
+        for b in 0..4 {
+            hu += h[a][b] * u[b];
+        }
+        v += u[a] * hu;
+        r += ud[a] * hu;
+    }
+    (0.5 * v, r)
+}
+
 impl Foreshortening {
     /// The quadrature for elements of length `le` \\[m\\].
     pub fn new(le: f64) -> Foreshortening {

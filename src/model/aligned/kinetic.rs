@@ -5,7 +5,7 @@ use super::domain::{at_hub, constant6};
 use crate::ad::{Real, partial, seed};
 use crate::beam::shape::hermite_of_length;
 use crate::kinematics::Frame;
-use crate::model::mass::{Evaluation, for_each_in_pattern};
+use crate::model::mass::{ElementBlock, Evaluation, add_element_block, for_each_in_pattern};
 use crate::model::system::Model;
 use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual2, DualSVec};
@@ -162,29 +162,16 @@ fn aligned_nodal_duals<T: Real>(
     )
 }
 
-/// Adds each element's (M_j lower triangle, (C·Q̇)_j, G_j) block into `out` at its global
-/// indices (q1, q2, u_{2j−1} … u_{2j+2}; j = 0: q1, q2 alone), M symmetrically.
-fn scatter_blocks<T: Real>(
-    blocks: &[(SMatrix<T, 6, 6>, SVector<T, 6>, SVector<T, 6>)],
-    out: &mut Evaluation<T>,
-) {
-    for (j, (m6, c6, g6)) in blocks.iter().enumerate() {
+/// Adds each element's block into `out` at its global indices (q1, q2, u_{2j−1} … u_{2j+2};
+/// j = 0: q1, q2 alone).
+fn scatter_blocks<T: Real>(blocks: &[ElementBlock<T>], out: &mut Evaluation<T>) {
+    for (j, block) in blocks.iter().enumerate() {
         let (idx, k) = if j == 0 {
             ([0, 1, 0, 0, 0, 0], 2)
         } else {
             let o = 2 * j;
             ([0, 1, o, o + 1, o + 2, o + 3], 6)
         };
-        for c in 0..k {
-            for b in c..k {
-                let v = m6[(b, c)];
-                out.mass[(idx[b], idx[c])] += v;
-                if b != c {
-                    out.mass[(idx[c], idx[b])] += v;
-                }
-            }
-            out.coriolis[idx[c]] += c6[c];
-            out.gravity[idx[c]] += g6[c];
-        }
+        add_element_block(out, &idx, k, block);
     }
 }
