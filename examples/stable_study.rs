@@ -1,8 +1,8 @@
 //! The stable inverse on a scene (docs/stable.md):
 //! `cargo run --release --example stable_study -- SCENE [K [LAMBDA [PRE POST]]]` (`TOL=…` the
 //! stall tolerance, default `stable::TOLERANCE`; `WPRE=…` the tip's weight before 0) prints each
-//! accepted cost with its wall time, the windows and zeros, then the tip error on [0, T] and in
-//! the windows, the self-check and the cost in replays.
+//! accepted cost with its wall time, the windows and zeros, then the method that answered, the
+//! tip error on [0, T] and in the windows, the self-check and the cost in replays.
 use flexlink::inverse::stable::{DEFAULT_LAMBDA, DEFAULT_MAX_ITERATIONS, Settings, solve};
 use flexlink::model::Model;
 use flexlink::scene::Scene;
@@ -63,7 +63,8 @@ fn main() {
         o.windows.sizing, o.windows.pre, o.windows.post, o.actuation, o.windows.unstable_rates
     );
     println!(
-        "stop {} iterations {} rollouts {} wall {wall:.2} s replays {:.1}: max tip error [0,T] {:.4} mm, windows {:.3} mm, max|w| {:.1} mm, self-check {:.4} mm, failure {:?}",
+        "method {} stop {} iterations {} rollouts {} wall {wall:.2} s replays {:.1}: max tip error [0,T] {:.4} mm, windows {:.3} mm, max|w| {:.1} mm, self-check {:.4} mm, failure {:?}",
+        o.method.name(),
         h.stop.name(),
         h.iterations,
         h.rollouts,

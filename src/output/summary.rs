@@ -69,11 +69,15 @@ pub struct InverseSummary {
 /// What the stable inverse adds to the summary.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StableSummary {
+    /// Which method gave the answer: `newton` (the simultaneous multiple-shooting solve) or
+    /// `levenberg-marquardt` (the single-shooting fallback).
+    pub method: &'static str,
     /// Why the iteration stopped (`converged`, `iteration cap`, …).
     pub stop: &'static str,
-    /// Levenberg–Marquardt iterations (linearizations).
+    /// Iterations (linearizations), both methods.
     pub iterations: usize,
-    /// Forward runs of the whole grid (the last is the self-check).
+    /// Forward runs of the whole grid (shooting passes count as one; the last is the
+    /// self-check).
     pub runs: usize,
     /// The cost at the rigid forces and at the end \[m²\].
     pub cost: [f64; 2],

@@ -353,6 +353,7 @@ fn stable_summary(o: &stable::StableOutcome, duration: f64) -> StableSummary {
     let h = &o.horizon;
     let rows = &h.inverse.rows;
     StableSummary {
+        method: o.method.name(),
         stop: h.stop.name(),
         iterations: h.iterations,
         runs: h.rollouts,

@@ -90,6 +90,12 @@ fn rr_rows_start_before_the_path_and_replay_on_it_from_the_first_row() {
     assert!(pre > 0.0 && post > 0.0, "{summary}");
     assert!(!summary["zeros"].as_array().unwrap().is_empty());
     assert_eq!(summary["stable"]["stop"], "converged", "{summary}");
+    // by the simultaneous Newton solve, in at most 8 iterations (the target)
+    assert_eq!(summary["stable"]["method"], "newton", "{summary}");
+    assert!(
+        summary["stable"]["iterations"].as_u64().unwrap() <= 8,
+        "{summary}"
+    );
     // the rows: −T_pre … T + T_post on the scene's grid
     let t = col(&ih, "t");
     assert!((inv[0][t] + pre).abs() < 1e-12, "{}", inv[0][t]);
@@ -258,14 +264,56 @@ fn crp_is_tracked_to_half_a_millimetre() {
 #[test]
 #[ignore = "about 10 s; tools/test.sh stage 2"]
 fn crp_aligned_is_tracked_to_a_tenth_of_a_millimetre() {
-    assert_converged_to_a_tenth_of_a_millimetre(&golden("crp_aligned.toml"), "crp_aligned");
+    let summary =
+        assert_converged_to_a_tenth_of_a_millimetre(&golden("crp_aligned.toml"), "crp_aligned");
+    assert_eq!(summary["stable"]["method"], "newton", "{summary}");
+    assert!(
+        summary["stable"]["iterations"].as_u64().unwrap() <= 8,
+        "{summary}"
+    );
+}
+
+/// C_RP with the hub-aligned link 2 and no damping (the zero dynamics' marginal pairs): the
+/// Newton solve converges, and its refined replay stays within 0.1 mm of the path (the
+/// issue's target for undamped arms).
+#[test]
+#[ignore = "about 10 s; tools/test.sh stage 2"]
+fn undamped_crp_aligned_is_tracked_by_the_newton_solve() {
+    let text = std::fs::read_to_string(golden("crp_aligned.toml")).unwrap();
+    let undamped = text
+        .lines()
+        .map(|l| match l.split('=').next().map(str::trim) {
+            Some("alpha") | Some("beta") => format!("{} = 0.0", l.split('=').next().unwrap()),
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert_ne!(undamped, text);
+    let dir = std::env::temp_dir().join(format!("flexlink_undamped_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("crp_aligned_undamped.toml");
+    std::fs::write(&path, undamped).unwrap();
+    let scene = Scene::from_file(&path).unwrap();
+    let (summary, _, refined) = solve_and_replay(&path, "crp_aligned_undamped", 2);
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(summary["stable"]["stop"], "converged", "{summary}");
+    assert_eq!(summary["stable"]["method"], "newton", "{summary}");
+    assert!(
+        summary["max_tip_error"].as_f64().unwrap() < 1e-4,
+        "{summary}"
+    );
+    let e = replay_tip_error(&scene, &refined);
+    assert!(e < 1e-4, "refined replay {e:e} m off the path");
 }
 
 /// The stable inverse of the scene at `path` converges, and its output and its refined replay
 /// stay within 0.1 mm of the path. For the hub-aligned link 2 (which converges in n) the forces
 /// are also replayed through the same arm with 2n elements, at the refined substeps, and stay
 /// within 0.1 mm: the answer belongs to the arm, not to its mesh.
-fn assert_converged_to_a_tenth_of_a_millimetre(path: &std::path::Path, name: &str) {
+fn assert_converged_to_a_tenth_of_a_millimetre(
+    path: &std::path::Path,
+    name: &str,
+) -> serde_json::Value {
     let scene = Scene::from_file(path).unwrap();
     let (summary, _, refined) = solve_and_replay(path, name, 2);
     assert_eq!(summary["stable"]["stop"], "converged", "{summary}");
@@ -312,6 +360,7 @@ fn assert_converged_to_a_tenth_of_a_millimetre(path: &std::path::Path, name: &st
         // the mesh's part of the answer: a tenth of the tolerance
         assert!(moved < 1e-5, "the tips at n and 2n {moved:e} m apart");
     }
+    summary
 }
 
 /// PP with the hub-aligned link 2: the rigid forces' open loop drifts out of the link (both

@@ -212,6 +212,8 @@ impl Problem<'_> {
             weights: self.weights,
             penalty: &lin.penalty,
             smooth: self.regularization == Regularization::Smooth,
+            defects: &[],
+            state_damping: &[],
         };
         loop {
             let policy = lq.solve(point.mu);

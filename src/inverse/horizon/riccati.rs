@@ -18,6 +18,16 @@
 //! equations (JᵀJ + WᵀW + Λ)·δ = −g of the dense formulation (the unit test below checks it
 //! against them), but the recursion costs O(P·(d + 2)³) instead of the dense O(P²·d + P³).
 //!
+//! # Defects
+//! Linearized about a multiple-shooting point (the stable inverse's simultaneous solve,
+//! [`crate::inverse::stable`]), whose grid states x̄_j are unknowns and need not be the run of
+//! the forces, each map carries the point's defect c_j = Φ_j(x̄_{j−1}, F̄_j) − x̄_j (the state
+//! the step reaches minus the one the point holds): dx_j = A_j·dx_{j−1} + B_j·dF_j + c_j. The
+//! recursion below takes it as an affine term (p_j + P_j·ĉ_j in place of p_j in the stage's
+//! q_u, q_z; ĉ_j = (c_j, 0)), and the linear model's forward pass adds it; the minimizer is
+//! that of the same dense normal equations with the defects' accumulated states in the tip
+//! residuals (the unit test checks it).
+//!
 //! # Recursion
 //! With the value V_j(z) = zᵀ·P_j·z + 2·p_jᵀ·z (P_P, p_P the measured cost at the last index),
 //! for j = P … 1:
@@ -51,6 +61,13 @@ pub struct Lq<'a> {
     pub penalty: &'a [[f64; 2]],
     /// Whether the reference is the previous force (S_j, j ≥ 2).
     pub smooth: bool,
+    /// The defects c_j of a multiple-shooting point, j = 1…P at index j − 1 (d each; empty:
+    /// none, the linearization of a single run): the linearized map becomes affine,
+    /// dx_j = A_j·dx_{j−1} + B_j·dF_j + c_j (module docs, "Defects").
+    pub defects: &'a [DVector<f64>],
+    /// A diagonal damping of the state steps, Σ_{j ≥ 1} dx_jᵀ·diag(δ)·dx_j (d entries; empty:
+    /// none): the multiple-shooting point's trust region on its states.
+    pub state_damping: &'a [f64],
 }
 
 /// The step's policy u_j = k_j + K_j·z_{j−1} and the linear model's figures.
@@ -64,6 +81,10 @@ pub struct Policy {
     pub predicted: f64,
     /// The open-loop force steps dF_j of the linear model (z_0 = 0).
     pub steps: Vec<[f64; 2]>,
+    /// The state steps dx_j of the linear model, j = 1…P at index j − 1.
+    pub states: Vec<DVector<f64>>,
+    /// The undamped linear model's cost at the step (its defects closed) \[m²\].
+    pub model_cost: f64,
 }
 
 impl Lq<'_> {
@@ -73,6 +94,11 @@ impl Lq<'_> {
 
     /// The measured cost's (CᵀC, Cᵀe) at index i, on the augmented state.
     fn add_measured(&self, i: usize, pm: &mut DMatrix<f64>, pv: &mut DVector<f64>) {
+        if i >= 1 {
+            for (k, &delta) in self.state_damping.iter().enumerate() {
+                pm[(k, k)] += delta;
+            }
+        }
         if let Some((c, e)) = &self.tips[i] {
             let d = c.ncols();
             let ctc = c.tr_mul(c);
@@ -101,12 +127,14 @@ impl Lq<'_> {
             feedforward[j - 1] = [kff[0], kff[1]];
             gains[j - 1] = kfb;
         }
-        let (steps, predicted) = self.predict(&feedforward, &gains);
+        let (steps, states, [base, model_cost]) = self.predict(&feedforward, &gains);
         Some(Policy {
             feedforward,
             gains,
-            predicted,
+            predicted: base - model_cost,
             steps,
+            states,
+            model_cost,
         })
     }
 
@@ -138,8 +166,14 @@ impl Lq<'_> {
         let mut qzz = DMatrix::<f64>::zeros(nz, nz);
         qzz.view_mut((0, 0), (d, d))
             .copy_from(&(a.tr_mul(&pxx) * a));
-        let px = pv.rows(0, d);
-        let pf = pv.rows(d, 2);
+        // With a defect c_j the value at z_j = Â·z + B̂·u + ĉ is that at Â·z + B̂·u with
+        // p_j + P_j·ĉ in place of p_j (ĉ = (c_j, 0)), plus a constant.
+        let pv_c = match self.defects.get(j - 1) {
+            Some(c) => &*pv + pm.columns(0, d) * c,
+            None => pv.clone(),
+        };
+        let px = pv_c.rows(0, d);
+        let pf = pv_c.rows(d, 2);
         let rho = self.penalty[j - 1];
         let mut qu = b.tr_mul(&px) + pf;
         let mut qz = DVector::<f64>::zeros(nz);
@@ -168,16 +202,24 @@ impl Lq<'_> {
     }
 
     /// The linear model forward from z_0 = 0 under the policy (`feedforward`, `gains`): the
-    /// open-loop steps and the predicted decrease of the undamped linear cost \[m²\].
-    fn predict(&self, feedforward: &[[f64; 2]], gains: &[DMatrix<f64>]) -> (Vec<[f64; 2]>, f64) {
+    /// open-loop force and state steps and the undamped linear cost \[m²\] at zero force steps
+    /// (where the defects alone move the states) and at the step.
+    fn predict(
+        &self,
+        feedforward: &[[f64; 2]],
+        gains: &[DMatrix<f64>],
+    ) -> (Vec<[f64; 2]>, Vec<DVector<f64>>, [f64; 2]) {
         let d = self.dim();
         let np = self.maps.len();
         let mut z = DVector::<f64>::zeros(d + 2);
         let mut steps = Vec::with_capacity(np);
+        let mut states = Vec::with_capacity(np);
         let mut base = 0.0;
         let mut lin = 0.0;
+        let mut drift = DVector::<f64>::zeros(d);
         for j in 1..=np {
             let (a, b) = &self.maps[j - 1];
+            drift = a * &drift;
             let kz = &gains[j - 1] * &z;
             let u = [feedforward[j - 1][0] + kz[0], feedforward[j - 1][1] + kz[1]];
             let rho = self.penalty[j - 1];
@@ -186,20 +228,26 @@ impl Lq<'_> {
                 base += rho[k] * rho[k];
                 lin += (rho[k] + self.weights[k] * (u[k] - prev)).powi(2);
             }
-            let x = a * z.rows(0, d) + b * DVector::from_column_slice(&u);
+            let mut x = a * z.rows(0, d) + b * DVector::from_column_slice(&u);
+            if let Some(c) = self.defects.get(j - 1) {
+                x += c;
+                drift += c;
+            }
             z.rows_mut(0, d).copy_from(&x);
+            states.push(x);
             z[d] = u[0];
             z[d + 1] = u[1];
             steps.push(u);
             if let Some((c, e)) = &self.tips[j] {
                 let cx = c * z.rows(0, d);
+                let c0 = c * &drift;
                 for k in 0..2 {
-                    base += e[k] * e[k];
+                    base += (e[k] - c0[k]).powi(2);
                     lin += (e[k] - cx[k]).powi(2);
                 }
             }
         }
-        (steps, base - lin)
+        (steps, states, [base, lin])
     }
 }
 
@@ -208,8 +256,9 @@ mod tests {
     use crate::inverse::horizon::riccati::*;
 
     /// A small random problem: the dense Jacobian of the tip residuals by chaining the maps,
-    /// the dense normal equations, and the recursion's open-loop steps agree at μ = 0.
-    fn check(smooth: bool) {
+    /// the dense normal equations, and the recursion's open-loop steps agree at μ = 0 (with
+    /// random defects when `with_defects`).
+    fn check(smooth: bool, with_defects: bool) {
         let (d, np) = (6, 7);
         let mut seed = 12345u64;
         let mut rnd = || {
@@ -233,6 +282,11 @@ mod tests {
             })
             .collect();
         let penalty: Vec<[f64; 2]> = (0..np).map(|_| [rnd(), rnd()]).collect();
+        let defects: Vec<DVector<f64>> = if with_defects {
+            (0..np).map(|_| DVector::from_fn(d, |_, _| rnd())).collect()
+        } else {
+            vec![]
+        };
         let weights = [0.3, 0.7];
         let lq = Lq {
             maps: &maps,
@@ -240,6 +294,8 @@ mod tests {
             weights,
             penalty: &penalty,
             smooth,
+            defects: &defects,
+            state_damping: &[],
         };
         let pol = lq.solve(0.0).unwrap();
         let (g, r0) = dense(&lq);
@@ -268,7 +324,8 @@ mod tests {
     }
 
     /// The dense form of `lq`: the residual r(δ) = r0 + G·δ over (tips; penalties),
-    /// δ = (dF_1 … dF_P); (G, r0).
+    /// δ = (dF_1 … dF_P), the defects' accumulated state x^c_i = A_i·x^c_{i−1} + c_i in r0;
+    /// (G, r0).
     fn dense(lq: &Lq) -> (DMatrix<f64>, DVector<f64>) {
         let (maps, tips, penalty, weights, smooth) =
             (lq.maps, lq.tips, lq.penalty, lq.weights, lq.smooth);
@@ -280,16 +337,22 @@ mod tests {
         let mut r0 = DVector::<f64>::zeros(nr);
         // Φ_i = ∂x_i/∂δ.
         let mut phi = DMatrix::<f64>::zeros(d, nv);
+        let mut xc = DVector::<f64>::zeros(d);
         let mut row = 0;
         for i in 1..=np {
             let (a, b) = &maps[i - 1];
             phi = a * &phi;
             phi.columns_mut(2 * (i - 1), 2).copy_from(b);
+            xc = a * &xc;
+            if let Some(c) = lq.defects.get(i - 1) {
+                xc += c;
+            }
             if let Some((c, e)) = &tips[i] {
                 let ci = -(c * &phi);
                 g.rows_mut(row, 2).copy_from(&ci);
-                r0[row] = e[0];
-                r0[row + 1] = e[1];
+                let cx = c * &xc;
+                r0[row] = e[0] - cx[0];
+                r0[row + 1] = e[1] - cx[1];
                 row += 2;
             }
         }
@@ -308,11 +371,17 @@ mod tests {
 
     #[test]
     fn recursion_solves_the_dense_normal_equations_rigid_reference() {
-        check(false);
+        check(false, false);
+    }
+
+    #[test]
+    fn recursion_with_defects_solves_the_dense_normal_equations() {
+        check(false, true);
+        check(true, true);
     }
 
     #[test]
     fn recursion_solves_the_dense_normal_equations_smooth_reference() {
-        check(true);
+        check(true, false);
     }
 }

@@ -27,16 +27,27 @@
 //! fixed-start problem stops at its cap (measured in docs/stable.md).
 //!
 //! # Method
-//! The iteration of [`super::horizon`] with the stable inverse's own loop and stopping rule
-//! (`solve.rs`): Levenberg–Marquardt steps from
-//! the rigid forces along the extended path, each the minimizer of the linearized cost by a
-//! Riccati recursion over the grid (exact generalized-α linearization of every substep, hub
-//! events included), tried as a closed-loop run (iLQR) on the real simulator, one phase at the
-//! solver's substeps ([`default_substeps`]). Converged when the tip is within
-//! [`TRACKING_TOLERANCE`]·(L1 + L2) of the path on \[0, T\]; stalled (reported) when an
-//! accepted step lowers the cost by less than [`TOLERANCE`] first; or the cap. While the
-//! self-check exceeds [`SELF_CHECK_TARGET`], the solve goes on from its forces at twice the
-//! substeps (up to [`MAX_SUBSTEP_FACTOR`]×).
+//! First the simultaneous solve (`shooting.rs`, `newton.rs`): direct multiple shooting on the
+//! grid, the states at every grid time and the held forces the unknowns, the defects of the
+//! replay's own generalized-α intervals as constraints, Gauss–Newton steps (exact
+//! linearization of every substep, hub events included; the Riccati recursion with the
+//! defects as affine terms) damped by Marquardt's μ on forces and states, from the rigid
+//! motion along the extended path, undeformed, with the rigid forces; the intervals shot on
+//! all cores. Converged when the replay of the forces from the start (the run `simulate
+//! --forces` repeats) keeps the tip within [`TRACKING_TOLERANCE`]·(L1 + L2) of the path on
+//! \[0, T\]; stalled when a step lowers the merit by less than [`TOLERANCE`], or by less than
+//! half while the tip is more than [`NEAR`] tolerances off (the rigid start outside the
+//! linearization's reach); at most [`NEWTON_CAP`] iterations a substep level.
+//!
+//! Where it does not converge, the single-shooting iteration of [`super::horizon`] with the
+//! stable inverse's stopping rule: Levenberg–Marquardt steps from the rigid forces, each the
+//! minimizer of the linearized cost by the same Riccati recursion, tried as a closed-loop run
+//! (iLQR) on the real simulator; the answer that tracks the path more closely is kept, and the
+//! summary's `stable.method` names it (`newton` or `levenberg-marquardt`).
+//!
+//! Either way, while the self-check (the forces at twice the substeps) exceeds
+//! [`SELF_CHECK_TARGET`], the solve goes on from its forces at twice the substeps (up to
+//! [`MAX_SUBSTEP_FACTOR`]×).
 //!
 //! # Windows
 //! T_pre and T_post come from [`windows()`] unless the scene sets them (`solver.pre_actuation`,
@@ -44,17 +55,23 @@
 //!
 //! # Files
 //! The settings and their defaults are in `settings.rs`, the windows' sizing in `windows.rs`,
-//! and [`solve()`], the stable inverse's loop on the shared problem and iteration of
-//! [`super::horizon`], in `solve.rs`.
+//! the multiple-shooting point (its shots, defects, merit, linearization and step) in
+//! `shooting.rs`, its Newton iteration in `newton.rs`, and [`solve()`], which runs the Newton
+//! solve and the single-shooting fallback on the shared problem of [`super::horizon`], in
+//! `solve.rs`.
 
+mod newton;
 mod settings;
+mod shooting;
 mod solve;
 mod windows;
 
+pub use newton::{FAR_DECREASE, NEAR, NEWTON_CAP, NEWTON_DAMPING};
 pub use settings::{
     CONTINUATION, DEFAULT_LAMBDA, DEFAULT_MAX_ITERATIONS, MAX_SUBSTEP, MAX_SUBSTEP_FACTOR, Params,
     SELF_CHECK_TARGET, Settings, TOLERANCE, TRACKING_TOLERANCE, WINDOW_WEIGHTS, default_substeps,
     iteration_bound,
 };
-pub use solve::{StableOutcome, solve};
+pub use shooting::DEFECT_TIME;
+pub use solve::{Method, StableOutcome, solve};
 pub use windows::{Sizing, WINDOW_QUANTILE, Windows, ZERO_SAMPLING, windows};

@@ -47,11 +47,13 @@ pub fn default_substeps(automatic: usize, dt: f64) -> usize {
     substeps_within(automatic, dt, MAX_SUBSTEP)
 }
 
-/// The most iterations [`super::solve()`] can make (its progress counts up to this): the cap at the
-/// initial substeps and at each doubling up to [`MAX_SUBSTEP_FACTOR`].
+/// The most iterations [`super::solve()`] can make (its progress counts up to this): the
+/// Newton solve's cap and the fallback's, at the initial substeps and at each doubling up to
+/// [`MAX_SUBSTEP_FACTOR`].
 pub fn iteration_bound(settings: &Settings) -> usize {
     let doublings = MAX_SUBSTEP_FACTOR.max(1).ilog2() as usize;
-    settings.max_iterations * (1 + doublings)
+    let newton = settings.max_iterations.min(super::newton::NEWTON_CAP);
+    (settings.max_iterations + newton) * (1 + doublings)
 }
 
 /// Settings of the stable inverse.
