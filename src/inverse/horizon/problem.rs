@@ -168,10 +168,15 @@ impl Problem<'_> {
 
     /// The residual vector r = (χ − χ^C at the measured rows; the weighted force penalty).
     pub(crate) fn residual(&self, run: &Run) -> Vec<f64> {
-        let forces = &run.forces;
+        self.residual_at(&run.states, &run.forces)
+    }
+
+    /// The residual vector of grid `states` and held `forces` (a run's, or a multiple-shooting
+    /// point's).
+    pub(crate) fn residual_at(&self, states: &[State], forces: &[[f64; 2]]) -> Vec<f64> {
         let mut r = Vec::with_capacity(2 * self.measured.len() + 2 * forces.len());
         for &(k, chi, w) in &self.measured {
-            r.extend(self.tip_residual(chi, w, &run.states[k]));
+            r.extend(self.tip_residual(chi, w, &states[k]));
         }
         for (j, f) in forces.iter().enumerate() {
             r.extend(self.penalty_residual(j, *f, self.held_before(forces, j)));
@@ -205,11 +210,16 @@ impl Problem<'_> {
 
     /// max |χ − χ^C| \[m\] of `run` over the measured indices a…b.
     pub(crate) fn tracking_error(&self, run: &Run, a: usize, b: usize) -> f64 {
+        self.tracking_error_at(&run.states, a, b)
+    }
+
+    /// max |χ − χ^C| \[m\] of grid `states` over the measured indices a…b.
+    pub(crate) fn tracking_error_at(&self, states: &[State], a: usize, b: usize) -> f64 {
         self.measured
             .iter()
             .filter(|m| (a..=b).contains(&m.0))
             .filter_map(|&(i, chi, _)| {
-                let tip = self.model.tip(&run.states.get(i)?.q);
+                let tip = self.model.tip(&states.get(i)?.q);
                 Some((chi[0] - tip[0]).hypot(chi[1] - tip[1]))
             })
             .fold(0.0, f64::max)
@@ -259,23 +269,8 @@ impl Problem<'_> {
     /// matrix is singular.
     pub(crate) fn linearize(&self, run: &Run, r: &[f64], coefficients: [f64; 4]) -> Option<Linear> {
         let model = self.model;
-        let n = model.dofs();
         let p = self.unknowns();
-        let mut union = vec![false; n];
-        for calls in &run.calls {
-            for c in calls {
-                for &i in &c.free {
-                    union[i] = true;
-                }
-            }
-        }
-        for &c in &run.clamped[1..] {
-            for i in self.free_after(c) {
-                union[i] = true;
-            }
-        }
-        let space = Space::new((0..n).filter(|&i| union[i]).collect(), n);
-        let (u, d) = (space.len(), space.grid_dim());
+        let space = self.space_of(run.calls.iter().flatten(), run.clamped[1..].iter().copied());
         let mut maps = Vec::with_capacity(p);
         for j in 1..=p {
             maps.push(grid_step_map(
@@ -289,23 +284,61 @@ impl Problem<'_> {
                 self.refresh(),
             )?);
         }
-        let mut tips = vec![None; p + 1];
-        for (k, &(i, _, w)) in self.measured.iter().enumerate() {
-            let t = tip_jacobian(model, &run.states[i].q, &space);
-            let mut c = DMatrix::zeros(2, d);
-            c.columns_mut(0, u).copy_from(&(t * w));
-            tips[i] = Some((c, [r[2 * k], r[2 * k + 1]]));
-        }
-        let ntip = 2 * self.measured.len();
-        let penalty = (0..p)
-            .map(|j| [r[ntip + 2 * j], r[ntip + 2 * j + 1]])
-            .collect();
+        let (tips, penalty) = self.measured_linearization(&run.states, r, &space);
         Some(Linear {
             space,
             maps,
             tips,
             penalty,
         })
+    }
+
+    /// The sensitivity space of recorded steps `calls` and the clamps `clamped` after grid
+    /// steps: the union of their free sets.
+    pub(crate) fn space_of<'c>(
+        &self,
+        calls: impl Iterator<Item = &'c Call>,
+        clamped: impl Iterator<Item = usize>,
+    ) -> Space {
+        let n = self.model.dofs();
+        let mut union = vec![false; n];
+        for c in calls {
+            for &i in &c.free {
+                union[i] = true;
+            }
+        }
+        for c in clamped {
+            for i in self.free_after(c) {
+                union[i] = true;
+            }
+        }
+        Space::new((0..n).filter(|&i| union[i]).collect(), n)
+    }
+
+    /// The measured part of a linearization at the grid `states` with residuals `r` (tips at
+    /// the measured indices, then the penalty; [`Problem::residual`]'s order) on `space`: the
+    /// weighted tip Jacobian C_i and residual e_i at each measured index (`None` elsewhere),
+    /// and the penalty residuals ρ_j, j = 1…P at index j − 1.
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn measured_linearization(
+        &self,
+        states: &[State],
+        r: &[f64],
+        space: &Space,
+    ) -> (Vec<Option<(DMatrix<f64>, [f64; 2])>>, Vec<[f64; 2]>) {
+        let (u, d) = (space.len(), space.grid_dim());
+        let mut tips = vec![None; self.unknowns() + 1];
+        for (k, &(i, _, w)) in self.measured.iter().enumerate() {
+            let t = tip_jacobian(self.model, &states[i].q, space);
+            let mut c = DMatrix::zeros(2, d);
+            c.columns_mut(0, u).copy_from(&(t * w));
+            tips[i] = Some((c, [r[2 * k], r[2 * k + 1]]));
+        }
+        let ntip = 2 * self.measured.len();
+        let penalty = (0..self.unknowns())
+            .map(|j| [r[ntip + 2 * j], r[ntip + 2 * j + 1]])
+            .collect();
+        (tips, penalty)
     }
 
     /// The deviation z_j = (x_j − x̄_j, F_j − F̄_j) of a state and the force held before it

@@ -37,11 +37,7 @@ pub const NEWTON_CAP: usize = 12;
 
 /// The largest tip error of a point's states on the measured rows of `t` \[m\].
 fn point_error(problem: &Problem, point: &Point, t: &Tracking) -> f64 {
-    let run = Run {
-        states: point.states.clone(),
-        ..Run::empty()
-    };
-    problem.tracking_error(&run, t.first, t.last)
+    problem.tracking_error_at(&point.states, t.first, t.last)
 }
 
 /// The open-loop replay of the point's forces at the problem's substeps, recorded.
@@ -72,7 +68,7 @@ fn damped_step(
         let policy = lin.solve(problem, figures, damping.mu);
         if let Some(policy) = policy {
             ctx.out.rollouts += 1;
-            let mut trial = point.stepped(&policy, &figures.space, 1.0);
+            let mut trial = point.stepped(&policy, &figures.space);
             let trial = trial.shoot(problem, ctx.rho_inf).ok().map(|_| trial);
             if let Some(trial) = trial {
                 let f = Figures::of(problem, &trial);

@@ -27,7 +27,7 @@
 
 use crate::integrate::generalized_alpha::GeneralizedAlpha;
 use crate::integrate::{State, Stepper};
-use crate::inverse::horizon::linearize::{Call, Recorder, Space, grid_step_map, tip_jacobian};
+use crate::inverse::horizon::linearize::{Call, Recorder, Space, grid_step_map};
 use crate::inverse::horizon::problem::{Problem, Run, norm2};
 use crate::inverse::horizon::riccati::{Lq, Policy};
 use crate::model::Model;
@@ -206,19 +206,8 @@ fn defects(point: &Point, space: &Space) -> Vec<DVector<f64>> {
 
 /// The union of the free sets of a point's shots (and after each), as a space.
 fn space(problem: &Problem, point: &Point) -> Space {
-    let n = problem.model.dofs();
-    let mut union = vec![false; n];
-    for shot in &point.shots {
-        for c in &shot.calls {
-            for &i in &c.free {
-                union[i] = true;
-            }
-        }
-        for i in problem.free_after(shot.clamped) {
-            union[i] = true;
-        }
-    }
-    Space::new((0..n).filter(|&i| union[i]).collect(), n)
+    let calls = point.shots.iter().flat_map(|s| &s.calls);
+    problem.space_of(calls, point.shots.iter().map(|s| s.clamped))
 }
 
 /// A point's figures: its residuals r (tips at the measured indices, then the penalty), the
@@ -233,13 +222,7 @@ pub(crate) struct Figures {
 impl Figures {
     /// The figures of a shot point.
     pub(crate) fn of(problem: &Problem, point: &Point) -> Figures {
-        let run = Run {
-            states: point.states.clone(),
-            forces: point.forces.clone(),
-            calls: vec![],
-            clamped: vec![],
-        };
-        let residual = problem.residual(&run);
+        let residual = problem.residual_at(&point.states, &point.forces);
         let space = space(problem, point);
         let defects = defects(point, &space);
         let merit = norm2(&residual)
@@ -282,19 +265,8 @@ impl Linearized {
             grid_step_map(model, coefficients, space, x0, calls, &shot.end, &free, 1).ok_or(())
         })
         .ok()?;
-        let (u, d) = (space.len(), space.grid_dim());
-        let r = &figures.residual;
-        let mut tips = vec![None; point.states.len()];
-        for (k, &(i, _, w)) in problem.measured.iter().enumerate() {
-            let t = tip_jacobian(problem.model, &point.states[i].q, space);
-            let mut c = DMatrix::zeros(2, d);
-            c.columns_mut(0, u).copy_from(&(t * w));
-            tips[i] = Some((c, [r[2 * k], r[2 * k + 1]]));
-        }
-        let ntip = 2 * problem.measured.len();
-        let penalty = (0..point.forces.len())
-            .map(|j| [r[ntip + 2 * j], r[ntip + 2 * j + 1]])
-            .collect();
+        let (tips, penalty) =
+            problem.measured_linearization(&point.states, &figures.residual, space);
         Some(Linearized {
             maps,
             tips,
@@ -324,23 +296,23 @@ impl Linearized {
 }
 
 impl Point {
-    /// The point a fraction `alpha` along the step `policy` (its open-loop state and force
-    /// steps) on the space `space`, not yet shot.
-    pub(crate) fn stepped(&self, policy: &Policy, space: &Space, alpha: f64) -> Point {
+    /// The point after the step `policy` (its open-loop state and force steps) on the space
+    /// `space`, not yet shot.
+    pub(crate) fn stepped(&self, policy: &Policy, space: &Space) -> Point {
         let u = space.len();
         let mut states = self.states.clone();
         for (j, dx) in policy.states.iter().enumerate() {
             let s = &mut states[j + 1];
             for (p, &c) in space.coords.iter().enumerate() {
-                s.q[c] += alpha * dx[p];
-                s.v[c] += alpha * dx[u + p];
+                s.q[c] += dx[p];
+                s.v[c] += dx[u + p];
             }
         }
         let forces = self
             .forces
             .iter()
             .zip(&policy.steps)
-            .map(|(f, df)| [f[0] + alpha * df[0], f[1] + alpha * df[1]])
+            .map(|(f, df)| [f[0] + df[0], f[1] + df[1]])
             .collect();
         Point {
             states,
