@@ -117,15 +117,16 @@ fn horizon(c: &mut Criterion) {
     g.finish();
 }
 
-/// The stable inverse (`flexlink inverse`'s default) on Table 2's scenes and the project's RR
-/// and PP (m = 400 or 600, windows from the zeros, default substeps): one complete solve with
-/// its self-check and the timed replay of its forces. Each solve prints its cost in replays of
-/// its own output, measured in the same run (issue target: ≤ 10, under 1 s on C_PR).
+/// The stable inverse (`flexlink inverse`'s default) on Table 2's scenes, C_RP with the
+/// hub-aligned link 2 and the project's RR and PP (m = 400 or 600, windows from the zeros,
+/// default substeps): one complete solve with its self-check and the timed replay of its
+/// forces. Each solve prints the method that answered and its cost in replays of its own
+/// output, measured in the same run (issue target: ≤ 10, under 1 s on C_PR).
 fn stable(c: &mut Criterion) {
     use flexlink::run::stable_settings;
     let mut g = c.benchmark_group("stable");
     g.sample_size(10);
-    for name in ["cpr", "crp", "rr", "pp"] {
+    for name in ["cpr", "crp", "crp_aligned", "rr", "pp"] {
         let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("golden/scenes/{name}.toml"));
         let s = Scene::from_file(&p).unwrap();
         let m = Model::from_robot(&s.robot).unwrap();
@@ -134,8 +135,11 @@ fn stable(c: &mut Criterion) {
         let settings = stable_settings(&s, &m, sv.steps).unwrap();
         let o = flexlink::inverse::stable::solve(&m, traj, settings, &mut |_, _| {}).unwrap();
         eprintln!(
-            "stable_{name}: {} iterations, {} runs, cost {:.1} replays of its own output",
-            o.horizon.iterations, o.horizon.rollouts, o.replays
+            "stable_{name}: {}, {} iterations, {} runs, cost {:.1} replays of its own output",
+            o.method.name(),
+            o.horizon.iterations,
+            o.horizon.rollouts,
+            o.replays
         );
         g.bench_function(format!("stable_{name}"), |b| {
             b.iter(|| flexlink::inverse::stable::solve(&m, traj, settings, &mut |_, _| {}))
