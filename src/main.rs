@@ -28,16 +28,34 @@ fn given<'a>(paths: &[Option<&'a Path>]) -> Vec<&'a Path> {
     paths.iter().flatten().copied().collect()
 }
 
-/// Writes `bytes` to the file `output` whole, or to stdout.
+/// Writes `bytes` to the file `output` whole, or to stdout ([`print_out`]).
 fn write_out(output: Option<&Path>, bytes: &[u8]) -> Result<()> {
     match output {
         Some(p) => Ok(write_atomic(p, bytes)?),
-        None => match std::io::stdout().write_all(bytes) {
-            // A closed pipe (`| head`) is the reader's choice, not an error.
-            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-            r => Ok(r?),
-        },
+        None => print_out(bytes),
     }
+}
+
+/// Writes `bytes` to stdout and flushes them. A closed pipe (`| head`, `| true`) is the
+/// reader's choice and ends the output quietly; any other failure (a full disk,
+/// `> /dev/full`) is an error naming stdout.
+fn print_out(bytes: &[u8]) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(bytes).and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => r.context("cannot write to stdout"),
+    }
+}
+
+/// `text` and a line end on stdout ([`print_out`]).
+fn print_line(text: &str) -> Result<()> {
+    print_out(format!("{text}\n").as_bytes())
+}
+
+/// `text` as one line on stderr. A stderr that cannot be written (closed, full) loses the
+/// line: there is nowhere left to report that.
+fn note(text: &str) {
+    let _ = writeln!(std::io::stderr().lock(), "{text}");
 }
 
 /// A progress bar on stderr, drawn on the first report (hidden when stderr is not a terminal).
@@ -84,7 +102,7 @@ fn table<R: serde::Serialize + Default>(s: &Scene, rows: &[R]) -> Result<Vec<u8>
 /// Prints the scene's warnings on stderr, one a line.
 fn warn(s: &Scene, warnings: &[String]) {
     for w in warnings {
-        eprintln!("flexlink: warning: {}: {w}", s.source);
+        note(&format!("flexlink: warning: {}: {w}", s.source));
     }
 }
 
@@ -139,10 +157,7 @@ fn run(cli: Cli) -> Result<()> {
             inputs,
             plot,
         } => merge_cmd(&output, &inputs, plot.as_deref()),
-        Command::Suite { dir } => {
-            print!("{}", command::suite(&dir)?);
-            Ok(())
-        }
+        Command::Suite { dir } => print_out(command::suite(&dir)?.as_bytes()),
         Command::Rigid { scene, output } => rigid_cmd(&scene, output.as_deref()),
     }
 }
@@ -152,10 +167,9 @@ fn check_cmd(scene: &Path, json: bool) -> Result<()> {
     let (s, m) = load(scene)?;
     let r = check::report(&s, &m);
     match json {
-        true => println!("{}", serde_json::to_string_pretty(&r)?),
-        false => print!("{}", r.to_text()),
+        true => print_line(&serde_json::to_string_pretty(&r)?),
+        false => print_out(r.to_text().as_bytes()),
     }
-    Ok(())
 }
 
 /// `flexlink matrices`: the matrices at the state read from `state`, as JSON.
@@ -166,8 +180,7 @@ fn matrices_cmd(scene: &Path, state: &Path) -> Result<()> {
     let at = |e: &dyn std::fmt::Display| anyhow!("{}: {e}", state.display());
     let st: matrices::State = serde_json::from_str(&text).map_err(|e| at(&e))?;
     let out = matrices::matrices(&m, &st).map_err(|e| at(&e))?;
-    println!("{}", serde_json::to_string(&out)?);
-    Ok(())
+    print_line(&serde_json::to_string(&out)?)
 }
 
 /// `flexlink modes`: the natural frequencies, as JSON.
@@ -175,8 +188,7 @@ fn modes_cmd(scene: &Path, q1: Option<f64>, q2: Option<f64>) -> Result<()> {
     let (s, m) = load(scene)?;
     let w = command::modes(&s, &m, q1, q2)?;
     let hz: Vec<f64> = w.iter().map(|w| w / std::f64::consts::TAU).collect();
-    println!("{}", serde_json::json!({"omega": w, "hz": hz}));
-    Ok(())
+    print_line(&serde_json::json!({"omega": w, "hz": hz}).to_string())
 }
 
 /// `flexlink simulate`: the forward run's rows, under the forces read from `forces` if given.
@@ -239,8 +251,8 @@ fn inverse_cmd(scene: &Path, solver: InverseSolver, out: Outputs, json: bool) ->
         false => r.summary.to_string(),
     };
     match out.csv {
-        Some(_) => println!("{text}"),
-        None => eprintln!("{text}"),
+        Some(_) => print_line(&text)?,
+        None => note(&text),
     }
     if let Some(dir) = out.plots {
         let duration = s.solver.as_ref().map_or(f64::INFINITY, |sv| sv.duration);
@@ -257,10 +269,9 @@ fn inverse_cmd(scene: &Path, solver: InverseSolver, out: Outputs, json: bool) ->
 fn paper_check_cmd(json: bool) -> Result<()> {
     let entries = flexlink::paper::paper_check()?;
     match json {
-        true => println!("{}", serde_json::to_string_pretty(&entries)?),
-        false => print!("{}", flexlink::paper::report_text(&entries)),
+        true => print_line(&serde_json::to_string_pretty(&entries)?),
+        false => print_out(flexlink::paper::report_text(&entries).as_bytes()),
     }
-    Ok(())
 }
 
 /// `flexlink sweep`: the sweep's rows (its progress on a terminal) and its plot.
@@ -275,7 +286,7 @@ fn sweep_cmd(
     let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let rows = command::sweep(&s, shard, &mut |done, total, r| {
         if tty {
-            eprintln!("flexlink: sweep {done}/{total}: {}", r.describe());
+            note(&format!("flexlink: sweep {done}/{total}: {}", r.describe()));
         }
     })?;
     write_out(output, &flexlink::sweep::to_csv(&rows)?)?;
@@ -324,21 +335,39 @@ fn parse() -> Cli {
             .map(str::trim)
             .filter(|l| !l.is_empty())
             .collect();
-        eprintln!("flexlink: {}", lines.join(" "));
+        note(&format!("flexlink: {}", lines.join(" ")));
         std::process::exit(2)
     })
 }
 
+/// A file-size limit (`ulimit -f`) reached by a write kills the process with SIGXFSZ by
+/// default, before [`write_atomic`] can remove its temporary; ignored, the write fails with
+/// EFBIG instead and is reported as any failed write.
+fn ignore_file_size_signal() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to SIG_IGN at start-up, before any thread runs,
+    // installs no handler code.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+}
+
 fn main() {
+    ignore_file_size_signal();
     let cli = parse();
     if let Err(e) = run(cli) {
-        // One line: the chain of causes joined.
-        let msg = e
-            .chain()
-            .map(|c| c.to_string())
-            .collect::<Vec<_>>()
-            .join(": ");
-        eprintln!("flexlink: error: {}", msg.replace('\n', " "));
+        // One line: the chain of causes joined, a cause whose text an outer error already
+        // carries left out (errors that embed their source would otherwise repeat it).
+        let mut msg = String::new();
+        for cause in e.chain().map(|c| c.to_string()) {
+            if !msg.contains(&cause) {
+                if !msg.is_empty() {
+                    msg.push_str(": ");
+                }
+                msg.push_str(&cause);
+            }
+        }
+        note(&format!("flexlink: error: {}", msg.replace('\n', " ")));
         std::process::exit(1);
     }
 }

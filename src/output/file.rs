@@ -123,7 +123,8 @@ pub fn check_outputs(inputs: &[&Path], outputs: &[&Path]) -> Result<(), FileErro
 }
 
 /// Writes `bytes` to `path` whole: to a temporary sibling `.NAME.PID.tmp`, then renamed over
-/// `path` (atomic on one file system).
+/// `path` (atomic on one file system). On any failure the temporary is removed and `path`
+/// keeps what it held.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     let err = |e: std::io::Error| FileError::NotWritable {
         path: path.display().to_string(),
@@ -138,9 +139,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
         name.to_string_lossy(),
         std::process::id()
     ));
-    std::fs::write(&tmp, bytes).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        err(e)
-    })
+    std::fs::write(&tmp, bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            err(e)
+        })
 }

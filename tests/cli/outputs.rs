@@ -5,7 +5,7 @@
 //! keys, also when the run stops; a forces table must cover the run; an inverse answer
 //! farther from the path than 10 % of the reach is refused.
 
-use crate::common::{bin, golden, summary_json, temp_dir, temp_text};
+use crate::common::{bin, golden, summary_json, temp_dir, temp_file, temp_text};
 use flexlink::output::file::same_file;
 use flexlink::output::summary::{InverseSummary, sig4};
 
@@ -307,4 +307,161 @@ fn the_summary_prints_one_item_a_line_with_four_digits() {
     assert_eq!(json["self_check"], serde_json::Value::Null);
     assert_eq!(json["stopped"], "why");
     assert!(json.get("horizon").is_none());
+}
+
+/// `args` with stdout onto `/dev/full` and, separately, onto a pipe closed before it is
+/// written: a full stdout is one error line and exit 1, a closed one ends quietly with exit 0;
+/// neither panics (exit 101).
+#[cfg(target_os = "linux")]
+fn stdout_full_and_closed(args: &[&std::ffi::OsStr]) {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let o = bin().args(args).stdout(full).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{args:?} onto /dev/full: {err}");
+    let errors: Vec<&str> = err.lines().filter(|l| !l.contains(": warning: ")).collect();
+    assert_eq!(errors.len(), 1, "{err}");
+    assert!(errors[0].contains("cannot write to stdout"), "{err}");
+    let mut child = bin()
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{args:?} onto a closed pipe: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_or_closed_stdout_is_an_error_line_or_a_quiet_end_never_a_panic() {
+    let cpr = golden("cpr.toml");
+    let mut q = vec![0.0; 14];
+    (q[0], q[1]) = (0.1, 0.2);
+    let state = serde_json::json!({"q": q, "qd": vec![0.1; 14]}).to_string();
+    let state = temp_text("state.json", &state);
+    let rigid = golden("rr.toml");
+    let suite = temp_dir().join("suite");
+    std::fs::create_dir_all(&suite).unwrap();
+    std::fs::copy(&rigid, suite.join("rr.toml")).unwrap();
+    let short = short_cpr("short.toml", "0.1", "10", "");
+    let csv = temp_file("out.csv");
+    let cases: Vec<Vec<&std::ffi::OsStr>> = vec![
+        vec!["check".as_ref(), cpr.as_os_str()],
+        vec!["check".as_ref(), "--json".as_ref(), cpr.as_os_str()],
+        vec![
+            "matrices".as_ref(),
+            cpr.as_os_str(),
+            "--state".as_ref(),
+            state.as_os_str(),
+        ],
+        vec!["paper-check".as_ref()],
+        vec!["suite".as_ref(), suite.as_os_str()],
+        vec!["rigid".as_ref(), cpr.as_os_str()],
+        vec![
+            "inverse".as_ref(),
+            short.as_os_str(),
+            "-o".as_ref(),
+            csv.as_os_str(),
+        ],
+    ];
+    for args in &cases {
+        stdout_full_and_closed(args);
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn an_error_with_a_full_stderr_exits_1_without_a_panic() {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let missing = temp_file("missing.toml");
+    let o = bin()
+        .arg("check")
+        .arg(&missing)
+        .stderr(full)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+}
+
+/// A write that the file-size limit stops (`ulimit -f`, standing in for a full disk) is one
+/// error line naming the file; the file keeps its old bytes and no temporary is left, however
+/// often it is retried.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failed_write_keeps_the_old_file_and_leaves_no_temporary() {
+    let dir = temp_dir().join("limited");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("out.csv");
+    std::fs::write(&out, "old\n").unwrap();
+    let cmd = format!(
+        "ulimit -f 20 && exec '{}' rigid '{}' -o '{}'",
+        env!("CARGO_BIN_EXE_flexlink"),
+        golden("cpr.toml").display(),
+        out.display()
+    );
+    for _ in 0..2 {
+        let o = std::process::Command::new("sh")
+            .args(["-c", &cmd])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains("out.csv"), "{err}");
+    }
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "old\n");
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("out.csv")]);
+}
+
+/// Messages say the true values once: a window's bound in seconds, d2 at full precision, and
+/// an error that embeds its cause not repeated.
+#[test]
+fn messages_state_values_in_their_units_and_once() {
+    let long = short_cpr("long.toml", "4.0", "400", "pre_actuation = 1e6");
+    refused(
+        &["inverse".as_ref(), long.as_os_str()],
+        "at most 10000000 grid steps of 0.01 s, i.e. 100000 s (got 1000000)",
+    );
+    let mut q = vec![0.0; 14];
+    (q[0], q[1]) = (0.1, 0.80000001);
+    let state = serde_json::json!({"q": q, "qd": vec![0.0; 14]}).to_string();
+    let state = temp_text("d2.json", &state);
+    let crp = golden("crp.toml");
+    refused(
+        &[
+            "matrices".as_ref(),
+            crp.as_os_str(),
+            "--state".as_ref(),
+            state.as_os_str(),
+        ],
+        "d2 = 0.80000001 m exceeds L2 = 0.8 m",
+    );
+    let text = std::fs::read_to_string(golden("cpr.toml"))
+        .unwrap()
+        .replace("center = [0.5, 0.0]", "center = [5.0, 0.0]");
+    let far = temp_text("far.toml", &text);
+    for command in ["rigid", "simulate"] {
+        let err = refused(
+            &[command.as_ref(), far.as_os_str()],
+            "outside the workspace",
+        );
+        assert_eq!(err.matches("outside the workspace").count(), 1, "{err}");
+    }
 }
