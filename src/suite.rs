@@ -205,6 +205,12 @@ pub fn cases(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     Ok(v)
 }
 
+/// `text` as one Markdown table cell: `|` escaped (`\\|`, shown as `|`), line ends as spaces,
+/// so that no name or message splits a row.
+fn cell(text: &str) -> String {
+    text.replace('|', "\\|").replace(['\n', '\r'], " ")
+}
+
 /// The suite's table as Markdown: case, run, outcome, max error, wall time.
 pub fn table(results: &[CaseResult]) -> String {
     let mut s = String::from(
@@ -218,11 +224,11 @@ pub fn table(results: &[CaseResult]) -> String {
         };
         s.push_str(&format!(
             "| {} | {} | {} | {:.3e} | {} | {:.3} |\n",
-            r.case,
-            r.run,
-            outcome.replace('|', "/"),
+            cell(&r.case),
+            cell(r.run),
+            cell(&outcome),
             r.max_error,
-            r.error_of,
+            cell(r.error_of),
             r.wall
         ));
     }

@@ -208,3 +208,24 @@ fn suite_command_survives_a_bad_scene() {
     assert!(!out.status.success());
     assert_eq!(String::from_utf8_lossy(&out.stderr).lines().count(), 1);
 }
+
+/// A scene named with `|` or a line end keeps its table whole: each row has the table's six
+/// cells (seven unescaped `|`), the name shown as it is.
+#[test]
+fn suite_table_keeps_its_rows_whatever_the_names() {
+    let dir = temp_dir().join("names");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("x|y.toml"), "configuration = \"XX\"\n").unwrap();
+    std::fs::write(dir.join("a\nb.toml"), "configuration = \"XX\"\n").unwrap();
+    let out = bin().arg("suite").arg(&dir).output().unwrap();
+    assert!(out.status.success());
+    let table = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 4, "{table}");
+    for l in &lines {
+        let bars = l.replace("\\|", "").matches('|').count();
+        assert_eq!(bars, 7, "{l}");
+    }
+    assert!(table.contains("| x\\|y | load |"), "{table}");
+    assert!(table.contains("| a b | load |"), "{table}");
+}

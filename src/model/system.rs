@@ -39,7 +39,7 @@ pub enum ModelError {
         value: f64,
     },
     /// d2 > L2 on a P joint 2: the link would leave the hub.
-    #[error("d2 = {d2} m exceeds L2 = {l2} m: link 2 would leave the hub", d2 = crate::expr::Short(*d2), l2 = crate::expr::Short(*l2))]
+    #[error("d2 = {d2} m exceeds L2 = {l2} m: link 2 would leave the hub", d2 = crate::expr::Plain(*d2), l2 = crate::expr::Plain(*l2))]
     OutOfLink {
         /// d2 \[m\].
         d2: f64,

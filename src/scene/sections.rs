@@ -395,9 +395,14 @@ fn window(s: &Section, key: &str, dt: f64) -> Result<Option<f64>> {
     let v = s.real(key, Bound::NonNegative)?;
     if let Some(v) = v {
         if v / dt > MAX_STEPS as f64 {
+            let most = MAX_STEPS as f64 * dt;
             return Err(s.non_physical(
                 s.key(key),
-                format!("must be at most {MAX_STEPS} grid steps"),
+                format!(
+                    "must be at most {MAX_STEPS} grid steps of {} s, i.e. {} s",
+                    crate::expr::Short(dt),
+                    crate::expr::Short(most)
+                ),
                 v,
             ));
         }
