@@ -356,17 +356,12 @@ fn main() {
     ignore_file_size_signal();
     let cli = parse();
     if let Err(e) = run(cli) {
-        // One line: the chain of causes joined, a cause whose text an outer error already
-        // carries left out (errors that embed their source would otherwise repeat it).
-        let mut msg = String::new();
-        for cause in e.chain().map(|c| c.to_string()) {
-            if !msg.contains(&cause) {
-                if !msg.is_empty() {
-                    msg.push_str(": ");
-                }
-                msg.push_str(&cause);
-            }
-        }
+        // One line: the chain of causes joined.
+        let msg = e
+            .chain()
+            .map(|c| c.to_string())
+            .collect::<Vec<_>>()
+            .join(": ");
         note(&format!("flexlink: error: {}", msg.replace('\n', " ")));
         std::process::exit(1);
     }

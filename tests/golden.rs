@@ -311,7 +311,7 @@ fn simulate_part(s: &Scene, m: &Model) -> Value {
 /// The kind of a setup error, and for an IK error the time it names (a grid time).
 fn setup_kind(e: &run::RunError) -> Value {
     match e {
-        run::RunError::Ik { source, .. } => {
+        run::RunError::Ik { cause: source, .. } => {
             let t = match source {
                 flexlink::rigid::IkError::OutsideWorkspace { t, .. }
                 | flexlink::rigid::IkError::Singular { t, .. } => *t,

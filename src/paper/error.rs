@@ -26,14 +26,14 @@ pub enum PaperError {
         what: String,
     },
     /// A formula does not parse.
-    #[error("derivations/{file}: entry `{entry}`: {source}")]
+    #[error("derivations/{file}: entry `{entry}`: {cause}")]
     Formula {
         /// The file.
         file: String,
         /// The entry.
         entry: String,
         /// The parse error.
-        source: FormulaError,
+        cause: FormulaError,
     },
     /// A check state names an element the model does not have.
     #[error("check state has j = {j} outside 1..={elements}")]

@@ -177,10 +177,10 @@ fn indices(block: Block, name: &str) -> Option<(usize, usize)> {
 }
 
 fn formula(file: &str, entry: &str, block: Block, src: &str) -> Result<Formula, PaperError> {
-    let f = Formula::parse(src).map_err(|source| PaperError::Formula {
+    let f = Formula::parse(src).map_err(|cause| PaperError::Formula {
         file: file.to_string(),
         entry: entry.to_string(),
-        source,
+        cause,
     })?;
     let allowed = block.allowed_symbols();
     if let Some(s) = f.symbols().into_iter().find(|s| !allowed.contains(s)) {

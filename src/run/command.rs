@@ -42,7 +42,7 @@ pub fn rigid(scene: &Scene, model: &Model) -> Result<Vec<RigidRecord>, RunError>
     )
     .map_err(|e| RunError::Ik {
         file: scene.source.clone(),
-        source: e,
+        cause: e,
     })?;
     Ok(rows.iter().map(RigidRecord::from).collect())
 }
@@ -69,7 +69,7 @@ pub fn modes(
             crate::rigid::path_state(&model.geometry, scene.robot.joints.branch, t, 0.0)
                 .map_err(|e| RunError::Ik {
                     file: scene.source.clone(),
-                    source: e,
+                    cause: e,
                 })?
                 .q
         }
@@ -121,7 +121,7 @@ pub fn simulate(
         let st = crate::rigid::path_state(&model.geometry, scene.robot.joints.branch, traj, t0)
             .map_err(|e| RunError::Ik {
                 file: scene.source.clone(),
-                source: e,
+                cause: e,
             })?;
         (st.q, st.qd)
     } else {

@@ -17,12 +17,12 @@ pub enum RunError {
         section: &'static str,
     },
     /// The rigid IK of the trajectory failed (a point outside the workspace, a singular pose).
-    #[error("{file}: {source}")]
+    #[error("{file}: {cause}")]
     Ik {
         /// The scene file.
         file: String,
         /// The IK error (names the time and the point).
-        source: IkError,
+        cause: IkError,
     },
     /// `--solver stable` or `horizon` with an integrator other than generalized-α.
     #[error(

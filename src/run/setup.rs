@@ -230,7 +230,7 @@ pub fn forward_drive(scene: &Scene, model: &Model) -> Result<JointDrive, RunErro
             )
             .map_err(|e| RunError::Ik {
                 file: scene.source.clone(),
-                source: e,
+                cause: e,
             })?;
             Ok(JointDrive::Forces(ForceInput::Table {
                 t: rows.iter().map(|r| r.t).collect(),
@@ -251,7 +251,7 @@ pub fn forward_start(scene: &Scene, model: &Model) -> Result<([f64; 2], [f64; 2]
                 path_state(&model.geometry, scene.robot.joints.branch, t, 0.0).map_err(|e| {
                     RunError::Ik {
                         file: scene.source.clone(),
-                        source: e,
+                        cause: e,
                     }
                 })?;
             Ok((st.q, st.qd))

@@ -108,12 +108,12 @@ pub enum SweepError {
     #[error(transparent)]
     Run(#[from] RunError),
     /// The model could not be built.
-    #[error("{file}: {source}")]
+    #[error("{file}: {cause}")]
     Model {
         /// The scene file.
         file: String,
         /// The cause.
-        source: ModelError,
+        cause: ModelError,
     },
     /// `--shard` is not K/N with 1 ≤ K ≤ N.
     #[error("--shard `{text}`: expected K/N with 1 <= K <= N")]
@@ -442,7 +442,7 @@ struct RunResult {
 fn model_of(scene: &Scene) -> Result<Model, SweepError> {
     Model::from_robot(&scene.robot).map_err(|e| SweepError::Model {
         file: scene.source.clone(),
-        source: e,
+        cause: e,
     })
 }
 
@@ -465,7 +465,7 @@ fn replay(
     let st = crate::rigid::joint_state(&model.geometry, scene.robot.joints.branch, 0.0, [p, v, a])
         .map_err(|e| RunError::Ik {
             file: scene.source.clone(),
-            source: e,
+            cause: e,
         })?;
     let drive = JointDrive::Forces(ForceInput::Table {
         t: rows.iter().map(|r| r.t).collect(),

@@ -309,15 +309,21 @@ fn the_summary_prints_one_item_a_line_with_four_digits() {
     assert!(json.get("horizon").is_none());
 }
 
+/// `/dev/full` opened for writing: every write fails with ENOSPC.
+#[cfg(target_os = "linux")]
+fn dev_full() -> std::fs::File {
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap()
+}
+
 /// `args` with stdout onto `/dev/full` and, separately, onto a pipe closed before it is
 /// written: a full stdout is one error line and exit 1, a closed one ends quietly with exit 0;
 /// neither panics (exit 101).
 #[cfg(target_os = "linux")]
 fn stdout_full_and_closed(args: &[&std::ffi::OsStr]) {
-    let full = std::fs::OpenOptions::new()
-        .write(true)
-        .open("/dev/full")
-        .unwrap();
+    let full = dev_full();
     let o = bin().args(args).stdout(full).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{args:?} onto /dev/full: {err}");
@@ -382,10 +388,7 @@ fn a_full_or_closed_stdout_is_an_error_line_or_a_quiet_end_never_a_panic() {
 #[cfg(target_os = "linux")]
 #[test]
 fn an_error_with_a_full_stderr_exits_1_without_a_panic() {
-    let full = std::fs::OpenOptions::new()
-        .write(true)
-        .open("/dev/full")
-        .unwrap();
+    let full = dev_full();
     let missing = temp_file("missing.toml");
     let o = bin()
         .arg("check")
