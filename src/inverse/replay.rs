@@ -39,10 +39,19 @@ pub enum ReplayError {
     Forward(SimError),
 }
 
-/// max_i |χ^C(t_i) − χ^refined(t_i)| \[m\] over the written rows of `o`, a run of the paper's
-/// algorithm with `settings` (its grid T/m, branch and substeps): the run's forces held per
-/// grid step and integrated from its initial state (rigid IK of `trajectory` at t = 0,
-/// elastic coordinates at rest) with `method` at [`REFINE`]× its substeps. 0 for a run with
+/// A self-check's figures over the written rows \[m\].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Refined {
+    /// max_i |χ^C(t_i) − χ^refined(t_i)|: the run against the refined replay.
+    pub difference: f64,
+    /// max_i |χ(t_i) − χ^refined(t_i)|: the refined replay against the path.
+    pub tip_error: f64,
+}
+
+/// The self-check of `o`, a run of the paper's algorithm with `settings` (its grid T/m,
+/// branch and substeps): the run's forces held per grid step and integrated from its initial
+/// state (rigid IK of `trajectory` at t = 0, elastic coordinates at rest) with `method` at
+/// [`REFINE`]× its substeps, against the run's rows and against the path. Zeros for a run with
 /// no step.
 pub fn refined_difference(
     model: &Model,
@@ -50,11 +59,14 @@ pub fn refined_difference(
     trajectory: &Trajectory,
     settings: &Settings,
     method: Method,
-) -> Result<f64, ReplayError> {
+) -> Result<Refined, ReplayError> {
     let (duration, steps, substeps) = (settings.duration, settings.steps, settings.substeps);
     let written = o.rows.len().saturating_sub(1);
     if written == 0 {
-        return Ok(0.0);
+        return Ok(Refined {
+            difference: 0.0,
+            tip_error: 0.0,
+        });
     }
     let dt = crate::time_grid::TimeGrid::new(duration, steps).dt();
     let start = rigid_trajectory(&model.rigid(), trajectory, settings.branch, dt, 1)
@@ -90,9 +102,15 @@ pub fn refined_difference(
     if let Some(e) = run.failure {
         return Err(ReplayError::Forward(e));
     }
-    Ok(o.rows
-        .iter()
-        .zip(&run.rows)
-        .map(|(a, b)| (a.tip[0] - b.tip[0]).hypot(a.tip[1] - b.tip[1]))
-        .fold(0.0, f64::max))
+    let gap = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+    let pairs = o.rows.iter().zip(&run.rows);
+    Ok(Refined {
+        difference: pairs
+            .clone()
+            .map(|(a, b)| gap(a.tip, b.tip))
+            .fold(0.0, f64::max),
+        tip_error: pairs
+            .map(|(a, b)| gap(trajectory.derivatives(a.t).0, b.tip))
+            .fold(0.0, f64::max),
+    })
 }

@@ -34,6 +34,10 @@ pub struct InverseSummary {
     /// The refined replay's tip difference \[m\]: the written forces integrated with twice the
     /// substeps against the rows (`crate::inverse::replay`); `null` where that replay failed.
     pub self_check: Option<f64>,
+    /// The same refined replay's largest tip error on \[0, T\] \[m\], by which the answer is
+    /// judged (SPEC §4, "Answers are finite and sane"); absent where that replay failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_tip_error_refined: Option<f64>,
     /// Why the run stopped early, or why its answer is refused (one line); absent when it
     /// completed.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -182,7 +186,11 @@ impl InverseSummary {
                 "twice the substeps"
             },
             sig4(self.self_check.unwrap_or(f64::NAN))
-        )
+        )?;
+        if let Some(e) = self.max_tip_error_refined {
+            writeln!(f, "max tip error of the refined replay: {} m", sig4(e))?;
+        }
+        Ok(())
     }
 
     /// T_pre and T_post where there are any, and the zeros (the stable inverse).

@@ -59,6 +59,9 @@ struct SolverRun {
     /// The refined replay's tip difference \[m\]; `None` where that replay failed (or, for the
     /// stable inverse, there are no rows).
     self_check: Option<f64>,
+    /// The refined replay's largest tip error on \[0, T\] \[m\]: what the answer is judged by
+    /// ([`insane_answer`]); `None` where that replay failed.
+    refined_tip_error: Option<f64>,
     /// Grid steps of the run, m, with the stable inverse's windows.
     steps_total: usize,
     /// T_pre and T_post \[s\] (0 without).
@@ -88,6 +91,7 @@ impl SolverRun {
             outcome,
             substeps,
             self_check,
+            refined_tip_error: None,
             steps_total: steps,
             actuation: [0.0; 2],
             zeros: None,
@@ -140,11 +144,13 @@ fn solve_bisection(
     let o = bisection::solve(model, traj, settings, method, &mut |i| {
         progress(Progress::Step { done: i, total })
     });
-    let d =
-        replay::refined_difference(model, &o, traj, &settings, method).map_err(|e| e.to_string());
+    let refined = replay::refined_difference(model, &o, traj, &settings, method);
     let mut warnings = vec![];
     let check = self_check(
-        d,
+        refined
+            .as_ref()
+            .map(|r| r.difference)
+            .map_err(|e| e.to_string()),
         reach(model),
         "the run",
         if settings.control.is_some() {
@@ -160,7 +166,9 @@ fn solve_bisection(
     } else {
         settings.substeps
     };
-    Ok(SolverRun::plain(o, k, check, sv.steps, warnings))
+    let mut run = SolverRun::plain(o, k, check, sv.steps, warnings);
+    run.refined_tip_error = refined.ok().map(|r| r.tip_error);
+    Ok(run)
 }
 
 /// The whole-horizon least squares ([`horizon::solve`]) from the fixed start, with its
@@ -203,6 +211,7 @@ fn solve_horizon(
         .collect();
     let t_pre = h.pre.len() as f64 * sv.dt();
     let mut run = SolverRun::plain(h.inverse, settings.substeps, check, sv.steps, warnings);
+    run.refined_tip_error = h.refined_tip_error;
     run.actuation[0] = t_pre;
     run.pre = pre;
     run.horizon = Some(part);
@@ -293,6 +302,7 @@ fn solve_stable(
         steps_total,
         warnings,
     );
+    run.refined_tip_error = o.horizon.refined_tip_error;
     run.actuation = o.actuation;
     run.zeros = zeros;
     run.stable = Some(part);
@@ -407,7 +417,7 @@ impl SolverRun {
         let outcome = &self.outcome;
         let stopped = match &outcome.failure {
             Some(e) => Some(e.to_string()),
-            None => insane_answer(outcome, reach(model)),
+            None => insane_answer(outcome, reach(model), duration, self.refined_tip_error),
         };
         let fm = outcome.force_maxima();
         // The summary's tip errors are over the rows on [0, T].
@@ -424,6 +434,7 @@ impl SolverRun {
             wall_s,
             substeps: self.substeps,
             self_check: self.self_check,
+            max_tip_error_refined: self.refined_tip_error,
             stopped,
             pre_actuation: self.actuation[0],
             post_actuation: self.actuation[1],
@@ -470,22 +481,48 @@ fn fixed_steps_warning(
     })
 }
 
-/// Why an inverse answer is refused (SPEC §4): a tip farther from the path than
-/// [`SANE_TIP_ERROR`] of the reach at some row, or a non-finite row.
-fn insane_answer(o: &InverseOutcome, reach: f64) -> Option<String> {
-    let worst = o
-        .rows
-        .iter()
-        .max_by(|a, b| a.tip_error.total_cmp(&b.tip_error))?;
+/// Why an inverse answer is refused (SPEC §4, "judged by its own refined replay, on [0, T]"):
+/// a tip farther from the path than [`SANE_TIP_ERROR`] of the reach at a row on
+/// \[0, `duration`\] (the stable inverse's windows leave the tip free) or in the refined
+/// replay of the forces there (`refined`, \[m\]), or a non-finite row.
+fn insane_answer(
+    o: &InverseOutcome,
+    reach: f64,
+    duration: f64,
+    refined: Option<f64>,
+) -> Option<String> {
     let bound = SANE_TIP_ERROR * reach;
-    (worst.tip_error.is_nan() || worst.tip_error > bound).then(|| {
+    let beyond = |e: f64| e.is_nan() || e > bound;
+    let refuse = |what: String| {
         format!(
-            "the answer is refused: the tip is {} m from the path at t = {} s, beyond {} % of the reach L1 + L2 = {} m; the forces do not make the tip follow the path",
-            Short(worst.tip_error),
-            Short(worst.t),
+            "the answer is refused: {what}, beyond {} % of the reach L1 + L2 = {} m; the forces do not make the tip follow the path",
             100.0 * SANE_TIP_ERROR,
             Short(reach)
         )
+    };
+    if let Some(r) = o.rows.iter().find(|r| r.tip_error.is_nan()) {
+        return Some(refuse(format!(
+            "the tip error is not finite at t = {} s",
+            Short(r.t)
+        )));
+    }
+    let worst = o
+        .rows
+        .iter()
+        .filter(|r| crate::inverse::on_path(r.t, duration))
+        .max_by(|a, b| a.tip_error.total_cmp(&b.tip_error));
+    if let Some(w) = worst.filter(|w| beyond(w.tip_error)) {
+        return Some(refuse(format!(
+            "the tip is {} m from the path at t = {} s",
+            Short(w.tip_error),
+            Short(w.t)
+        )));
+    }
+    refined.filter(|&e| beyond(e)).map(|e| {
+        refuse(format!(
+            "replayed with twice the substeps, the tip is {} m from the path on [0, T]",
+            Short(e)
+        ))
     })
 }
 

@@ -282,6 +282,7 @@ fn the_summary_prints_one_item_a_line_with_four_digits() {
         wall_s: 12.3456,
         substeps: 40,
         self_check: None,
+        max_tip_error_refined: None,
         stopped: Some("why".into()),
         pre_actuation: 0.0,
         post_actuation: 0.0,
@@ -467,4 +468,64 @@ fn messages_state_values_in_their_units_and_once() {
         );
         assert_eq!(err.matches("outside the workspace").count(), 1, "{err}");
     }
+}
+
+/// `flexlink inverse SCENE --json -o FILE`: its exit code, stderr and the JSON summary.
+fn inverse_json(scene: &std::path::Path) -> (Option<i32>, String, serde_json::Value) {
+    let o = bin()
+        .arg("inverse")
+        .arg(scene)
+        .arg("--json")
+        .arg("-o")
+        .arg(scene.with_extension("csv"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    let json = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {err}"));
+    (o.status.code(), err, json)
+}
+
+/// C_PR with `[solver]` lines `extra` (the full 4 s, 400 steps).
+fn cpr_with(name: &str, extra: &str) -> std::path::PathBuf {
+    short_cpr(name, "4.0", "400", extra)
+}
+
+/// An answer is judged by its own refined replay on [0, T] (SPEC §4): C_PR's stable inverse
+/// without windows tracks within 11 mm in its own run, but the same forces at twice the
+/// substeps miss the path by 0.23 m (23 % of the reach; 0.22 m at four times, measured in
+/// issue 29): refused, exit 1, the refined figure in the summary.
+#[test]
+#[ignore = "about 4 s in release; tools/test.sh stage 2"]
+fn an_answer_its_refined_replay_contradicts_is_refused() {
+    let scene = cpr_with("nowin.toml", "pre_actuation = 0.0\npost_actuation = 0.0");
+    let (code, err, json) = inverse_json(&scene);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("replayed with twice the substeps"), "{err}");
+    let own = json["max_tip_error"].as_f64().unwrap();
+    let refined = json["max_tip_error_refined"].as_f64().unwrap();
+    assert!(own < 0.1 && refined > 0.1, "{json}");
+}
+
+/// The tip before 0 is free by design (the stable inverse's pre-window): C_PR with one
+/// element tracks the path on [0, T] within 17 µm, refined replay included, though its tip is
+/// 0.12 m off at t = −2.21 s (issue 29); the answer stands, exit 0.
+#[test]
+#[ignore = "about 14 s in release; tools/test.sh stage 2"]
+fn a_good_answer_is_not_refused_for_its_windows() {
+    let text = std::fs::read_to_string(golden("cpr.toml"))
+        .unwrap()
+        .replace("elements = 5", "elements = 1");
+    let scene = temp_text("one.toml", &text);
+    let (code, err, json) = inverse_json(&scene);
+    assert_eq!(code, Some(0), "{err}");
+    let reach = 1.0;
+    assert!(
+        json["max_tip_error"].as_f64().unwrap() < 1e-4 * reach,
+        "{json}"
+    );
+    assert!(
+        json["max_tip_error_refined"].as_f64().unwrap() < 1e-4 * reach,
+        "{json}"
+    );
+    assert!(json.get("stopped").is_none(), "{json}");
 }

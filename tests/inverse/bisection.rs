@@ -217,7 +217,11 @@ fn self_check_falls_with_the_square_of_the_step() {
         settings.control = None;
         let o = bisection::solve(&model, traj, settings, method, &mut |_| {});
         assert!(o.failure.is_none(), "{:?}", o.failure);
-        d.push(replay::refined_difference(&model, &o, traj, &settings, method).unwrap());
+        d.push(
+            replay::refined_difference(&model, &o, traj, &settings, method)
+                .unwrap()
+                .difference,
+        );
     }
     let ratio = d[0] / d[1];
     assert!(

@@ -53,6 +53,9 @@ pub struct HorizonOutcome {
     /// max_i |χ^C(t_i) − χ^refined(t_i)| \[m\]: the tip of the solver's run against a replay
     /// of its forces with [`super::REFINE`]× the substeps; `None` if that replay failed.
     pub refined_difference: Option<f64>,
+    /// max_i |χ(t_i) − χ^refined(t_i)| on \[0, T\] \[m\]: the same replay against the path;
+    /// `None` if it failed.
+    pub refined_tip_error: Option<f64>,
     /// Forward runs of the whole horizon (the last is the self-check).
     pub rollouts: usize,
     /// With a coarse phase: its final cost at its own substeps and the cost of the same forces
@@ -78,6 +81,7 @@ impl HorizonOutcome {
             stop: Stop::Failed,
             pre: vec![],
             refined_difference: None,
+            refined_tip_error: None,
             rollouts: 0,
             coarse_transfer: None,
             substeps,

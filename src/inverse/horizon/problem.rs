@@ -33,6 +33,15 @@ pub(crate) enum Stopped {
     Exceeded,
 }
 
+/// A self-check's figures (module docs of [`super`]) \[m\].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Refined {
+    /// max |χ^C(t_i) − χ^refined(t_i)|: the solver's run against the refined replay.
+    pub(crate) difference: f64,
+    /// max |χ(t_i) − χ^refined(t_i)| on \[0, T\]: the refined replay against the path.
+    pub(crate) tip_error: f64,
+}
+
 /// A run linearized: the sensitivity space, the grid step maps and the measured tips.
 pub(crate) struct Linear {
     pub(crate) space: Space,
@@ -185,9 +194,9 @@ impl Problem<'_> {
     }
 
     /// The self-check of `run`, the run of `forces` at `substeps` (module docs of [`super`]):
-    /// max |χ^C(t_i) − χ^refined(t_i)| \[m\] over the grid indices `rows`, the refined run
-    /// the same forces at [`REFINE`]× the substeps on a new generalized-α stepper of ρ∞ =
-    /// `rho_inf`; `None` if that run fails.
+    /// the refined run, the same forces at [`REFINE`]× the substeps on a new generalized-α
+    /// stepper of ρ∞ = `rho_inf`, against `run` at the grid indices `rows`, and against the
+    /// path at the measured indices `path` (those of \[0, T\]); `None` if that run fails.
     pub(crate) fn refined_difference(
         &self,
         rho_inf: f64,
@@ -195,16 +204,19 @@ impl Problem<'_> {
         forces: &[[f64; 2]],
         substeps: usize,
         rows: std::ops::Range<usize>,
-    ) -> Option<f64> {
+        path: std::ops::RangeInclusive<usize>,
+    ) -> Option<Refined> {
         let mut fine = GeneralizedAlpha::new(rho_inf);
         let (refined, fail) = self.open_loop(&mut fine, forces, substeps * REFINE, false);
-        fail.is_none().then(|| {
-            rows.map(|i| {
-                let a = self.model.tip(&run.states[i].q);
-                let b = self.model.tip(&refined.states[i].q);
-                (a[0] - b[0]).hypot(a[1] - b[1])
-            })
-            .fold(0.0, f64::max)
+        fail.is_none().then(|| Refined {
+            difference: rows
+                .map(|i| {
+                    let a = self.model.tip(&run.states[i].q);
+                    let b = self.model.tip(&refined.states[i].q);
+                    (a[0] - b[0]).hypot(a[1] - b[1])
+                })
+                .fold(0.0, f64::max),
+            tip_error: self.tracking_error_at(&refined.states, *path.start(), *path.end()),
         })
     }
 

@@ -72,8 +72,11 @@ pub fn solve(
     if !failed {
         // Self-check: the same forces with the substeps refined.
         let rows = n_pre..n_pre + rigid.len();
-        out.refined_difference =
-            problem.refined_difference(settings.rho_inf, &run, &forces, problem.substeps, rows);
+        let path = n_pre..=n_pre + rigid.len().saturating_sub(1);
+        let k = problem.substeps;
+        let refined = problem.refined_difference(settings.rho_inf, &run, &forces, k, rows, path);
+        out.refined_difference = refined.map(|r| r.difference);
+        out.refined_tip_error = refined.map(|r| r.tip_error);
         out.rollouts += 1;
         out.substeps = problem.substeps;
         out.pre = (0..n_pre)

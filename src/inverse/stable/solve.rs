@@ -143,6 +143,7 @@ fn solve_problem(
         let (newton_out, newton_substeps) = (ctx.out.clone(), problem.substeps);
         ctx.out.stop = Stop::IterationCap;
         ctx.out.refined_difference = None;
+        ctx.out.refined_tip_error = None;
         ctx.out.inverse.failure = None;
         ctx.cap = settings.max_iterations;
         problem.substeps = settings.substeps;
@@ -300,10 +301,12 @@ fn refine(
     let mut k = problem.substeps;
     loop {
         let grid = targets.grid.clone();
-        let d = problem.refined_difference(ctx.rho_inf, &run, &run.forces, k, grid);
-        ctx.out.refined_difference = d;
+        let path = t.first..=t.last;
+        let refined = problem.refined_difference(ctx.rho_inf, &run, &run.forces, k, grid, path);
+        ctx.out.refined_difference = refined.map(|r| r.difference);
+        ctx.out.refined_tip_error = refined.map(|r| r.tip_error);
         ctx.out.rollouts += 1;
-        let within = d.is_some_and(|d| d <= targets.self_check);
+        let within = refined.is_some_and(|r| r.difference <= targets.self_check);
         let useful = problem.tracking_error(&run, t.first, t.last) <= NEAR * t.tolerance;
         if within || !useful || 2 * k > targets.max_substeps {
             break;
