@@ -97,10 +97,11 @@ fn panel(
 pub const FIGURES: [&str; 3] = ["joints.svg", "forces.svg", "tip.svg"];
 
 /// The output paths to check before a run that writes its figures into `dir`: the
-/// [`FIGURES`] in it where it exists, else `dir` itself (created by [`inverse_figures`], so
-/// it must be a new name in an existing directory).
+/// [`FIGURES`] in it where it exists (an existing file that is not a directory then fails the
+/// check: no directory there), else `dir` itself (created by [`inverse_figures`], so it must
+/// be a new name in an existing directory).
 pub fn figure_paths(dir: &Path) -> Vec<PathBuf> {
-    if dir.is_dir() {
+    if dir.exists() {
         FIGURES.iter().map(|f| dir.join(f)).collect()
     } else {
         vec![dir.to_path_buf()]

@@ -529,3 +529,101 @@ fn a_good_answer_is_not_refused_for_its_windows() {
     );
     assert!(json.get("stopped").is_none(), "{json}");
 }
+
+/// A special file is written through, never replaced (SPEC §4): C_PR's rigid rows onto a
+/// FIFO reach its reader whole and the FIFO stays one; `/dev/null` stays a device.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_special_file_is_written_through_not_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let cpr = golden("cpr.toml");
+    let expected = bin().arg("rigid").arg(&cpr).output().unwrap().stdout;
+    let fifo = temp_file("rows.fifo");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(fifo).unwrap())
+    };
+    let o = bin()
+        .arg("rigid")
+        .arg(&cpr)
+        .arg("-o")
+        .arg(&fifo)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(reader.join().unwrap(), expected);
+    let kind = std::fs::metadata(&fifo).unwrap().file_type();
+    assert!(kind.is_fifo());
+    let o = bin()
+        .args([
+            "rigid".as_ref(),
+            cpr.as_os_str(),
+            "-o".as_ref(),
+            "/dev/null".as_ref(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let kind = std::fs::metadata("/dev/null").unwrap().file_type();
+    assert!(kind.is_char_device());
+}
+
+/// Outputs that cannot be written are refused before the run: no output is written, and the
+/// error names the path — a name ending in `/`, `--plots` onto an existing regular file, a
+/// directory the user cannot write into (checked where the test's user cannot, i.e. not
+/// as root).
+#[test]
+fn a_trailing_slash_plots_onto_a_file_and_a_locked_directory_are_refused_before_the_run() {
+    let scene = short_cpr("s.toml", "0.1", "10", "");
+    let csv = temp_file("rows.csv");
+    let slash = format!("{}/", temp_file("rows2.csv").display());
+    refused(
+        &[
+            "inverse".as_ref(),
+            scene.as_os_str(),
+            "-o".as_ref(),
+            slash.as_ref(),
+        ],
+        "cannot end in a path separator",
+    );
+    let file = temp_text("plain.txt", "a file\n");
+    refused(
+        &[
+            "inverse".as_ref(),
+            scene.as_os_str(),
+            "-o".as_ref(),
+            csv.as_os_str(),
+            "--plots".as_ref(),
+            file.as_os_str(),
+        ],
+        "no directory",
+    );
+    assert!(!csv.exists());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "a file\n");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let locked = temp_dir().join("locked");
+        std::fs::create_dir_all(&locked).unwrap();
+        std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o555)).unwrap();
+        let blocked = std::fs::File::create(locked.join("probe")).is_err();
+        if blocked {
+            let out = locked.join("rows.csv");
+            refused(
+                &[
+                    "inverse".as_ref(),
+                    scene.as_os_str(),
+                    "-o".as_ref(),
+                    out.as_os_str(),
+                ],
+                "cannot create a file in",
+            );
+        }
+        std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+}
