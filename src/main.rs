@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 /// The scene read from `path` and its model.
 fn load(path: &Path) -> Result<(Scene, Model)> {
     let scene = Scene::from_file(path)?;
-    let model = Model::from_robot(&scene.robot)?;
+    let model = Model::from_robot(&scene.robot).map_err(|e| anyhow!("{}: {e}", scene.source))?;
     Ok((scene, model))
 }
 

@@ -36,16 +36,22 @@ pub fn natural_frequencies(model: &Model, q1: f64, q2: f64) -> Result<Vec<f64>, 
     let a = &linv * muu * linv.transpose();
     let a = (&a + a.transpose()) * 0.5;
     let eig = a.symmetric_eigen();
+    // A μ within total·ε of the largest is rounding, not a mode.
+    let total = eig.eigenvalues.len();
+    let largest = eig.eigenvalues.iter().copied().fold(0.0, f64::max);
+    let floor = total as f64 * f64::EPSILON * largest;
+    let count = eig
+        .eigenvalues
+        .iter()
+        .filter(|&&mu| mu <= floor || mu.is_nan())
+        .count();
+    if count > 0 {
+        return Err(ModelError::Unresolved { count, total });
+    }
     let mut w: Vec<f64> = eig
         .eigenvalues
         .iter()
-        .map(|&mu| {
-            if mu > 0.0 {
-                mu.recip().sqrt()
-            } else {
-                f64::INFINITY
-            }
-        })
+        .map(|&mu| mu.recip().sqrt())
         .collect();
     w.sort_by(f64::total_cmp);
     Ok(w)

@@ -53,6 +53,25 @@ pub enum ModelError {
         /// What failed.
         what: &'static str,
     },
+    /// A result that is not a finite number though its inputs are: their magnitudes overflow
+    /// the arithmetic.
+    #[error("the {what} is not finite: {hint}")]
+    Overflow {
+        /// Which result.
+        what: &'static str,
+        /// Which inputs are too large.
+        hint: &'static str,
+    },
+    /// Natural frequencies beyond double precision's resolution.
+    #[error(
+        "the highest {count} of {total} natural frequencies are not resolved in double precision (1/ω² within {total}·ε of the lowest mode's): the scene's mass and stiffness ratios are too extreme"
+    )]
+    Unresolved {
+        /// The unresolved modes.
+        count: usize,
+        /// All modes.
+        total: usize,
+    },
     /// A scene option that this version does not implement.
     #[error("key `{key}`: {what} is not implemented in this version")]
     Unsupported {
@@ -165,6 +184,12 @@ impl Model {
             damping,
             gravity,
         );
+        if model.stiffness.iter().any(|k| !k.is_finite()) {
+            return Err(ModelError::Overflow {
+                what: "stiffness matrix",
+                hint: "link2.youngs_modulus × link2.second_moment is too large for the mesh (12·E·I/le³ overflows)",
+            });
+        }
         Ok(if stiff {
             model.with_geometric_stiffening()
         } else if link2.hub == Hub::Aligned {

@@ -95,5 +95,35 @@ pub fn matrices(model: &Model, state: &State) -> Result<Matrices, ModelError> {
         }
         out.coriolis.extend([0.0, 0.0]);
     }
+    out.check_finite()?;
     Ok(out)
+}
+
+impl Matrices {
+    /// An error naming the first result that is not finite (finite q and q̇ so large that the
+    /// model's products overflow: JSON would print it as `null`).
+    fn check_finite(&self) -> Result<(), ModelError> {
+        let flat = |m: &[Vec<f64>]| m.iter().flatten().all(|x| x.is_finite());
+        let parts: [(&'static str, bool); 6] = [
+            ("mass matrix", flat(&self.m)),
+            ("stiffness matrix", flat(&self.k)),
+            ("damping matrix", flat(&self.d)),
+            (
+                "Coriolis vector",
+                self.coriolis.iter().all(|x| x.is_finite()),
+            ),
+            ("tip", self.tip.iter().all(|x| x.is_finite())),
+            (
+                "elastic force",
+                self.elastic_force.iter().flatten().all(|x| x.is_finite()),
+            ),
+        ];
+        match parts.iter().find(|(_, finite)| !finite) {
+            Some(&(what, _)) => Err(ModelError::Overflow {
+                what,
+                hint: "the state's q or qd are too large for the model's arithmetic",
+            }),
+            None => Ok(()),
+        }
+    }
 }

@@ -186,11 +186,21 @@ fn link2(root: &Section, configuration: Configuration) -> Result<Link2> {
                 .to_string(),
         ));
     }
+    let youngs_modulus = s.real_req("youngs_modulus", Bound::Positive)?;
+    let second_moment = s.real_req("second_moment", Bound::Positive)?;
+    let ei = youngs_modulus * second_moment;
+    if !(ei.is_finite() && ei > 0.0) {
+        return Err(s.non_physical(
+            s.key("youngs_modulus"),
+            "must give, times link2.second_moment, a finite positive E·I".into(),
+            ei,
+        ));
+    }
     Ok(Link2 {
         length: s.real_req("length", Bound::Positive)?,
         mass_per_length: s.real_req("mass_per_length", Bound::Positive)?,
-        youngs_modulus: s.real_req("youngs_modulus", Bound::Positive)?,
-        second_moment: s.real_req("second_moment", Bound::Positive)?,
+        youngs_modulus,
+        second_moment,
         elements: s.count_req("elements", 0, MAX_ELEMENTS)?,
         geometric_stiffening,
         hub,

@@ -627,3 +627,57 @@ fn a_trailing_slash_plots_onto_a_file_and_a_locked_directory_are_refused_before_
         std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).unwrap();
     }
 }
+
+/// Products of valid inputs are checked as well as the inputs (issue 29): where they
+/// overflow or leave double precision, the command is one error line naming the file or key,
+/// never a JSON `null` with exit 0.
+#[test]
+fn results_that_overflow_are_errors_not_nulls() {
+    let cpr = golden("cpr.toml");
+    let mut q = vec![0.0; 14];
+    (q[0], q[1]) = (0.1, 0.2);
+    let fast = serde_json::json!({"q": q, "qd": vec![1e300; 14]}).to_string();
+    let fast = temp_text("fast.json", &fast);
+    let err = refused(
+        &[
+            "matrices".as_ref(),
+            cpr.as_os_str(),
+            "--state".as_ref(),
+            fast.as_os_str(),
+        ],
+        "Coriolis vector is not finite",
+    );
+    assert!(err.contains("fast.json"), "{err}");
+    let mut far = vec![1e160; 14];
+    (far[0], far[1]) = (0.1, 0.2);
+    let far = serde_json::json!({"q": far, "qd": vec![0.0; 14]}).to_string();
+    let far = temp_text("far.json", &far);
+    refused(
+        &[
+            "matrices".as_ref(),
+            cpr.as_os_str(),
+            "--state".as_ref(),
+            far.as_os_str(),
+        ],
+        "is not finite",
+    );
+    let text = std::fs::read_to_string(&cpr).unwrap();
+    let huge = text
+        .replace("youngs_modulus = 2e10", "youngs_modulus = 1e300")
+        .replace("second_moment = 2e-13", "second_moment = 1e10");
+    let huge = temp_text("huge.toml", &huge);
+    for command in ["check", "simulate", "modes"] {
+        refused(
+            &[command.as_ref(), huge.as_os_str()],
+            "link2.youngs_modulus",
+        );
+    }
+    let light = temp_text(
+        "light.toml",
+        &text.replace("mass_per_length = 0.0785", "mass_per_length = 1e-20"),
+    );
+    refused(
+        &["modes".as_ref(), light.as_os_str()],
+        "not resolved in double precision",
+    );
+}
