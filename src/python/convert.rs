@@ -46,11 +46,17 @@ pub fn json<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'
     py.import("json")?.call_method1("loads", (text,))
 }
 
-/// A float64 vector from a numpy array or any sequence of numbers.
+/// `v` as numpy makes any array-like into a C-contiguous float64 array
+/// (`numpy.ascontiguousarray(v, dtype="float64")`: slices, strides, int and float32 arrays,
+/// lists and lists of lists, copied where needed); `None` where numpy cannot.
+pub fn float64_array<'py>(v: &Bound<'py, PyAny>) -> Option<Bound<'py, PyAny>> {
+    let np = v.py().import("numpy").ok()?;
+    np.call_method1("ascontiguousarray", (v, "float64")).ok()
+}
+
+/// A float64 vector from any 1-D array-like of numbers ([`float64_array`]).
 pub fn vector(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
-    if let Ok(a) = v.cast::<PyArray1<f64>>() {
-        return Ok(a.readonly().as_slice()?.to_vec());
-    }
-    v.extract::<Vec<f64>>()
-        .map_err(|_| value_error(format!("{name}: expected a 1-D array of numbers")))
+    let a = float64_array(v).and_then(|a| a.cast_into::<PyArray1<f64>>().ok());
+    let a = a.ok_or_else(|| value_error(format!("{name}: expected a 1-D array of numbers")))?;
+    Ok(a.readonly().as_slice()?.to_vec())
 }

@@ -3,7 +3,7 @@
 //! an optional `progress(done, total)` (grid steps, or iterations of the stable or horizon
 //! solver).
 
-use super::convert::{columns, json, value_error, vector};
+use super::convert::{columns, float64_array, json, value_error, vector};
 use super::scene::PyScene;
 use crate::model::Model;
 use crate::run::command::{self, Progress};
@@ -65,7 +65,8 @@ fn force_table(forces: &Bound<'_, PyAny>, interp: Interp) -> PyResult<(ForceInpu
             vector(&v, &format!("forces[{k:?}]"))
         };
         (col("t")?, col("f1")?, col("f2")?)
-    } else if let Ok(a) = forces.cast::<PyArray2<f64>>() {
+    } else if let Some(a) = float64_array(forces).and_then(|a| a.cast_into::<PyArray2<f64>>().ok())
+    {
         let a = a.readonly();
         let a = a.as_array();
         if a.ncols() != 3 {

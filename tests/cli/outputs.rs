@@ -310,6 +310,15 @@ fn the_summary_prints_one_item_a_line_with_four_digits() {
     assert!(json.get("horizon").is_none());
 }
 
+/// A `matrices` state file `name` for C_PR's 14 coordinates: the joints at `joints`, every
+/// elastic coordinate at `elastic`, every rate at `rate`.
+fn state_file(name: &str, joints: [f64; 2], elastic: f64, rate: f64) -> std::path::PathBuf {
+    let mut q = vec![elastic; 14];
+    (q[0], q[1]) = (joints[0], joints[1]);
+    let text = serde_json::json!({"q": q, "qd": vec![rate; 14]}).to_string();
+    temp_text(name, &text)
+}
+
 /// `/dev/full` opened for writing: every write fails with ENOSPC.
 #[cfg(target_os = "linux")]
 fn dev_full() -> std::fs::File {
@@ -352,10 +361,7 @@ fn stdout_full_and_closed(args: &[&std::ffi::OsStr]) {
 #[test]
 fn a_full_or_closed_stdout_is_an_error_line_or_a_quiet_end_never_a_panic() {
     let cpr = golden("cpr.toml");
-    let mut q = vec![0.0; 14];
-    (q[0], q[1]) = (0.1, 0.2);
-    let state = serde_json::json!({"q": q, "qd": vec![0.1; 14]}).to_string();
-    let state = temp_text("state.json", &state);
+    let state = state_file("state.json", [0.1, 0.2], 0.0, 0.1);
     let rigid = golden("rr.toml");
     let suite = temp_dir().join("suite");
     std::fs::create_dir_all(&suite).unwrap();
@@ -443,10 +449,7 @@ fn messages_state_values_in_their_units_and_once() {
         &["inverse".as_ref(), long.as_os_str()],
         "at most 10000000 grid steps of 0.01 s, i.e. 100000 s (got 1000000)",
     );
-    let mut q = vec![0.0; 14];
-    (q[0], q[1]) = (0.1, 0.80000001);
-    let state = serde_json::json!({"q": q, "qd": vec![0.0; 14]}).to_string();
-    let state = temp_text("d2.json", &state);
+    let state = state_file("d2.json", [0.1, 0.80000001], 0.0, 0.0);
     let crp = golden("crp.toml");
     refused(
         &[
@@ -634,10 +637,7 @@ fn a_trailing_slash_plots_onto_a_file_and_a_locked_directory_are_refused_before_
 #[test]
 fn results_that_overflow_are_errors_not_nulls() {
     let cpr = golden("cpr.toml");
-    let mut q = vec![0.0; 14];
-    (q[0], q[1]) = (0.1, 0.2);
-    let fast = serde_json::json!({"q": q, "qd": vec![1e300; 14]}).to_string();
-    let fast = temp_text("fast.json", &fast);
+    let fast = state_file("fast.json", [0.1, 0.2], 0.0, 1e300);
     let err = refused(
         &[
             "matrices".as_ref(),
@@ -648,10 +648,7 @@ fn results_that_overflow_are_errors_not_nulls() {
         "Coriolis vector is not finite",
     );
     assert!(err.contains("fast.json"), "{err}");
-    let mut far = vec![1e160; 14];
-    (far[0], far[1]) = (0.1, 0.2);
-    let far = serde_json::json!({"q": far, "qd": vec![0.0; 14]}).to_string();
-    let far = temp_text("far.json", &far);
+    let far = state_file("far.json", [0.1, 0.2], 1e160, 0.0);
     refused(
         &[
             "matrices".as_ref(),

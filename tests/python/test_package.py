@@ -198,6 +198,38 @@ def test_a_bad_scene_is_a_value_error_with_the_clis_message(case, tmp_path):
     assert "bad.toml" in message and "key `" in message
 
 
+def test_array_likes_are_taken_as_numpy_users_pass_them():
+    """Slices, strides, int and float32 arrays and lists of lists convert to float64 (a copy
+    where needed): each gives what the contiguous float64 array gives."""
+    scene = flexlink.Scene.from_file(SCENES / "cpr.toml")
+    model = flexlink.Model(scene)
+    n = model.dofs
+    q = np.zeros(n)
+    q[:2] = [0.1, 1.0]
+    want = model.matrices(q, np.zeros(n))
+    strided = np.zeros(2 * n)
+    strided[::2] = q
+    as_ints = np.zeros(n, dtype=np.int64)
+    for args in [(strided[::2], np.zeros(n)), (q.astype(np.float32).astype(np.float64), as_ints),
+                 (q.tolist(), [0] * n)]:
+        got = model.matrices(*args)
+        assert np.array_equal(got["M"], want["M"])
+    inv = flexlink.rigid(scene)  # the rigid forces over [0, T], columns t, f1, f2, ...
+    rows = np.column_stack([inv["t"], inv["f1"], inv["f2"], inv["q1"]])
+    contiguous = {"t": inv["t"], "f1": inv["f1"], "f2": inv["f2"]}
+    want = flexlink.simulate(scene, forces=contiguous)
+    for forces in [{"t": rows[:, 0], "f1": rows[:, 1], "f2": rows[:, 2]},
+                   rows[:, :3],
+                   rows[:, :3].tolist(),
+                   {"t": inv["t"].tolist(), "f1": inv["f1"].astype(np.float32), "f2": inv["f2"]}]:
+        got = flexlink.simulate(scene, forces=forces)
+        assert np.array_equal(got["t"], want["t"])
+    f32 = flexlink.simulate(scene, forces=contiguous | {"f1": inv["f1"].astype(np.float32)})
+    assert np.max(np.abs(f32["q1"] - want["q1"])) < 1e-3
+    with pytest.raises(ValueError, match="expected a 1-D array of numbers"):
+        model.matrices("not numbers", np.zeros(n))
+
+
 def test_bad_requests_are_value_errors(tmp_path):
     scene = flexlink.Scene.from_file(SCENES / "cpr.toml")
     model = flexlink.Model(scene)
