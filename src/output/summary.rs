@@ -129,14 +129,46 @@ pub struct HorizonSummary {
     pub pre_max_force: [f64; 2],
 }
 
-/// `x` with 4 significant digits (`1.234e-3`), `failed` for NaN.
+/// `x` with 4 significant digits as it reads best: a plain decimal for 1e-3 ≤ |x| < 1e5
+/// (`2.35`, `19.01`, `0.008694`, trailing zeros dropped), else exponent form (`1.235e5`);
+/// `0`; `failed` for NaN. `--json` keeps full precision.
 pub fn sig4(x: f64) -> String {
     if x.is_nan() {
-        "failed".into()
-    } else if x == 0.0 {
-        "0".into()
+        return "failed".into();
+    }
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let rounded: f64 = format!("{x:.3e}").parse().unwrap_or(x);
+    if !(1e-3..1e5).contains(&rounded.abs()) {
+        return format!("{x:.3e}");
+    }
+    let digits = (3 - rounded.abs().log10().floor() as i32).max(0) as usize;
+    let text = format!("{rounded:.digits$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
     } else {
-        format!("{x:.3e}")
+        text
+    }
+}
+
+/// A length `x` \[m\] with 4 significant digits and the SI prefix it reads best in (`9.828 µm`,
+/// `2.96 mm`, `0.4836 m`): the prefix that puts |x| in [1, 1000) below 1 m, metres above;
+/// `0 m`; `failed` for NaN.
+pub fn length(x: f64) -> String {
+    let a = x.abs();
+    let (scale, unit) = if !a.is_finite() || a == 0.0 || a >= 1e-1 {
+        (1.0, "m")
+    } else if a >= 1e-3 {
+        (1e3, "mm")
+    } else if a >= 1e-6 {
+        (1e6, "µm")
+    } else {
+        (1e9, "nm")
+    };
+    match sig4(x * scale).as_str() {
+        "failed" => "failed".into(),
+        v => format!("{v} {unit}"),
     }
 }
 
@@ -151,9 +183,9 @@ impl fmt::Display for InverseSummary {
         if let Some(why) = &self.stopped {
             writeln!(f, "stopped: {why}")?;
         }
-        writeln!(f, "max tip error: {} m", sig4(self.max_tip_error))?;
-        writeln!(f, "rms tip error: {} m", sig4(self.rms_tip_error))?;
-        writeln!(f, "max delta: {} m", sig4(self.max_delta))?;
+        writeln!(f, "max tip error: {}", length(self.max_tip_error))?;
+        writeln!(f, "rms tip error: {}", length(self.rms_tip_error))?;
+        writeln!(f, "max delta: {}", length(self.max_delta))?;
         writeln!(f, "failed steps: {}", self.failed_steps)?;
         writeln!(f, "forward integrations: {}", self.forward_integrations)?;
         self.write_steps(f)?;
@@ -179,16 +211,16 @@ impl InverseSummary {
         }
         writeln!(
             f,
-            "self-check (replay at {}): {} m",
+            "self-check (replay at {}): {}",
             if self.substeps == 0 {
                 "rtol/4, the steps halved"
             } else {
                 "twice the substeps"
             },
-            sig4(self.self_check.unwrap_or(f64::NAN))
+            length(self.self_check.unwrap_or(f64::NAN))
         )?;
         if let Some(e) = self.max_tip_error_refined {
-            writeln!(f, "max tip error of the refined replay: {} m", sig4(e))?;
+            writeln!(f, "max tip error of the refined replay: {}", length(e))?;
         }
         Ok(())
     }
@@ -276,10 +308,10 @@ impl HorizonSummary {
         }
         writeln!(
             f,
-            "max tip error after 0.5 s: {} m",
-            sig4(h.max_tip_error_after_half_second)
+            "max tip error after 0.5 s: {}",
+            length(h.max_tip_error_after_half_second)
         )?;
-        writeln!(f, "max |w_tip|: {} m", sig4(h.max_w_tip))?;
+        writeln!(f, "max |w_tip|: {}", length(h.max_w_tip))?;
         if h.pre_steps > 0 {
             writeln!(
                 f,
@@ -325,9 +357,9 @@ impl StableSummary {
         )?;
         writeln!(
             f,
-            "max tip error in the windows: {} m",
-            sig4(st.max_tip_error_windows)
+            "max tip error in the windows: {}",
+            length(st.max_tip_error_windows)
         )?;
-        writeln!(f, "max |w_tip|: {} m", sig4(st.max_w_tip))
+        writeln!(f, "max |w_tip|: {}", length(st.max_w_tip))
     }
 }

@@ -291,7 +291,11 @@ fn solve_stable(
             ));
         }
     }
-    warnings.extend(capture_warning(model, &o));
+    let capture = capture_warning(model, &o);
+    if capture.is_none() {
+        warnings.extend(unconverged_warning(model, &o, sv.duration));
+    }
+    warnings.extend(capture);
     let part = stable_summary(&o, sv.duration);
     let zeros = Some(o.windows.zeros.iter().map(|z| [z.re, z.im]).collect());
     let steps_total = sv.steps + ((o.actuation[0] + o.actuation[1]) / sv.dt()).round() as usize;
@@ -307,6 +311,41 @@ fn solve_stable(
     run.zeros = zeros;
     run.stable = Some(part);
     Ok(run)
+}
+
+/// A stable solve that did not converge (and is not the node clamp's, which
+/// [`capture_warning`] explains): its stop, how far the tip is from the path on \[0, T\]
+/// against the tolerance, the likely cause and what to try. A zero whose |Re σ| changes it by
+/// less than e³ over T_pre leaves the arm's internal motion weakly pinned by the windows (an
+/// undamped or lightly damped arm).
+fn unconverged_warning(model: &Model, o: &stable::StableOutcome, duration: f64) -> Option<String> {
+    let h = &o.horizon;
+    if h.stop == horizon::Stop::Converged || h.inverse.rows.is_empty() {
+        return None;
+    }
+    let (max, _) = h.inverse.tip_errors_on_path(duration);
+    let tolerance = stable::TRACKING_TOLERANCE * reach(model);
+    let slowest = o
+        .windows
+        .zeros
+        .iter()
+        .map(|z| z.re.abs())
+        .fold(f64::INFINITY, f64::min);
+    let cause = if slowest * o.actuation[0] < 3.0 {
+        format!(
+            "a zero of the tip output lies at |Re| = {} 1/s, near the imaginary axis: over the window before 0 it grows or decays by a factor {} only, so the windows pin the arm's internal motion weakly (an undamped or lightly damped arm); ",
+            Short(slowest),
+            Short((slowest * o.actuation[0]).exp())
+        )
+    } else {
+        String::new()
+    };
+    Some(format!(
+        "the stable inverse stopped {} with the tip {} m from the path on [0, T] (its tolerance {} m), so the answer is its best least squares; {cause}try damping ([damping] alpha, beta), longer windows (solver.pre_actuation, solver.post_actuation) or more iterations (solver.stable_max_iterations)",
+        h.stop.name(),
+        Short(max),
+        Short(tolerance)
+    ))
 }
 
 /// With the paper's node clamp on a P joint 2 and a stable solve that did not converge: the

@@ -7,7 +7,7 @@
 
 use crate::common::{bin, golden, summary_json, temp_dir, temp_file, temp_text};
 use flexlink::output::file::same_file;
-use flexlink::output::summary::{InverseSummary, sig4};
+use flexlink::output::summary::{InverseSummary, length, sig4};
 
 /// C_PR shortened to `duration` s in `steps` steps, with `extra` lines in `[solver]`.
 fn short_cpr(name: &str, duration: &str, steps: &str, extra: &str) -> std::path::PathBuf {
@@ -298,12 +298,23 @@ fn the_summary_prints_one_item_a_line_with_four_digits() {
     };
     let text = s.to_string();
     assert!(text.lines().all(|l| l.contains(": ")), "{text}");
-    assert!(text.contains("\nmax tip error: 2.960e-3 m\n"), "{text}");
-    assert!(text.contains("\nwall time: 1.235e1 s"), "{text}");
+    assert!(text.contains("\nmax tip error: 2.96 mm\n"), "{text}");
+    assert!(text.contains("\nwall time: 12.35 s"), "{text}");
     assert!(text.contains("\nstopped: why\n"), "{text}");
-    assert!(text.contains("self-check (replay at twice the substeps): failed m"));
+    assert!(text.contains("self-check (replay at twice the substeps): failed\n"));
+    // 4 significant digits as the quantity reads best (issue 29): plain decimals with the
+    // trailing zeros dropped, exponents outside [1e-3, 1e5), SI prefixes on lengths
     assert_eq!(sig4(0.0), "0");
+    assert_eq!(sig4(2.350), "2.35");
+    assert_eq!(sig4(19.006), "19.01");
+    assert_eq!(sig4(99999.9), "1.000e5");
+    assert_eq!(sig4(0.0086944), "0.008694");
     assert_eq!(sig4(-123456.0), "-1.235e5");
+    assert_eq!(sig4(1.2344e-4), "1.234e-4");
+    assert_eq!(length(9.8276e-6), "9.828 µm");
+    assert_eq!(length(0.48362), "0.4836 m");
+    assert_eq!(length(2.0e-10), "0.2 nm");
+    assert_eq!(length(0.0), "0 m");
     let json: serde_json::Value = serde_json::to_value(&s).unwrap();
     assert_eq!(json["self_check"], serde_json::Value::Null);
     assert_eq!(json["stopped"], "why");
@@ -677,4 +688,25 @@ fn results_that_overflow_are_errors_not_nulls() {
         &["modes".as_ref(), light.as_os_str()],
         "not resolved in double precision",
     );
+}
+
+/// A stable solve that does not converge says so on stderr with its cause and what to try
+/// (issue 29): undamped C_PR has zeros on the imaginary axis (|Re| at rounding), which its
+/// windows cannot pin; it stalls about 2 mm from the path (docs/stable.md).
+#[test]
+#[ignore = "about 10 s in release; tools/test.sh stage 2"]
+fn an_unconverged_stable_solve_warns_with_its_cause() {
+    let text = std::fs::read_to_string(golden("cpr.toml"))
+        .unwrap()
+        .replace("alpha = 0.005", "alpha = 0.0")
+        .replace("beta = 0.007", "beta = 0.0");
+    let scene = temp_text("undamped.toml", &text);
+    let (_, err, json) = inverse_json(&scene);
+    assert_eq!(json["stable"]["stop"], "stalled", "{json}");
+    let warning = err
+        .lines()
+        .find(|l| l.contains("the stable inverse stopped stalled"))
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!(warning.contains("near the imaginary axis"), "{warning}");
+    assert!(warning.contains("try damping"), "{warning}");
 }
