@@ -210,7 +210,37 @@ fn check_coverage(
     if last > duration + dt - slack {
         windows[1] = (((last - duration) / dt) * (1.0 + 1e-9)).floor().min(1e7) as usize;
     }
+    check_window_rows(t, file, duration, dt)?;
     Ok(windows)
+}
+
+/// Beyond \[0, T\] a forces table extends the run as an inverse's windows do: its rows follow
+/// one another there, each held over the grid steps up to it. A row farther from its
+/// neighbour there than the scene's duration T (and than Δt) — a stray row at t = 1e6, a first
+/// row at −1e5 — is an error naming it (its 1-based row after the header; the one farther
+/// from \[0, T\]), not a run stretched to it.
+fn check_window_rows(t: &[f64], file: &str, duration: f64, dt: f64) -> Result<(), RunError> {
+    let slack = 1e-6 * dt;
+    let outside = |x: f64| x < -slack || x > duration + slack;
+    let most = duration.max(dt) + slack;
+    for (i, w) in t.windows(2).enumerate() {
+        let gap = w[1] - w[0];
+        if (outside(w[0]) || outside(w[1])) && gap > most {
+            // the row farther from [0, T] is the stray one
+            let (row, at) = if w[1] > duration {
+                (i + 2, w[1])
+            } else {
+                (i + 1, w[0])
+            };
+            return Err(RunError::Request(format!(
+                "{file}: row {row} (t = {} s) is {} s from its neighbour, more than the run's duration {} s: beyond [0, T] the forces extend the run row by row, as an inverse's windows do; a stray row?",
+                Short(at),
+                Short(gap),
+                Short(duration)
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// `flexlink sweep`: the error-against-run-time rows of the scene's setting list, or of its

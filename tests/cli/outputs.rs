@@ -710,3 +710,48 @@ fn an_unconverged_stable_solve_warns_with_its_cause() {
     assert!(warning.contains("near the imaginary axis"), "{warning}");
     assert!(warning.contains("try damping"), "{warning}");
 }
+
+/// A stray row does not stretch a run (issue 29): beyond [0, T] a forces table extends the
+/// run row by row, as an inverse's windows do; a row farther from its neighbour there than
+/// the scene's duration is an error naming it, before any step.
+#[test]
+fn a_stray_force_row_is_an_error_naming_it() {
+    let scene = short_cpr("s.toml", "0.1", "10", "");
+    let grid: Vec<String> = (-5..=15)
+        .map(|k| format!("{},0.0,0.0", k as f64 * 0.01))
+        .collect();
+    let table = |first: Option<&str>, last: Option<&str>| {
+        let mut lines = vec!["t,f1,f2"];
+        lines.extend(first);
+        lines.extend(grid.iter().map(String::as_str));
+        lines.extend(last);
+        lines.join("\n") + "\n"
+    };
+    let ok = temp_text("ok.csv", &table(None, None));
+    let o = bin()
+        .args([
+            "simulate".as_ref(),
+            scene.as_os_str(),
+            "--forces".as_ref(),
+            ok.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for (name, first, last, row) in [
+        ("late.csv", None, Some("1e6,0,0"), "row 22 (t = 1e6 s)"),
+        ("huge.csv", None, Some("1e300,0,0"), "row 22 (t = 1e300 s)"),
+        ("early.csv", Some("-1e3,0,0"), None, "row 1 (t = -1000 s)"),
+    ] {
+        let f = temp_text(name, &table(first, last));
+        refused(
+            &[
+                "simulate".as_ref(),
+                scene.as_os_str(),
+                "--forces".as_ref(),
+                f.as_os_str(),
+            ],
+            row,
+        );
+    }
+}
