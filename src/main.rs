@@ -58,9 +58,31 @@ fn note(text: &str) {
     let _ = writeln!(std::io::stderr().lock(), "{text}");
 }
 
-/// A progress bar on stderr, drawn on the first report (hidden when stderr is not a terminal).
-#[derive(Default)]
-struct Bar(Option<indicatif::ProgressBar>);
+/// When stderr is not a terminal, the first progress line after this long \[s\] …
+const FIRST_LINE: f64 = 2.0;
+/// … and then one line at most this often \[s\] (a log's convention: visible, not flooding).
+const LINE_EVERY: f64 = 5.0;
+
+/// Progress on stderr: a bar on a terminal (drawn on the first report); otherwise an
+/// occasional line ([`FIRST_LINE`], [`LINE_EVERY`]), so that a long run in a log or a CI job
+/// shows it is alive.
+struct Bar {
+    bar: Option<indicatif::ProgressBar>,
+    tty: bool,
+    start: std::time::Instant,
+    next_line: f64,
+}
+
+impl Default for Bar {
+    fn default() -> Bar {
+        Bar {
+            bar: None,
+            tty: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+            start: std::time::Instant::now(),
+            next_line: FIRST_LINE,
+        }
+    }
+}
 
 impl Bar {
     fn report(&mut self, p: Progress) {
@@ -68,7 +90,18 @@ impl Bar {
             Progress::Step { done, total } => (done, total, "steps", None),
             Progress::Iteration { done, total, cost } => (done, total, "iterations", Some(cost)),
         };
-        let bar = self.0.get_or_insert_with(|| {
+        if !self.tty {
+            let elapsed = self.start.elapsed().as_secs_f64();
+            if elapsed >= self.next_line {
+                self.next_line = elapsed + LINE_EVERY;
+                let cost = cost.map_or(String::new(), |c| format!(", cost {c:.3e} m^2"));
+                note(&format!(
+                    "flexlink: progress: {done}/{total} {unit}{cost}, {elapsed:.0} s"
+                ));
+            }
+            return;
+        }
+        let bar = self.bar.get_or_insert_with(|| {
             let bar = indicatif::ProgressBar::with_draw_target(
                 Some(total as u64),
                 indicatif::ProgressDrawTarget::stderr(),
@@ -88,7 +121,7 @@ impl Bar {
 
 impl Drop for Bar {
     fn drop(&mut self) {
-        if let Some(b) = &self.0 {
+        if let Some(b) = &self.bar {
             b.finish_and_clear();
         }
     }

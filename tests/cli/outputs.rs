@@ -755,3 +755,18 @@ fn a_stray_force_row_is_an_error_naming_it() {
         );
     }
 }
+
+/// A long run shows progress where stderr is not a terminal (issue 29): C_PR's stable inverse
+/// (about 7 s) writes an occasional `flexlink: progress:` line, the first after 2 s.
+#[test]
+#[ignore = "about 7 s in release; tools/test.sh stage 2"]
+fn a_long_run_shows_progress_off_a_terminal() {
+    let (code, err, _) = inverse_json(&cpr_with("progress.toml", ""));
+    assert_eq!(code, Some(0), "{err}");
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("flexlink: progress: "))
+        .collect();
+    assert!(!lines.is_empty(), "{err}");
+    assert!(lines.iter().all(|l| l.contains(" iterations")), "{err}");
+}
